@@ -1,0 +1,69 @@
+"""Plumbing shared by the commands: workspace from options, output paths, emitting results."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+from rich.console import Console
+
+from colmap_holdout.errors import BadInputError
+from colmap_holdout.output import resolve_output, to_json, write_json_atomic
+from colmap_holdout.result import Result
+from colmap_holdout.sample import sample_workspace
+from colmap_holdout.split import read_holdout_list
+from colmap_holdout.workspace import Workspace, load_workspace
+
+
+def load_from_options(workspace: Path | None, input_path: Path | None, database_path: Path | None,
+                      image_path: Path | None, sample: bool) -> Workspace:
+    """Load the workspace the options name (``--sample`` for the bundled one)."""
+    if sample:
+        if workspace is not None or input_path is not None:
+            raise BadInputError("--sample cannot be combined with WORKSPACE or --input_path")
+        workspace = sample_workspace()
+    return load_workspace(workspace, input_path=input_path, database_path=database_path, image_path=image_path)
+
+
+def explicit_holdout(holdout: tuple[str, ...], holdout_list: Path | None) -> tuple[str, ...]:
+    """Names from ``--holdout`` and ``--holdout-list`` together."""
+    names = list(holdout)
+    if holdout_list is not None:
+        names += read_holdout_list(holdout_list)
+        if not names:
+            raise BadInputError(f"--holdout-list {holdout_list} names no image")
+    return tuple(names)
+
+
+def output_folder(workspace: Workspace, sample: bool) -> Path:
+    """Default output folder: next to sparse/, or the current folder for the bundled sample."""
+    return Path.cwd() if sample else workspace.root
+
+
+def planned_output(default: Path, output: Path | None, json_target: str | None, force: bool) -> Path | None:
+    """Decide where the JSON goes before any work starts (None: stdout)."""
+    if json_target == "-":
+        return None
+    return resolve_output(default, output, force)
+
+
+def console_for(json_target: str | None) -> Console:
+    """Human output goes to stderr when stdout carries the JSON."""
+    return Console(stderr=json_target == "-", highlight=False)
+
+
+def emit(result: Result, destination: Path | None) -> None:
+    """Write the JSON file atomically, or print it to stdout."""
+    document = result.to_dict()
+    if destination is None:
+        sys.stdout.write(to_json(document))
+        sys.stdout.flush()
+    else:
+        write_json_atomic(destination, document)
+
+
+def echo_written(console: Console, destination: Path | None, quiet: bool) -> None:
+    """Tell the user where the JSON went."""
+    if destination is not None and not quiet:
+        console.print(f"wrote {click.format_filename(str(destination))}")

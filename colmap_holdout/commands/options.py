@@ -1,0 +1,55 @@
+"""Options shared by several commands, with COLMAP's names where COLMAP has them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from colmap_holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+
+PathType = click.Path(path_type=Path)
+
+
+def compose(*decorators: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    """Apply several click decorators as one."""
+    def apply(function: Any) -> Any:
+        for decorator in reversed(decorators):
+            function = decorator(function)
+        return function
+    return apply
+
+
+workspace_options = compose(
+    click.argument("workspace", required=False, type=PathType),
+    click.option("--input_path", "input_path", type=PathType,
+                 help="A model folder (sparse/N), or a sparse/ folder of several, instead of WORKSPACE."),
+    click.option("--database_path", "database_path", type=PathType,
+                 help="The COLMAP database (default: WORKSPACE/database.db if present)."),
+    click.option("--image_path", "image_path", type=PathType,
+                 help="The images folder (default: WORKSPACE/images if present)."),
+    click.option("--sample", is_flag=True,
+                 help="Use the sample workspace bundled with the package (brighton_beach, BSD-2)."),
+)
+
+split_options = compose(
+    click.option("--fraction", type=click.FloatRange(0, 1, min_open=True, max_open=True),
+                 default=DEFAULT_FRACTION, show_default=True, help="Share of registered images held out."),
+    click.option("--seed", type=int, default=DEFAULT_SEED, show_default=True,
+                 help="Seed of the hashed split (and of RANSAC)."),
+    click.option("--holdout", "holdout", multiple=True, metavar="NAME",
+                 help="Hold out this image (repeatable); replaces the hashed split."),
+    click.option("--holdout-list", "holdout_list", type=PathType,
+                 help="File of image names to hold out, one per line; replaces the hashed split."),
+)
+
+output_options = compose(
+    click.option("--output", "output", type=PathType,
+                 help="Write the JSON here instead of next to sparse/ (never overwrites without --force)."),
+    click.option("--json", "json_target", type=click.Choice(["-"]),
+                 help="'--json -' prints the JSON to stdout instead of writing a file."),
+    click.option("--force", is_flag=True, help="Replace an existing --output file."),
+    click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors."),
+)

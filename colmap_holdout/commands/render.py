@@ -1,0 +1,52 @@
+"""Rendering results on the terminal with rich. No computation happens here."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from rich.console import Console
+from rich.panel import Panel
+from rich.table import Table
+
+from colmap_holdout import CAVEAT
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A compact cell: None as a dash, floats to a few significant digits."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:
+    """A two-column table of named values."""
+    table = Table(title=title, show_header=False, title_justify="left")
+    table.add_column("field", style="bold")
+    table.add_column("value")
+    for key, value in rows:
+        table.add_row(key, fmt(value))
+    return table
+
+
+def rows_table(title: str, rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]]) -> Table:
+    """A table of result rows: ``columns`` pairs each row key with its header."""
+    table = Table(title=title, title_justify="left")
+    for key, header in columns:
+        if key in ("name", "reason"):
+            table.add_column(header, justify="left", overflow="fold", min_width=12 if key == "name" else None)
+        else:
+            table.add_column(header, justify="right", no_wrap=True)
+    for row in rows:
+        table.add_row(*(fmt(row.get(key)) for key, _ in columns))
+    return table
+
+
+def verdict_panel(console: Console, headline: str, style: str, lines: Sequence[str]) -> None:
+    """A verdict, its explanation, and the caveat, always together."""
+    body = "\n".join([*lines, "", f"[italic]{CAVEAT}[/italic]"])
+    console.print(Panel(body, title=headline, title_align="left", border_style=style))

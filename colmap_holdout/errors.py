@@ -1,0 +1,17 @@
+"""The error hierarchy. Exit codes are assigned to these in one place: ``commands.main``."""
+
+
+class HoldoutError(Exception):
+    """Base class of every error the tool reports to its user."""
+
+
+class BadInputError(HoldoutError):
+    """The input or the usage is wrong (exit code 2)."""
+
+
+class NoEvaluableViewsError(HoldoutError):
+    """Nothing could be evaluated, so there is no score (exit code 3)."""
+
+
+class GateNotMetError(HoldoutError):
+    """``--min-confidence`` was given and the confidence is below it (exit code 4)."""

@@ -1,0 +1,55 @@
+"""Pose errors and scene extent (SPEC v1 step 3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pycolmap
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+Array = NDArray[np.float64]
+
+
+def rotation_matrix(pose: pycolmap.Rigid3d) -> Array:
+    """The 3x3 rotation of a rigid transform."""
+    return np.asarray(pose.rotation.matrix(), dtype=np.float64)
+
+
+def translation(pose: pycolmap.Rigid3d) -> Array:
+    """The translation vector of a rigid transform."""
+    return np.asarray(pose.translation, dtype=np.float64)
+
+
+def rotation_error_deg(r_stored: Array, r_estimated: Array) -> float:
+    """Geodesic angle of ``R_stored^T R_estimated`` in degrees (accurate for small angles)."""
+    relative = r_stored.T @ r_estimated
+    return float(np.degrees(Rotation.from_matrix(relative).magnitude()))
+
+
+def direction_error_deg(t_stored: Array, t_estimated: Array) -> float:
+    """Angle between two translation vectors in degrees; NaN if either is zero."""
+    norms = float(np.linalg.norm(t_stored)) * float(np.linalg.norm(t_estimated))
+    if not norms > 0.0 or not math.isfinite(norms):
+        return math.nan
+    cross = float(np.linalg.norm(np.cross(t_stored, t_estimated)))
+    dot = float(np.dot(t_stored, t_estimated))
+    return math.degrees(math.atan2(cross, dot))
+
+
+def camera_centre(pose: pycolmap.Rigid3d) -> Array:
+    """``C = -R^T t`` for a cam_from_world pose."""
+    return -rotation_matrix(pose).T @ translation(pose)
+
+
+def bounding_box_diagonal(points: Array) -> float:
+    """Diagonal of the axis-aligned bounding box of an (n, 3) array; 0 for fewer than 2 points."""
+    if len(points) < 2:
+        return 0.0
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def is_finite_pose(pose: pycolmap.Rigid3d) -> bool:
+    """True when every rotation and translation entry is finite."""
+    return bool(np.all(np.isfinite(rotation_matrix(pose))) and np.all(np.isfinite(translation(pose))))

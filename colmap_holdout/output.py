@@ -1,0 +1,54 @@
+"""Atomic, overwrite-safe writing of result files (SPEC "Outputs")."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from colmap_holdout.errors import BadInputError
+
+
+def to_json(document: dict[str, Any]) -> str:
+    """Deterministic JSON text, fields in schema order."""
+    return json.dumps(document, indent=2, allow_nan=False) + "\n"
+
+
+def resolve_output(default: Path, explicit: Path | None, force: bool) -> Path:
+    """The path to write: the default is replaced on rerun; an explicit one needs ``--force``."""
+    if explicit is None:
+        return default
+    if (explicit.exists() or explicit.is_symlink()) and not force:
+        raise BadInputError(f"output exists: {explicit} (use --force to replace it)")
+    return explicit
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write through a temporary file in the same folder, then rename over ``path``.
+
+    A symlink at ``path`` is replaced, never followed, so nothing is written outside
+    the chosen folder.
+    """
+    folder = path.parent
+    if not folder.is_dir():
+        raise BadInputError(f"output folder does not exist: {folder}")
+    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except OSError as exc:
+        Path(temporary).unlink(missing_ok=True)
+        raise BadInputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path, document: dict[str, Any]) -> None:
+    """Write a JSON document atomically."""
+    write_text_atomic(path, to_json(document))
