@@ -44,6 +44,7 @@ def main() -> None:
         if best != 0:
             raise SystemExit(f"expected one model 0, got {sorted(models)}")
         connection = sqlite3.connect(work / "database.db")
+        connection.execute("PRAGMA journal_mode=DELETE")  # one self-contained file, no -wal/-shm
         connection.execute("VACUUM")
         connection.close()
         if TARGET.exists():

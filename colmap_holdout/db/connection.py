@@ -15,6 +15,18 @@ V4_TABLES = frozenset({"rigs", "frames", "pose_priors"})
 SQLITE_MAGIC = b"SQLite format 3\x00"
 
 
+def readonly_uri(path: Path) -> str:
+    """A URI that can never write to the database or create files beside it.
+
+    COLMAP 4 databases use WAL; a plain read-only open of one creates ``-wal``/``-shm``
+    files in the input folder. With no pending WAL the file is complete, so it is
+    opened as immutable; with a pending WAL the writer's side files already exist.
+    """
+    wal = path.with_name(path.name + "-wal")
+    mode = "mode=ro" if wal.is_file() and wal.stat().st_size > 0 else "immutable=1"
+    return f"{path.resolve().as_uri()}?{mode}"
+
+
 def open_readonly(path: Path) -> sqlite3.Connection:
     """Open a database for reading only: the file can never be modified through it."""
     if not path.is_file():
@@ -23,7 +35,7 @@ def open_readonly(path: Path) -> sqlite3.Connection:
         if handle.read(len(SQLITE_MAGIC)) != SQLITE_MAGIC:
             raise BadInputError(f"not an SQLite database: {path}")
     try:
-        connection = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        connection = sqlite3.connect(readonly_uri(path), uri=True)
         connection.execute("SELECT count(*) FROM sqlite_master").fetchone()
     except sqlite3.DatabaseError as exc:
         raise BadInputError(f"cannot read database {path}: {exc}") from exc
