@@ -1,0 +1,109 @@
+"""Shared fixtures: real workspaces built from ../shared/data (cached) and synthetic scenes.
+
+Real workspaces are built once with pycolmap and cached under ``tests/.cache/``, keyed by
+the build settings and the pycolmap version. Tests treat them as read-only: copy one with
+:func:`copy_workspace` before changing anything.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import pycolmap
+import pytest
+
+from colmap_holdout.reconstruct import ReconstructionSettings, reconstruct_workspace
+
+REPO = Path(__file__).resolve().parent.parent
+SHARED = Path(os.environ.get("COLMAP_HOLDOUT_SHARED", REPO.parent / "shared"))
+DATA = SHARED / "data"
+CACHE = REPO / "tests" / ".cache"
+
+BRIGHTON_SETTINGS = ReconstructionSettings(max_image_size=1600, max_num_features=2048, seed=0)
+TEMPLE_SETTINGS = ReconstructionSettings(max_image_size=640, max_num_features=4096, seed=0)
+
+
+def require_data(name: str) -> Path:
+    """The capture folder ``../shared/data/<name>``, or skip with the reason."""
+    folder = DATA / name
+    if not (folder / "images").is_dir():
+        pytest.skip(f"real capture {name!r} not available: {folder} is absent (../shared/data)")
+    return folder
+
+
+def cached_workspace(name: str, images: Path, settings: ReconstructionSettings) -> Path:
+    """Build a workspace once; later calls (and later runs) reuse it."""
+    key = hashlib.sha256(f"{name}:{settings}:{pycolmap.__version__}".encode()).hexdigest()[:12]
+    target = CACHE / f"{name}-{key}"
+    if (target / "sparse" / "0").is_dir():
+        return target
+    CACHE.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
+    try:
+        reconstruct_workspace(images, scratch / "ws", settings)
+        os.replace(scratch / "ws", target)
+    except OSError:
+        if not (target / "sparse" / "0").is_dir():  # not just a concurrent build that finished first
+            raise
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return target
+
+
+def copy_workspace(source: Path, destination: Path) -> Path:
+    """A private, writable copy of a workspace."""
+    shutil.copytree(source, destination, symlinks=False)
+    return destination
+
+
+@pytest.fixture(scope="session")
+def brighton_workspace() -> Path:
+    """brighton_beach: 18 drone images with GPS EXIF (database, sparse/0; images in shared)."""
+    data = require_data("brighton_beach")
+    return cached_workspace("brighton_beach", data / "images", BRIGHTON_SETTINGS)
+
+
+@pytest.fixture(scope="session")
+def temple_workspace() -> Path:
+    """temple_ring: 19 Middlebury views (database, sparse/0; ground truth in shared)."""
+    data = require_data("temple_ring")
+    return cached_workspace("temple_ring", data / "images", TEMPLE_SETTINGS)
+
+
+def synthetic_reconstruction(num_images: int = 20, num_points: int = 400, track_length: int = -1,
+                             database: pycolmap.Database | None = None,
+                             prior_position: bool = False) -> pycolmap.Reconstruction:
+    """A noise-free synthetic scene with a single PINHOLE camera (exact answers)."""
+    options = pycolmap.SyntheticDatasetOptions()
+    options.num_rigs = 1
+    options.num_cameras_per_rig = 1
+    options.num_frames_per_rig = num_images
+    options.num_points3D = num_points
+    options.track_length = track_length
+    options.camera_model_id = pycolmap.CameraModelId.PINHOLE
+    options.camera_params = [1280.0, 1280.0, 512.0, 384.0]
+    options.num_points2D_without_point3D = 10
+    options.prior_position = prior_position
+    pycolmap.set_random_seed(0)
+    if database is None:
+        return pycolmap.synthesize_dataset(options)
+    return pycolmap.synthesize_dataset(options, database)
+
+
+@pytest.fixture
+def synthetic_workspace(tmp_path: Path) -> Callable[..., Path]:
+    """Factory: a workspace folder (database.db + sparse/0) holding a synthetic scene."""
+    def make(num_images: int = 20, num_points: int = 400, **kwargs: object) -> Path:
+        root = tmp_path / f"synthetic-{num_images}-{num_points}"
+        (root / "sparse" / "0").mkdir(parents=True)
+        database = pycolmap.Database.open(str(root / "database.db"))
+        reconstruction = synthetic_reconstruction(num_images, num_points, database=database, **kwargs)  # type: ignore[arg-type]
+        database.close()
+        reconstruction.write_binary(str(root / "sparse" / "0"))
+        return root
+    return make

@@ -1,0 +1,15 @@
+"""The real workspaces build and register every image (they underpin the other tests)."""
+
+from pathlib import Path
+
+import pycolmap
+
+
+def test_brighton_registers_all_images(brighton_workspace: Path) -> None:
+    reconstruction = pycolmap.Reconstruction(brighton_workspace / "sparse" / "0")
+    assert reconstruction.num_reg_images() == 18
+
+
+def test_temple_registers_all_images(temple_workspace: Path) -> None:
+    reconstruction = pycolmap.Reconstruction(temple_workspace / "sparse" / "0")
+    assert reconstruction.num_reg_images() == 19
