@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pycolmap
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 Array = NDArray[np.float64]
 
@@ -25,7 +24,10 @@ def translation(pose: pycolmap.Rigid3d) -> Array:
 def rotation_error_deg(r_stored: Array, r_estimated: Array) -> float:
     """Geodesic angle of ``R_stored^T R_estimated`` in degrees (accurate for small angles)."""
     relative = r_stored.T @ r_estimated
-    return float(np.degrees(Rotation.from_matrix(relative).magnitude()))
+    sine = 0.5 * float(np.linalg.norm([relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
+                                       relative[1, 0] - relative[0, 1]]))
+    cosine = 0.5 * (float(np.trace(relative)) - 1.0)
+    return math.degrees(math.atan2(sine, cosine))
 
 
 def direction_error_deg(t_stored: Array, t_estimated: Array) -> float:

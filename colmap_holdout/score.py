@@ -5,10 +5,12 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pycolmap
+from numpy.typing import NDArray
 
 from colmap_holdout.geometry import bounding_box_diagonal, camera_centre
 from colmap_holdout.metrics import (
@@ -19,10 +21,17 @@ from colmap_holdout.metrics import (
     percentile,
     threshold_key,
 )
+from colmap_holdout.observations import Observations, PointTable, load_tables
 from colmap_holdout.relocalize import DEFAULT_MAX_ERROR_PX, ViewResult, relocalize_view
 from colmap_holdout.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
-from colmap_holdout.trusted import leaked_point_ids, trusted_point_ids, view_correspondences
+from colmap_holdout.trusted import (
+    PointIds,
+    allowed_rows,
+    leaked_point_ids,
+    trusted_point_ids,
+    view_correspondences,
+)
 from colmap_holdout.workspace import Workspace, registered_names
 
 Progress = Callable[[int, int], None]
@@ -77,11 +86,11 @@ def camera_extent(reconstruction: pycolmap.Reconstruction) -> float:
     return bounding_box_diagonal(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
 
 
-def evaluate_view(reconstruction: pycolmap.Reconstruction, image: pycolmap.Image,
-                  allowed: set[int] | None, params: ScoreParameters) -> ViewResult:
+def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observations, PointTable],
+                  image: pycolmap.Image, allowed: NDArray[np.bool_] | None, params: ScoreParameters) -> ViewResult:
     """Gather one view's trusted correspondences and re-localise it; any error fails the view."""
     try:
-        correspondences = view_correspondences(reconstruction, image, allowed)
+        correspondences = view_correspondences(*tables, image.image_id, allowed)
         stored = image.cam_from_world()
         camera = reconstruction.camera(image.camera_id)
     except Exception as exc:  # noqa: BLE001 - fail closed
@@ -89,20 +98,23 @@ def evaluate_view(reconstruction: pycolmap.Reconstruction, image: pycolmap.Image
     return relocalize_view(image.name, stored, correspondences, camera, params.seed, params.max_error_px)
 
 
-def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str],
-                     params: ScoreParameters, progress: Progress | None = None) -> HoldoutEvaluation:
+def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str], params: ScoreParameters,
+                     progress: Progress | None = None, model_path: Path | None = None) -> HoldoutEvaluation:
     """Re-localise every held-out view against the trusted points (or all its points, leaked)."""
     by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
     held_out_ids = [by_name[name].image_id for name in held_out]
+    observations, points = load_tables(reconstruction, model_path)
+    trusted: PointIds | None
     if params.barrier:
-        allowed: set[int] | None = trusted_point_ids(reconstruction, held_out_ids, params.tau)
-        n_trusted_points = len(allowed)
+        trusted = trusted_point_ids(observations, held_out_ids, params.tau)
+        n_trusted_points = len(trusted)
     else:
-        allowed = None
-        n_trusted_points = len(leaked_point_ids(reconstruction, held_out_ids))
+        trusted = None
+        n_trusted_points = len(leaked_point_ids(observations, held_out_ids))
+    allowed = allowed_rows(points, trusted)
     views = []
     for done, name in enumerate(held_out, start=1):
-        views.append(evaluate_view(reconstruction, by_name[name], allowed, params))
+        views.append(evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params))
         if progress is not None:
             progress(done, len(held_out))
     return HoldoutEvaluation(list(held_out), n_trusted_points, views, camera_extent(reconstruction))
@@ -161,11 +173,16 @@ def gate_summary(confidence: float | None, min_confidence: float) -> dict[str, A
 
 
 def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreParameters,
-                         progress: Progress | None = None) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
-    """Split, evaluate and summarise one reconstruction: status, summary and per-view rows."""
+                         progress: Progress | None = None,
+                         model_path: Path | None = None) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
+    """Split, evaluate and summarise one reconstruction: status, summary and per-view rows.
+
+    ``model_path``, the folder the reconstruction was read from, lets its ``images.bin``
+    be decoded directly (fast); without it pycolmap's objects are walked.
+    """
     names = registered_names(reconstruction)
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    evaluation = evaluate_holdout(reconstruction, held_out, params, progress)
+    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path)
     status, summary = summarise(evaluation, params)
     summary["n_registered"] = len(names)
     return status, summary, view_rows(evaluation)
@@ -174,7 +191,7 @@ def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreP
 def score_workspace(workspace: Workspace, params: ScoreParameters,
                     progress: Progress | None = None) -> Result:
     """The ``score`` command's computation on a loaded workspace."""
-    status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress)
+    status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress, workspace.scored.path)
     summary["registration_rate"] = workspace.registration_rate
     summary["n_database_images"] = len(workspace.database_images) if workspace.database_images is not None else None
     summary["n_models"] = len(workspace.models)

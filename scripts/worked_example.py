@@ -39,9 +39,9 @@ RETAINED_CENTRES = np.array([[4.0, 4.0, -9.0], [-4.0, 4.0, -9.0], [-4.0, -4.0, -
 H_CENTRE = np.array([0.0, 0.0, -10.0])
 
 
-def look_at(centre: np.ndarray, target: np.ndarray = np.zeros(3)) -> pycolmap.Rigid3d:
-    """cam_from_world of a camera at ``centre`` whose optical axis passes through ``target``."""
-    z = (target - centre) / np.linalg.norm(target - centre)
+def look_at(centre: np.ndarray) -> pycolmap.Rigid3d:
+    """cam_from_world of a camera at ``centre`` whose optical axis passes through the origin."""
+    z = -centre / np.linalg.norm(centre)
     x = np.cross([0.0, 1.0, 0.0], z)
     x /= np.linalg.norm(x)
     y = np.cross(z, x)

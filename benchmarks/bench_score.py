@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""``score`` wall time against its unavoidable floor, on synthetic models of growing size.
+
+    python benchmarks/bench_score.py [--sizes 100 300 1000 3000]
+
+The floor is what any implementation must pay: loading the model with pycolmap plus
+the PnP calls alone (on pre-gathered trusted correspondences). Target: score total
+<= 1.5x the floor at every size, growing linearly with the number of observations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import pycolmap
+from synthetic_strip import strip_reconstruction
+
+from colmap_holdout.observations import load_tables
+from colmap_holdout.output import write_json_atomic
+from colmap_holdout.relocalize import estimate_pose, view_seed
+from colmap_holdout.score import ScoreParameters, score_workspace
+from colmap_holdout.split import hashed_holdout
+from colmap_holdout.trusted import allowed_rows, trusted_point_ids, view_correspondences
+from colmap_holdout.workspace import load_workspace, registered_names
+
+
+def floor_seconds(model: Path, params: ScoreParameters) -> tuple[float, float]:
+    """(load time, PnP time) with the correspondences gathered outside the clock."""
+    start = time.perf_counter()
+    reconstruction = pycolmap.Reconstruction(model)
+    load = time.perf_counter() - start
+    held_out = hashed_holdout(registered_names(reconstruction), params.fraction, params.seed)
+    images = [reconstruction.find_image_with_name(name) for name in held_out]
+    observations, points = load_tables(reconstruction, model)
+    trusted = trusted_point_ids(observations, [image.image_id for image in images], params.tau)
+    mask = allowed_rows(points, trusted)
+    jobs = [(image, view_correspondences(observations, points, image.image_id, mask)) for image in images]
+    start = time.perf_counter()
+    for image, correspondences in jobs:
+        estimate_pose(correspondences, reconstruction.camera(image.camera_id), view_seed(params.seed, image.name),
+                      params.max_error_px)
+    return load, time.perf_counter() - start
+
+
+def score_seconds(root: Path, params: ScoreParameters) -> tuple[float, float]:
+    """Wall time of the whole score computation, as the CLI runs it, and its confidence."""
+    start = time.perf_counter()
+    result = score_workspace(load_workspace(root), params)
+    write_json_atomic(root / "holdout_score.json", result.to_dict())
+    return time.perf_counter() - start, float(result.summary["confidence"])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000])
+    parser.add_argument("--repeats", type=int, default=3, help="best of N runs")
+    args = parser.parse_args()
+    params = ScoreParameters()
+    print(f"{'images':>7} {'obs':>9} {'load s':>8} {'pnp s':>7} {'floor s':>8} {'score s':>8} {'ratio':>6} "
+          f"{'us/obs':>7} {'conf':>5}")
+    with tempfile.TemporaryDirectory() as scratch:
+        for size in args.sizes:
+            root = Path(scratch) / f"strip{size}"
+            model = root / "sparse" / "0"
+            model.mkdir(parents=True)
+            reconstruction = strip_reconstruction(size)
+            observations = reconstruction.compute_num_observations()
+            reconstruction.write_binary(str(model))
+            del reconstruction
+            floors = [floor_seconds(model, params) for _ in range(args.repeats)]
+            load, pnp = min(floors, key=sum)
+            total, confidence = min(score_seconds(root, params) for _ in range(args.repeats))
+            floor = load + pnp
+            print(f"{size:7d} {observations:9d} {load:8.3f} {pnp:7.3f} {floor:8.3f} {total:8.3f} "
+                  f"{total / floor:6.2f} {1e6 * total / observations:7.2f} {confidence:5.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,173 @@
+"""A model's observations and 3D points as flat numpy arrays.
+
+The binary ``images.bin`` and ``points3D.bin`` are decoded directly, which is one to two
+orders of magnitude faster than walking pycolmap's per-point objects. Any other model
+(text, or binary files that disagree with what pycolmap loaded) is read through pycolmap.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pycolmap
+from numpy.typing import NDArray
+
+INVALID_POINT3D = np.uint64(2**64 - 1)
+POINT2D_DTYPE = np.dtype([("x", "<f8"), ("y", "<f8"), ("point3D_id", "<u8")])
+IMAGE_HEADER = struct.Struct("<I4d3dI")
+POINT3D_HEADER_BYTES = 51  # id u64, xyz 3 f64, rgb 3 u8, error f64, track length u64
+TRACK_LENGTH = struct.Struct("<Q")
+DECODE_ERRORS = (ValueError, struct.error, OSError, IndexError)
+
+
+@dataclass(frozen=True)
+class Observations:
+    """Observation ``k`` is pixel ``xy[k]`` of image ``image_ids[k]`` seeing point ``point_ids[k]``."""
+
+    image_ids: NDArray[np.int64]
+    point_ids: NDArray[np.int64]
+    xy: NDArray[np.float64]
+    spans: dict[int, tuple[int, int]]
+
+    def of_image(self, image_id: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """Point ids and pixels of one image's observations."""
+        start, end = self.spans.get(image_id, (0, 0))
+        return self.point_ids[start:end], self.xy[start:end]
+
+
+@dataclass(frozen=True)
+class PointTable:
+    """3D point positions, by sorted point id."""
+
+    ids: NDArray[np.int64]
+    xyz: NDArray[np.float64]
+
+    def index_of(self, point_ids: NDArray[np.int64]) -> NDArray[np.intp]:
+        """Rows of the given points; a missing id is an error."""
+        index = np.searchsorted(self.ids, point_ids)
+        if len(point_ids) and (index.max() >= len(self.ids) or not np.array_equal(self.ids[index], point_ids)):
+            raise KeyError("observation of a 3D point that the model does not hold")
+        return index
+
+
+def sorted_table(ids: NDArray[np.int64], xyz: NDArray[np.float64]) -> PointTable:
+    """A :class:`PointTable` from unordered ids and positions."""
+    order = np.argsort(ids, kind="stable")
+    return PointTable(ids[order], xyz[order])
+
+
+def decode_images_bin(path: Path, registered: set[int]) -> Observations:
+    """Decode the observations of the registered images from ``images.bin`` (COLMAP 3.x/4.x layout)."""
+    data = path.read_bytes()
+    (count,) = struct.unpack_from("<Q", data, 0)
+    offset = 8
+    chunks: list[NDArray[np.void]] = []
+    image_ids: list[int] = []
+    for _ in range(count):
+        image_id = IMAGE_HEADER.unpack_from(data, offset)[0]
+        offset = data.index(b"\x00", offset + IMAGE_HEADER.size) + 1
+        (n_points,) = struct.unpack_from("<Q", data, offset)
+        offset += 8
+        if image_id in registered:
+            chunks.append(np.frombuffer(data, dtype=POINT2D_DTYPE, count=n_points, offset=offset))
+            image_ids.append(image_id)
+        offset += n_points * POINT2D_DTYPE.itemsize
+    if offset != len(data):
+        raise ValueError(f"{path}: {len(data) - offset} bytes left after {count} images")
+    points = np.concatenate(chunks) if chunks else np.zeros(0, dtype=POINT2D_DTYPE)
+    chunk_of = np.repeat(np.arange(len(chunks)), [len(c) for c in chunks])
+    observed = points["point3D_id"] != INVALID_POINT3D
+    counts = np.bincount(chunk_of[observed], minlength=len(chunks))
+    points = points[observed]
+    return grouped(image_ids, counts, points["point3D_id"].astype(np.int64),
+                   np.column_stack([points["x"], points["y"]]))
+
+
+def grouped(image_ids: list[int], counts: NDArray[np.int64], point_ids: NDArray[np.int64],
+            xy: NDArray[np.float64]) -> Observations:
+    """Observations stored image after image, ``counts[k]`` of them for ``image_ids[k]``."""
+    ends = np.cumsum(counts, dtype=np.int64)
+    spans = {image_id: (int(end - n), int(end)) for image_id, n, end in zip(image_ids, counts, ends, strict=True)}
+    owner = np.repeat(np.asarray(image_ids, dtype=np.int64), counts)
+    return Observations(owner, point_ids, np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2), spans)
+
+
+def record_starts_in_id_order(data: bytes, observations: Observations) -> NDArray[np.int64] | None:
+    """Record offsets of ``points3D.bin`` if it stores the points by ascending id (as COLMAP
+    writes them), with track lengths equal to the observation counts; None if not."""
+    ids, lengths = np.unique(observations.point_ids, return_counts=True)
+    sizes = POINT3D_HEADER_BYTES + 8 * lengths
+    starts = 8 + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    if len(ids) == 0 or 8 + int(sizes.sum()) != len(data):
+        return None
+    raw = np.frombuffer(data, dtype=np.uint8)
+    stored_ids = raw[starts[:, None] + np.arange(8)].copy().view("<u8").reshape(-1)
+    stored_lengths = raw[starts[:, None] + 43 + np.arange(8)].copy().view("<u8").reshape(-1)
+    if not (np.array_equal(stored_ids, ids) and np.array_equal(stored_lengths, lengths)):
+        return None
+    return starts
+
+
+def record_starts_by_scan(data: bytes) -> NDArray[np.int64]:
+    """Record offsets of ``points3D.bin`` found by walking every record header."""
+    (count,) = struct.unpack_from("<Q", data, 0)
+    starts = []
+    offset = 8
+    for _ in range(count):
+        starts.append(offset)
+        offset += POINT3D_HEADER_BYTES + 8 * TRACK_LENGTH.unpack_from(data, offset + 43)[0]
+    if offset != len(data):
+        raise ValueError(f"points3D.bin: {len(data) - offset} bytes left after {count} points")
+    return np.asarray(starts, dtype=np.int64)
+
+
+def decode_points3D_bin(path: Path, observations: Observations | None = None) -> PointTable:
+    """Decode point ids and positions from ``points3D.bin``, skipping the tracks.
+
+    With the model's observations the record offsets follow from the track lengths
+    (verified against the file); otherwise every header is walked.
+    """
+    data = path.read_bytes()
+    starts = record_starts_in_id_order(data, observations) if observations is not None else None
+    if starts is None:
+        starts = record_starts_by_scan(data)
+    raw = np.frombuffer(data, dtype=np.uint8)
+    base = starts[:, None]
+    ids = raw[base + np.arange(8)].copy().view("<u8").reshape(-1).astype(np.int64)
+    xyz = raw[base + 8 + np.arange(24)].copy().view("<f8").reshape(-1, 3)
+    return sorted_table(ids, xyz)
+
+
+def observations_from_objects(reconstruction: pycolmap.Reconstruction) -> Observations:
+    """The observation table built through pycolmap's objects (any model format)."""
+    image_ids = sorted(reconstruction.reg_image_ids())
+    per_image = [reconstruction.image(i).get_observation_points2D() for i in image_ids]
+    point_ids = np.array([p.point3D_id for points in per_image for p in points], dtype=np.int64)
+    xy = np.array([p.xy for points in per_image for p in points], dtype=np.float64)
+    return grouped(image_ids, np.array([len(p) for p in per_image], dtype=np.int64), point_ids, xy)
+
+
+def points_from_objects(reconstruction: pycolmap.Reconstruction) -> PointTable:
+    """The point table built through pycolmap's objects."""
+    ids = np.fromiter(reconstruction.points3D.keys(), dtype=np.int64, count=reconstruction.num_points3D())
+    xyz = np.array([reconstruction.point3D(int(i)).xyz for i in ids], dtype=np.float64).reshape(-1, 3)
+    return sorted_table(ids, xyz)
+
+
+def load_tables(reconstruction: pycolmap.Reconstruction,
+                model_path: Path | None) -> tuple[Observations, PointTable]:
+    """Fast binary decoding where it agrees with pycolmap's model, otherwise pycolmap's objects."""
+    if model_path is not None and (model_path / "images.bin").is_file() and (model_path / "points3D.bin").is_file():
+        try:
+            observations = decode_images_bin(model_path / "images.bin", set(reconstruction.reg_image_ids()))
+            points = decode_points3D_bin(model_path / "points3D.bin", observations)
+        except DECODE_ERRORS:
+            pass
+        else:
+            if (len(observations.point_ids) == reconstruction.compute_num_observations()
+                    and len(points.ids) == reconstruction.num_points3D()):
+                return observations, points
+    return observations_from_objects(reconstruction), points_from_objects(reconstruction)

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh clone: virtual environment, install, ruff, mypy, pytest.
+# Usage: bash scripts/run_tests.sh [extra pytest arguments]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV="${COLMAP_HOLDOUT_VENV:-.venv}"
+if [ ! -x "$VENV/bin/python" ]; then
+  python3 -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check -e ".[test]"
+echo "== ruff"
+"$VENV/bin/ruff" check colmap_holdout tests scripts benchmarks
+echo "== mypy"
+"$VENV/bin/mypy" colmap_holdout
+echo "== pytest"
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider "$@"
