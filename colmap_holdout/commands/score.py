@@ -26,6 +26,7 @@ from colmap_holdout.result import STATUS_OK, Result
 from colmap_holdout.score import ScoreParameters, score_workspace
 
 OUTPUT_NAME = "holdout_score.json"
+FEW_VIEWS = 5
 VIEW_COLUMNS = (
     ("name", "view"), ("n_trusted", "trusted"), ("n_inliers", "inliers"), ("rot_err_deg", "rot°"),
     ("dir_err_deg", "dir°"), ("err_deg", "err°"), ("centre_offset", "offset"), ("reason", "reason"),
@@ -56,6 +57,9 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
                      f"({summary['n_registered']}/{summary['n_database_images']} images)")
     if summary["n_models"] > 1:
         lines.append(f"the workspace holds {summary['n_models']} models: the delivery is fragmented")
+    if summary["n_held_out"] < FEW_VIEWS:
+        lines.append(f"only {summary['n_held_out']} held-out view(s): a perfect score on so few is near-tautological")
+    lines.append("accuracy needs an external reference: run `colmap-holdout align` (GNSS, ground truth, GCPs)")
     if confidence is None:
         return "NO SCORE", "red", lines
     if confidence >= 1.0 and summary["loc_rate"] >= 1.0:
