@@ -11,6 +11,9 @@ the PnP calls alone (on pre-gathered trusted correspondences). Target: score tot
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -53,6 +56,21 @@ def score_seconds(root: Path, params: ScoreParameters) -> tuple[float, float]:
     return time.perf_counter() - start, float(result.summary["confidence"])
 
 
+def cli_run(root: Path) -> tuple[float, float]:
+    """Wall time (imports included) and peak RSS in MB of ``colmap-holdout score`` in a fresh process."""
+    probe = (
+        "import resource, subprocess, sys, time; t = time.perf_counter(); "
+        "code = subprocess.call([sys.executable, '-m', 'colmap_holdout', 'score', sys.argv[1], '-q']); "
+        "peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024; "
+        "print(time.perf_counter() - t, peak, code)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe, str(root)], capture_output=True, text=True, check=True)
+    seconds, peak, code = out.stdout.split()
+    if code != "0":
+        raise SystemExit(f"score failed on {root} with exit code {code}")
+    return float(seconds), float(peak)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000])
@@ -60,7 +78,7 @@ def main() -> None:
     args = parser.parse_args()
     params = ScoreParameters()
     print(f"{'images':>7} {'obs':>9} {'load s':>8} {'pnp s':>7} {'floor s':>8} {'score s':>8} {'ratio':>6} "
-          f"{'us/obs':>7} {'conf':>5}")
+          f"{'us/obs':>7} {'conf':>5} {'cli s':>6} {'peak MB':>8}")
     with tempfile.TemporaryDirectory() as scratch:
         for size in args.sizes:
             root = Path(scratch) / f"strip{size}"
@@ -74,8 +92,11 @@ def main() -> None:
             load, pnp = min(floors, key=sum)
             total, confidence = min(score_seconds(root, params) for _ in range(args.repeats))
             floor = load + pnp
+            cli_seconds, peak_mb = cli_run(root)
+            assert json.loads((root / "holdout_score.json").read_text())["status"] == "ok"
             print(f"{size:7d} {observations:9d} {load:8.3f} {pnp:7.3f} {floor:8.3f} {total:8.3f} "
-                  f"{total / floor:6.2f} {1e6 * total / observations:7.2f} {confidence:5.2f}", flush=True)
+                  f"{total / floor:6.2f} {1e6 * total / observations:7.2f} {confidence:5.2f} "
+                  f"{cli_seconds:6.2f} {peak_mb:8.0f}", flush=True)
 
 
 if __name__ == "__main__":

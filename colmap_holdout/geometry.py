@@ -23,21 +23,20 @@ def translation(pose: pycolmap.Rigid3d) -> Array:
 
 def rotation_error_deg(r_stored: Array, r_estimated: Array) -> float:
     """Geodesic angle of ``R_stored^T R_estimated`` in degrees (accurate for small angles)."""
-    relative = r_stored.T @ r_estimated
-    sine = 0.5 * float(np.linalg.norm([relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
-                                       relative[1, 0] - relative[0, 1]]))
-    cosine = 0.5 * (float(np.trace(relative)) - 1.0)
+    r = (r_stored.T @ r_estimated).tolist()
+    sine = 0.5 * math.hypot(r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1])
+    cosine = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0)
     return math.degrees(math.atan2(sine, cosine))
 
 
 def direction_error_deg(t_stored: Array, t_estimated: Array) -> float:
     """Angle between two translation vectors in degrees; NaN if either is zero."""
-    norms = float(np.linalg.norm(t_stored)) * float(np.linalg.norm(t_estimated))
+    (a1, a2, a3), (b1, b2, b3) = (float(v) for v in t_stored), (float(v) for v in t_estimated)
+    norms = math.hypot(a1, a2, a3) * math.hypot(b1, b2, b3)
     if not norms > 0.0 or not math.isfinite(norms):
         return math.nan
-    cross = float(np.linalg.norm(np.cross(t_stored, t_estimated)))
-    dot = float(np.dot(t_stored, t_estimated))
-    return math.degrees(math.atan2(cross, dot))
+    cross = math.hypot(a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1)
+    return math.degrees(math.atan2(cross, a1 * b1 + a2 * b2 + a3 * b3))
 
 
 def camera_centre(pose: pycolmap.Rigid3d) -> Array:

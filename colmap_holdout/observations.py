@@ -16,7 +16,7 @@ import pycolmap
 from numpy.typing import NDArray
 
 INVALID_POINT3D = np.uint64(2**64 - 1)
-POINT2D_DTYPE = np.dtype([("x", "<f8"), ("y", "<f8"), ("point3D_id", "<u8")])
+POINT2D_WORDS = 3  # x f64, y f64, point3D_id u64: read as three little-endian u64 words
 IMAGE_HEADER = struct.Struct("<I4d3dI")
 POINT3D_HEADER_BYTES = 51  # id u64, xyz 3 f64, rgb 3 u8, error f64, track length u64
 TRACK_LENGTH = struct.Struct("<Q")
@@ -64,7 +64,7 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
     data = path.read_bytes()
     (count,) = struct.unpack_from("<Q", data, 0)
     offset = 8
-    chunks: list[NDArray[np.void]] = []
+    chunks: list[NDArray[np.uint64]] = []
     image_ids: list[int] = []
     for _ in range(count):
         image_id = IMAGE_HEADER.unpack_from(data, offset)[0]
@@ -72,18 +72,18 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
         (n_points,) = struct.unpack_from("<Q", data, offset)
         offset += 8
         if image_id in registered:
-            chunks.append(np.frombuffer(data, dtype=POINT2D_DTYPE, count=n_points, offset=offset))
+            chunks.append(np.frombuffer(data, dtype="<u8", count=POINT2D_WORDS * n_points, offset=offset))
             image_ids.append(image_id)
-        offset += n_points * POINT2D_DTYPE.itemsize
+        offset += 8 * POINT2D_WORDS * n_points
     if offset != len(data):
         raise ValueError(f"{path}: {len(data) - offset} bytes left after {count} images")
-    points = np.concatenate(chunks) if chunks else np.zeros(0, dtype=POINT2D_DTYPE)
-    chunk_of = np.repeat(np.arange(len(chunks)), [len(c) for c in chunks])
-    observed = points["point3D_id"] != INVALID_POINT3D
+    words = np.concatenate(chunks) if chunks else np.zeros(0, dtype="<u8")
+    points = words.reshape(-1, POINT2D_WORDS)
+    chunk_of = np.repeat(np.arange(len(chunks)), [len(c) // POINT2D_WORDS for c in chunks])
+    observed = points[:, 2] != INVALID_POINT3D
     counts = np.bincount(chunk_of[observed], minlength=len(chunks))
     points = points[observed]
-    return grouped(image_ids, counts, points["point3D_id"].astype(np.int64),
-                   np.column_stack([points["x"], points["y"]]))
+    return grouped(image_ids, counts, points[:, 2].astype(np.int64), points[:, :2].copy().view("<f8"))
 
 
 def grouped(image_ids: list[int], counts: NDArray[np.int64], point_ids: NDArray[np.int64],

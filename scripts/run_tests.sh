@@ -7,7 +7,11 @@ VENV="${COLMAP_HOLDOUT_VENV:-.venv}"
 if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check -e ".[test]"
+echo "== install (log: $VENV/install.log)"
+if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check -e ".[test]" > "$VENV/install.log" 2>&1; then
+  cat "$VENV/install.log"
+  exit 1
+fi
 echo "== ruff"
 "$VENV/bin/ruff" check colmap_holdout tests scripts benchmarks
 echo "== mypy"

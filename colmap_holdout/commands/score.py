@@ -58,7 +58,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     if summary["n_models"] > 1:
         lines.append(f"the workspace holds {summary['n_models']} models: the delivery is fragmented")
     if summary["n_held_out"] < FEW_VIEWS:
-        lines.append(f"only {summary['n_held_out']} held-out view(s): too few for a stable score (a perfect score on so few is near-tautological)")
+        lines.append(f"only {summary['n_held_out']} held-out view(s): too few for a stable score "
+                     "(a perfect score on so few is near-tautological)")
     lines.append("accuracy needs an external reference: run `colmap-holdout align` (GNSS, ground truth, GCPs)")
     if confidence is None:
         return "NO SCORE", "red", lines
