@@ -33,9 +33,11 @@ def cli() -> None:
 
 def register_commands() -> None:
     """Attach every command module's command to the group."""
+    from colmap_holdout.commands.align import align
     from colmap_holdout.commands.score import score
 
     cli.add_command(score)
+    cli.add_command(align)
 
 
 def fail(message: str, code: int) -> None:

@@ -1,0 +1,158 @@
+"""``colmap-holdout align``: absolute accuracy against GNSS, a ground-truth model and GCPs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+
+from colmap_holdout.align import AlignParameters, align_workspace
+from colmap_holdout.commands import common
+from colmap_holdout.commands.options import PathType, output_options, split_options, workspace_options
+from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
+from colmap_holdout.commands.score import parse_thresholds
+from colmap_holdout.gnss import SOURCES
+from colmap_holdout.result import Result
+
+OUTPUT_NAME = "holdout_align.json"
+IMAGE_COLUMNS = (
+    ("name", "image"), ("in_sample", "in-sample"), ("residual_m", "resid m"),
+    ("residual_h_m", "horiz m"), ("residual_v_m", "vert m"), ("source", "source"), ("rtk_flag", "RTK"),
+)
+REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "ref rot°"),
+                     ("ref_oos_centre_err", "ref OOS centre err"))
+GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), ("error_m", "error m"),
+               ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"))
+#: Out-of-sample RMSE above this multiple of the in-sample RMSE is flagged.
+OOS_WARNING_RATIO = 2.0
+
+
+def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
+    """The headline: measured numbers, labelled in-sample or out-of-sample, never a certificate."""
+    lines: list[str] = []
+    style = "blue"
+    headline = "EXTERNAL CHECK"
+    if summary.get("rmse_m") is not None:
+        lines.append(f"GNSS ({summary['source']}): in-sample RMSE {fmt(summary['rmse_m'])} m over "
+                     f"{summary['n_common']} images (horizontal {fmt(summary['rmse_h_m'])} m, vertical "
+                     f"{fmt(summary['rmse_v_m'])} m; robust {fmt(summary['robust_rmse_m'])} m)")
+        if summary["oos_rmse_m"] is not None:
+            lines.append(f"out-of-sample RMSE {fmt(summary['oos_rmse_m'])} m over {summary['n_oos']} held-out images")
+            if summary["oos_rmse_m"] > OOS_WARNING_RATIO * summary["rmse_m"]:
+                style, headline = "yellow", "EXTERNAL CHECK: held-out residuals exceed the fit"
+                lines.append("held-out images fit much worse than the fitted ones: the fit is absorbing error")
+        else:
+            lines.append("no out-of-sample residual (no held-out image has GNSS)")
+        if summary["n_without_gnss"]:
+            style = "yellow"
+            lines.append(f"partial coverage: {summary['n_without_gnss']} of {summary['n_registered']} "
+                         "registered images have no GNSS position")
+        lines.append("the RMSE includes the GNSS error itself: consumer GPS is good to metres, RTK to centimetres")
+    if summary.get("median_centre_err") is not None:
+        lines.append(f"reference: median centre error {fmt(summary['median_centre_err'])} (reference units), "
+                     f"median rotation error {fmt(summary['median_rot_err_deg'])} deg, "
+                     f"centre mAA {fmt(summary['centre_mAA'])} (in-sample)")
+    if summary.get("gcp_rmse_m") is not None:
+        lines.append(f"GCPs: RMSE {fmt(summary['gcp_rmse_m'])} m (horizontal {fmt(summary['gcp_rmse_h_m'])} m, "
+                     f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
+    return headline, style, lines
+
+
+def render(console: Console, result: Result) -> None:
+    """Summary, per-image table, GCP table, notes, and the reading with the caveat."""
+    s = result.summary
+    fields: list[tuple[str, Any]] = [
+        ("source", s["source"]), ("images with GNSS / registered", f"{s['n_common']} / {s['n_registered']}"),
+    ]
+    if s.get("rmse_m") is not None:
+        fields += [
+            ("in-sample RMSE / median / p90 / max (m)",
+             " / ".join(fmt(s[k]) for k in ("rmse_m", "median_m", "p90_m", "max_m"))),
+            ("in-sample RMSE horizontal / vertical (m)", f"{fmt(s['rmse_h_m'])} / {fmt(s['rmse_v_m'])}"),
+            (f"in-sample robust RMSE (worst 20% dropped, {s['robust_n_kept']} kept) (m)", s["robust_rmse_m"]),
+            ("in-sample RMSE / GNSS extent", s["rmse_rel_extent"]),
+            ("GNSS extent (m)", s["gnss_extent_m"]), ("scale (m per model unit)", s["scale"]),
+            (f"out-of-sample RMSE / median (m), {s['n_oos']} held-out",
+             f"{fmt(s['oos_rmse_m'])} / {fmt(s['oos_median_m'])}"),
+            ("RTK fixed / known", f"{s['n_rtk_fixed']} / {s['n_rtk_known']}"),
+        ]
+    if "median_centre_err" in s:
+        fields += [
+            ("reference: common images", s["n_ref_common"]),
+            ("reference: median centre error (in-sample / out-of-sample)",
+             f"{fmt(s['median_centre_err'])} / {fmt(s['ref_oos_median_centre_err'])}"),
+            ("reference: median rotation error deg (in-sample / out-of-sample)",
+             f"{fmt(s['median_rot_err_deg'])} / {fmt(s['ref_oos_median_rot_err_deg'])}"),
+            ("reference: centre mAA", s["centre_mAA"]),
+            ("reference: thresholds" + (" (from extent)" if s["ref_thresholds_derived"] else ""),
+             ", ".join(fmt(t, 3) for t in s["ref_thresholds"])),
+        ]
+    console.print(key_value_table("absolute accuracy (align)", fields))
+    has_gnss = s.get("rmse_m") is not None
+    columns = (IMAGE_COLUMNS if has_gnss else IMAGE_COLUMNS[:2]) + (
+        REFERENCE_COLUMNS if "median_centre_err" in s else ())
+    title = "images: in-sample = retained by the split, out-of-sample = held out"
+    if has_gnss:
+        title += "; resid = residual of the fit on the retained images"
+    if "median_centre_err" in s:
+        title += "; ref centre err / rot: fit on all common images (in-sample), ref OOS: fit without the held-out"
+    console.print(rows_table(title, result.rows, columns))
+    if "gcp_points" in s:
+        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], GCP_COLUMNS))
+    for note in result.notes:
+        console.print(f"[bold]note:[/bold] {note}")
+    headline, style, lines = reading(s)
+    verdict_panel(console, headline, style, lines)
+
+
+@click.command()
+@workspace_options
+@click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
+              help="Use only this source (default: pose_priors, then EXIF/XMP, then --gnss FILE, per image).")
+@click.option("--gnss", "gnss_file", type=PathType,
+              help="Text file of positions: 'name lat lon alt' (WGS84), or 'name x y z' with --crs.")
+@click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615 (default: WGS84 lat lon alt).")
+@click.option("--reference", type=PathType, help="A ground-truth COLMAP model folder (matched by image name).")
+@click.option("--ref-thresholds", "ref_thresholds",
+              help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
+                   "(default: fractions of the reference extent).")
+@click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@split_options
+@output_options
+def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
+          sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
+          ref_thresholds: str | None, gcps: Path | None, fraction: float, seed: int, holdout: tuple[str, ...],
+          holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
+          quiet: bool) -> None:
+    """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
+
+    Fits a seven-parameter similarity (Umeyama, pycolmap.estimate_sim3d) from the camera
+    centres to the GNSS positions in a local east-north-up frame (pyproj), and reports the
+    residuals in metres. The same fit on the retained images of the hold-out split gives
+    out-of-sample residuals for the held-out images. Writes WORKSPACE/holdout_align.json.
+
+    \b
+    Examples:
+      colmap-holdout align project/ --image_path project/images
+      colmap-holdout align project/ --gnss-source exif --image_path photos/
+      colmap-holdout align project/ --gnss-source file --gnss rtk.txt --crs EPSG:32615
+      colmap-holdout align project/ --gcps gcp_list.txt
+      colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
+
+    Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
+    """
+    params = AlignParameters(
+        gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, fraction=fraction, seed=seed,
+        holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
+        ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
+    )
+    loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
+    destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)
+    console = common.console_for(json_target)
+    result = align_workspace(loaded, params)
+    common.emit(result, destination)
+    if not quiet:
+        render(console, result)
+        common.echo_written(console, destination, quiet)
