@@ -15,3 +15,11 @@ class NoEvaluableViewsError(HoldoutError):
 
 class GateNotMetError(HoldoutError):
     """``--min-confidence`` was given and the confidence is below it (exit code 4)."""
+
+
+class CheckFailedError(HoldoutError):
+    """``check`` reached a FAIL verdict (exit code 1)."""
+
+
+class UnverifiedError(HoldoutError):
+    """``check`` found no external reference, so accuracy is UNVERIFIED (exit code 5)."""
