@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -99,8 +100,13 @@ def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observa
 
 
 def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str], params: ScoreParameters,
-                     progress: Progress | None = None, model_path: Path | None = None) -> HoldoutEvaluation:
-    """Re-localise every held-out view against the trusted points (or all its points, leaked)."""
+                     progress: Progress | None = None, model_path: Path | None = None,
+                     threads: int = 1) -> HoldoutEvaluation:
+    """Re-localise every held-out view against the trusted points (or all its points, leaked).
+
+    Views run on ``threads`` threads (pycolmap releases the GIL); each view's RANSAC seed
+    depends only on its name, so the result does not depend on the thread count.
+    """
     by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
     held_out_ids = [by_name[name].image_id for name in held_out]
     observations, points = load_tables(reconstruction, model_path)
@@ -112,11 +118,15 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
         trusted = None
         n_trusted_points = len(leaked_point_ids(observations, held_out_ids))
     allowed = allowed_rows(points, trusted)
+    def evaluate(name: str) -> ViewResult:
+        return evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params)
+
     views = []
-    for done, name in enumerate(held_out, start=1):
-        views.append(evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params))
-        if progress is not None:
-            progress(done, len(held_out))
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+        for done, view in enumerate(pool.map(evaluate, held_out), start=1):
+            views.append(view)
+            if progress is not None:
+                progress(done, len(held_out))
     return HoldoutEvaluation(list(held_out), n_trusted_points, views, camera_extent(reconstruction))
 
 
@@ -173,8 +183,8 @@ def gate_summary(confidence: float | None, min_confidence: float) -> dict[str, A
 
 
 def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreParameters,
-                         progress: Progress | None = None,
-                         model_path: Path | None = None) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
+                         progress: Progress | None = None, model_path: Path | None = None,
+                         threads: int = 1) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
     """Split, evaluate and summarise one reconstruction: status, summary and per-view rows.
 
     ``model_path``, the folder the reconstruction was read from, lets its ``images.bin``
@@ -182,16 +192,17 @@ def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreP
     """
     names = registered_names(reconstruction)
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path)
+    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads)
     status, summary = summarise(evaluation, params)
     summary["n_registered"] = len(names)
     return status, summary, view_rows(evaluation)
 
 
 def score_workspace(workspace: Workspace, params: ScoreParameters,
-                    progress: Progress | None = None) -> Result:
+                    progress: Progress | None = None, threads: int = 1) -> Result:
     """The ``score`` command's computation on a loaded workspace."""
-    status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress, workspace.scored.path)
+    status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress,
+                                                 workspace.scored.path, threads)
     summary["registration_rate"] = workspace.registration_rate
     summary["n_database_images"] = len(workspace.database_images) if workspace.database_images is not None else None
     summary["n_models"] = len(workspace.models)

@@ -228,3 +228,14 @@ def test_real_entry_point_on_the_bundled_sample(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "-m", "colmap_holdout", "score", str(tmp_path / "nope")],
                          capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
+
+
+def test_thread_count_does_not_change_the_json(capsys: pytest.CaptureFixture[str],
+                                               synthetic_workspace: Callable[..., Path]) -> None:
+    workspace = synthetic_workspace(60, 300)
+    outputs = []
+    for threads in ("1", "2", "-1"):
+        run = run_cli(capsys, "score", workspace, "--threads", threads, "--fraction", "0.3", "--json", "-")
+        assert run.code == 0
+        outputs.append(run.stdout)
+    assert outputs[0] == outputs[1] == outputs[2]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -112,11 +113,13 @@ def _f(value: float | None) -> str:
               help="Leaked ablation: use every point the view observes (vacuous, for demonstrations).")
 @click.option("--min-confidence", "min_confidence", type=click.FloatRange(0, 1),
               help="Exit 4 when the confidence is below this (a candidate gate, not validated).")
+@click.option("--threads", type=click.IntRange(min=-1), default=1, show_default=True,
+              help="Threads for re-localisation (-1: all cores); the result does not depend on it.")
 @output_options
 def score(workspace: Path | None, input_path: Path | None, database_path: Path | None,
           image_path: Path | None, sample: bool, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, tau: int, thresholds: str, max_error: float, no_barrier: bool,
-          min_confidence: float | None, output: Path | None, json_target: str | None, force: bool,
+          min_confidence: float | None, threads: int, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
     """Score a reconstruction by the track-leakage-free hold-out (v1).
 
@@ -144,7 +147,8 @@ def score(workspace: Path | None, input_path: Path | None, database_path: Path |
     with Progress(console=console, transient=True, disable=quiet) as progress:
         task = progress.add_task("re-localising held-out views", total=None)
         result = score_workspace(loaded, params,
-                                 lambda done, total: progress.update(task, completed=done, total=total))
+                                 lambda done, total: progress.update(task, completed=done, total=total),
+                                 threads=(os.cpu_count() or 1) if threads == -1 else threads)
     emit(result, destination)
     if not quiet:
         render(console, result)
