@@ -6,6 +6,7 @@ No geodesy is written here by hand: every conversion is a pyproj transformer.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,12 +22,21 @@ WGS84_3D = "EPSG:4979"
 ECEF = "EPSG:4978"
 
 
+@lru_cache(maxsize=256)
+def known_crs(text: str) -> CRS | None:
+    """pyproj's CRS for a string, or None; cached, as a batch meets the same few many times."""
+    try:
+        return CRS.from_user_input(text)
+    except CRSError:
+        return None
+
+
 def parse_crs(text: str, what: str = "--crs") -> CRS:
     """A CRS from ``EPSG:XXXX`` or any string pyproj accepts; unknown codes are bad input."""
-    try:
-        return CRS.from_user_input(text.strip())
-    except CRSError as exc:
-        raise BadInputError(f"{what}: unknown coordinate reference system {text.strip()!r}") from exc
+    crs = known_crs(text.strip())
+    if crs is None:
+        raise BadInputError(f"{what}: unknown coordinate reference system {text.strip()!r}")
+    return crs
 
 
 def to_wgs84(crs: CRS, x: Array, y: Array, z: Array) -> tuple[Array, Array, Array]:
