@@ -15,7 +15,7 @@ import numpy as np
 import pycolmap
 from numpy.typing import NDArray
 
-from colmap_holdout.errors import BadInputError
+from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
 from colmap_holdout.metrics import percentile
 
 Array = NDArray[np.float64]
@@ -68,8 +68,11 @@ def fit_similarity(source: Array, target: Array, what: str = "similarity fit") -
 
 
 def residual_vectors(similarity: Similarity, source: Array, target: Array) -> Array:
-    """``S(source) - target`` per point, (n, 3)."""
-    return similarity.apply(source) - np.asarray(target, dtype=np.float64).reshape(-1, 3)
+    """``S(source) - target`` per point, (n, 3). Non-finite residuals fail closed: never a fit."""
+    residuals = similarity.apply(source) - np.asarray(target, dtype=np.float64).reshape(-1, 3)
+    if not np.all(np.isfinite(residuals)):
+        raise NoEvaluableViewsError("the similarity fit gave non-finite residuals: there is no accuracy figure")
+    return residuals
 
 
 def rms(values: Array) -> float | None:

@@ -1,0 +1,246 @@
+"""Fault injection: no fault may turn into ``status: ok`` with a score or accuracy better than the truth.
+
+Each case injects one fault into a real run (synthetic scene with an exact answer, so the
+truth is known: confidence 1.0, GNSS RMSE ~0) and checks the outcome. The observed outcome
+of every fault is listed in docs/reliability.md.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import math
+import os
+import sqlite3
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pycolmap
+import pytest
+from conftest import synthetic_reconstruction
+from helpers import run_cli
+from test_align import TRUE_SCALE, true_metric, write_gnss_file
+
+from colmap_holdout import align, output, relocalize, score, sim3, workspace
+from colmap_holdout.gnss import frames
+
+Fault = Callable[[pytest.MonkeyPatch, Path], None]
+
+
+def raising(exc: BaseException) -> Callable[..., Any]:
+    def fault(*args: object, **kwargs: object) -> Any:
+        raise exc
+    return fault
+
+
+# --- score -------------------------------------------------------------------------------------------
+
+def estimator_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose", raising(TypeError("incompatible arguments")))
+
+
+def estimator_returns_none(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose", lambda *a, **k: None)
+
+
+def estimator_returns_nan_pose(mp: pytest.MonkeyPatch, _: Path) -> None:
+    nan_pose = pycolmap.Rigid3d(pycolmap.Rotation3d(), [math.nan, math.nan, math.nan])
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose",
+               lambda *a, **k: {"cam_from_world": nan_pose, "num_inliers": 500})
+
+
+def estimator_returns_garbage_pose(mp: pytest.MonkeyPatch, _: Path) -> None:
+    wrong = pycolmap.Rigid3d(pycolmap.Rotation3d(np.array([0.3, 0.0, 0.0])), [1.0, 2.0, 3.0])
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose",
+               lambda *a, **k: {"cam_from_world": wrong, "num_inliers": 500})
+
+
+def estimator_returns_malformed_dict(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose", lambda *a, **k: {"num_inliers": 9})
+
+
+def pose_accessor_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
+    """pycolmap 4.0: ``cam_from_world`` became a method; old code raised on every view."""
+    mp.setattr(pycolmap.Image, "cam_from_world", raising(TypeError("'Rigid3d' object is not callable")))
+
+
+def trusted_set_empty(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(score, "trusted_point_ids", lambda *a, **k: np.zeros(0, dtype=np.int64))
+
+
+def point_lookup_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(score.PointTable, "index_of",
+               raising(KeyError("observation of a 3D point that the model does not hold")))
+
+
+def rotation_error_is_nan(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(relocalize, "rotation_error_deg", lambda *a: math.nan)
+
+
+def model_files_vanish_after_load(mp: pytest.MonkeyPatch, root: Path) -> None:
+    real = workspace.read_model
+
+    def read_then_delete(path: Path) -> pycolmap.Reconstruction:
+        loaded = real(path)
+        for name in ("images.bin", "points3D.bin"):
+            (path / name).unlink()
+        return loaded
+
+    mp.setattr(workspace, "read_model", read_then_delete)
+
+
+def model_read_out_of_memory(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(workspace.pycolmap, "Reconstruction", raising(MemoryError("std::bad_alloc")))
+
+
+def database_corrupt_midway(_: pytest.MonkeyPatch, root: Path) -> None:
+    database = root / "database.db"
+    data = database.read_bytes()
+    database.write_bytes(data[:4096] + b"\x00" * (len(data) - 4096))
+
+
+def disk_full_on_write(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(output.os, "fsync", raising(OSError(errno.ENOSPC, "No space left on device")))
+
+
+def rename_denied(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(output.os, "replace", raising(PermissionError(errno.EACCES, "Permission denied")))
+
+
+def interrupted_midway(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(score, "view_rows", raising(KeyboardInterrupt()))
+
+
+def camera_focal_nan(_: pytest.MonkeyPatch, root: Path) -> None:
+    model = pycolmap.Reconstruction(root / "sparse" / "0")
+    camera = model.camera(1)
+    camera.params = [math.nan, math.nan, 512.0, 384.0]
+    model.write_binary(str(root / "sparse" / "0"))
+
+
+def stored_poses_nan(_: pytest.MonkeyPatch, root: Path) -> None:
+    model = pycolmap.Reconstruction(root / "sparse" / "0")
+    for image_id in model.reg_image_ids():
+        image = model.image(image_id)
+        model.frame(image.frame_id).set_cam_from_world(
+            image.camera_id, pycolmap.Rigid3d(pycolmap.Rotation3d(), [math.nan, 0.0, 0.0]))
+    model.write_binary(str(root / "sparse" / "0"))
+
+
+SCORE_FAULTS: list[Fault] = [camera_focal_nan, stored_poses_nan,
+    estimator_raises, estimator_returns_none, estimator_returns_nan_pose, estimator_returns_garbage_pose,
+    estimator_returns_malformed_dict, pose_accessor_raises, trusted_set_empty, point_lookup_raises,
+    rotation_error_is_nan, model_files_vanish_after_load, model_read_out_of_memory, database_corrupt_midway,
+    disk_full_on_write, rename_denied, interrupted_midway,
+]
+
+
+@pytest.mark.parametrize("fault", SCORE_FAULTS, ids=lambda f: f.__name__)
+def test_score_faults_never_beat_the_truth(fault: Fault, monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str],
+                                           synthetic_workspace: Callable[..., Path]) -> None:
+    root = synthetic_workspace(30, 300)
+    previous = {"status": "previous", "summary": {"confidence": 0.123}}
+    (root / "holdout_score.json").write_text(json.dumps(previous))
+    with monkeypatch.context() as mp:
+        fault(mp, root)
+        run = run_cli(capsys, "score", root)
+    assert "Traceback" not in run.stderr
+    document = json.loads((root / "holdout_score.json").read_text())
+    if run.code == 0:
+        # Evaluated despite the fault: only possible when the fault was absorbed (the truth is 1.0).
+        assert document["status"] == "ok"
+        assert fault in (model_files_vanish_after_load, estimator_returns_garbage_pose)
+        if fault is estimator_returns_garbage_pose:
+            assert document["summary"]["confidence"] == 0.0
+    elif document != previous:
+        assert document["status"] != "ok" and document["summary"]["confidence"] is None
+    assert not list(root.glob(".holdout_score.json.*"))  # no temporary left behind
+    assert run.code in (0, 2, 3, 70, 130)
+
+
+# --- align -------------------------------------------------------------------------------------------
+
+@pytest.fixture
+def gnss_workspace(tmp_path: Path) -> Path:
+    """A synthetic model with exact GNSS (a known similarity): the truth is RMSE ~0 m."""
+    root = tmp_path / "ws"
+    (root / "sparse" / "0").mkdir(parents=True)
+    reconstruction = synthetic_reconstruction(20, 300)
+    reconstruction.write_binary(str(root / "sparse" / "0"))
+    centres = {reconstruction.image(i).name: np.asarray(reconstruction.image(i).projection_center())
+               for i in reconstruction.reg_image_ids()}
+    write_gnss_file(root / "gnss.txt", {n: true_metric(c) for n, c in centres.items()})
+    return root
+
+
+def similarity_fit_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(sim3, "fit_similarity", raising(np.linalg.LinAlgError("SVD did not converge")))
+    mp.setattr(align, "fit_similarity", raising(np.linalg.LinAlgError("SVD did not converge")), raising=False)
+
+
+def similarity_scale_nan(mp: pytest.MonkeyPatch, _: Path) -> None:
+    real = sim3.fit_similarity
+
+    def nan_scale(*args: Any, **kwargs: Any) -> Any:
+        fitted = real(*args, **kwargs)
+        return type(fitted)(math.nan, fitted.rotation, fitted.translation)
+
+    mp.setattr(align, "fit_similarity", nan_scale, raising=False)
+
+
+def ecef_transform_infinite(mp: pytest.MonkeyPatch, _: Path) -> None:
+    real = frames.LocalFrame.enu
+
+    def infinite(self: Any, *args: Any, **kwargs: Any) -> Any:
+        return np.full_like(real(self, *args, **kwargs), np.inf)
+
+    mp.setattr(frames.LocalFrame, "enu", infinite)
+
+
+def gnss_file_vanishes(_: pytest.MonkeyPatch, root: Path) -> None:
+    (root / "gnss.txt").unlink()
+
+
+ALIGN_FAULTS: list[Fault] = [similarity_fit_raises, similarity_scale_nan, ecef_transform_infinite,
+                             gnss_file_vanishes, disk_full_on_write, pose_accessor_raises]
+
+
+@pytest.mark.parametrize("fault", ALIGN_FAULTS, ids=lambda f: f.__name__)
+def test_align_faults_never_report_a_good_fit(fault: Fault, monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str], gnss_workspace: Path) -> None:
+    root = gnss_workspace
+    truth = run_cli(capsys, "align", root, "--gnss-source", "file", "--gnss", root / "gnss.txt", "--json", "-")
+    assert truth.code == 0 and truth.json()["summary"]["rmse_m"] < 1e-6
+    assert truth.json()["summary"]["scale"] == pytest.approx(TRUE_SCALE)
+    with monkeypatch.context() as mp:
+        fault(mp, root)
+        run = run_cli(capsys, "align", root, "--gnss-source", "file", "--gnss", root / "gnss.txt")
+    assert "Traceback" not in run.stderr
+    result = root / "holdout_align.json"
+    if run.code == 0:
+        summary = json.loads(result.read_text())["summary"]
+        pytest.fail(f"{fault.__name__} gave exit 0 with rmse {summary['rmse_m']}")
+    assert not result.exists() or json.loads(result.read_text())["status"] != "ok"
+    assert not list(root.glob(".holdout_align.json.*"))
+
+
+def test_fault_list_is_long_enough() -> None:
+    assert len({f.__name__ for f in SCORE_FAULTS + ALIGN_FAULTS}) >= 20
+
+
+def test_sqlite_error_type_is_what_a_corrupt_file_raises(tmp_path: Path) -> None:
+    """The database fault above is real SQLite behaviour, not an invented exception."""
+    path = tmp_path / "x.db"
+    connection = sqlite3.connect(path)
+    connection.execute("CREATE TABLE t (x)")
+    connection.executemany("INSERT INTO t VALUES (?)", [(os.urandom(500),) for _ in range(200)])
+    connection.commit()
+    connection.close()
+    data = path.read_bytes()
+    path.write_bytes(data[:4096] + b"\x00" * (len(data) - 4096))
+    with pytest.raises(sqlite3.DatabaseError):
+        sqlite3.connect(path).execute("SELECT count(*) FROM t").fetchall()
+
