@@ -5,19 +5,28 @@ Exit codes are assigned here and nowhere else (SPEC "Outputs").
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Sequence
 
 import click
 
 from colmap_holdout import __version__
-from colmap_holdout.errors import BadInputError, GateNotMetError, NoEvaluableViewsError
+from colmap_holdout.errors import (
+    BadInputError,
+    CheckFailedError,
+    GateNotMetError,
+    NoEvaluableViewsError,
+    UnverifiedError,
+)
 
 EXIT_OK = 0
-EXIT_INTERNAL = 1
+EXIT_FAIL = 1
 EXIT_BAD_INPUT = 2
 EXIT_NO_SCORE = 3
 EXIT_GATE = 4
+EXIT_UNVERIFIED = 5
+EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 
 
@@ -31,13 +40,15 @@ def cli() -> None:
     """
 
 
+#: Every command module defines a click command of the same name.
+COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph")
+
+
 def register_commands() -> None:
     """Attach every command module's command to the group."""
-    from colmap_holdout.commands.align import align
-    from colmap_holdout.commands.score import score
-
-    cli.add_command(score)
-    cli.add_command(align)
+    for name in COMMAND_MODULES:
+        module = importlib.import_module(f"colmap_holdout.commands.{name}")
+        cli.add_command(getattr(module, name))
 
 
 def fail(message: str, code: int) -> None:
@@ -64,5 +75,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         fail(str(exc), EXIT_NO_SCORE)
     except GateNotMetError as exc:
         fail(str(exc), EXIT_GATE)
+    except CheckFailedError as exc:
+        fail(str(exc), EXIT_FAIL)
+    except UnverifiedError as exc:
+        fail(str(exc), EXIT_UNVERIFIED)
     except Exception as exc:  # noqa: BLE001 - never a traceback, never a pass
         fail(f"internal error: {type(exc).__name__}: {exc}".replace("\n", " "), EXIT_INTERNAL)

@@ -1,0 +1,241 @@
+"""The degradation harness (SPEC "Degradation harness"): pruned and corrupted database copies.
+
+Both functions read the input database through a read-only connection only, build the
+new workspace in a staging folder beside ``output`` and rename it into place at the
+end. Each writes a record of what it did (``holdout_subsample.json`` or
+``holdout_corrupt.json``) beside the output database.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from colmap_holdout.db import image_ids_by_name, open_readonly, prune_copy, staged_folder
+from colmap_holdout.db.blobs import decode_matches
+from colmap_holdout.db.connection import database_error
+from colmap_holdout.db.copy import copy_database, finish_output, link_images, open_output
+from colmap_holdout.db.schema import inspect_schema
+from colmap_holdout.db.tables import (
+    count_inlier_matches,
+    iter_inlier_blobs,
+    require_verified_pairs,
+    verified_pair_ids,
+)
+from colmap_holdout.errors import BadInputError
+from colmap_holdout.output import write_json_atomic
+from colmap_holdout.result import STATUS_OK, Result
+
+DATABASE_NAME = "database.db"
+SUBSAMPLE_RECORD = "holdout_subsample.json"
+CORRUPT_RECORD = "holdout_corrupt.json"
+#: Pairs rewritten per transaction by ``corrupt`` (bounds the journal's memory).
+PAIRS_PER_TRANSACTION = 256
+
+
+@dataclass(frozen=True)
+class Source:
+    """The input of a degradation: a database, and the workspace it came from (if any)."""
+
+    database: Path
+    workspace: Path | None = None
+
+    @classmethod
+    def resolve(cls, workspace: Path | None, database_path: Path | None) -> Source:
+        """``--database_path`` if given, else ``WORKSPACE/database.db``."""
+        if database_path is None:
+            if workspace is None:
+                raise BadInputError("give a WORKSPACE folder or --database_path")
+            if not workspace.is_dir():
+                raise BadInputError(f"workspace not found: {workspace}")
+            database_path = workspace / DATABASE_NAME
+        if not database_path.is_file():
+            raise BadInputError(f"database not found: {database_path}")
+        return cls(database_path, workspace)
+
+    def inputs(self) -> dict[str, Any]:
+        """The JSON ``inputs`` block."""
+        return {"workspace": str(self.workspace) if self.workspace else None, "database": str(self.database),
+                "database_bytes": self.database.stat().st_size}
+
+
+def check_input(source: Source) -> tuple[list[str], dict[str, int], int]:
+    """Sorted image names, ``name -> id`` and the verified-pair count; rejects unusable input."""
+    connection = open_readonly(source.database)
+    try:
+        inspect_schema(connection, source.database)
+        ids = image_ids_by_name(connection)
+        n_verified = require_verified_pairs(connection, source.database)
+    except sqlite3.Error as exc:
+        raise database_error(source.database, exc) from exc
+    finally:
+        connection.close()
+    if not ids:
+        raise BadInputError(f"the database has no images: {source.database}")
+    return sorted(ids), ids, n_verified
+
+
+# --- D1: sparsity ---------------------------------------------------------------------
+
+def check_every(every: int, offset: int) -> None:
+    """``every >= 1`` and ``0 <= offset < every``."""
+    if every < 1:
+        raise BadInputError(f"--every must be at least 1, got {every}")
+    if not 0 <= offset < every:
+        raise BadInputError(f"--offset must be in [0, --every), got {offset} with --every {every}")
+
+
+def subsample_names(names: list[str], every: int, offset: int = 0) -> list[str]:
+    """The names at sorted indices ``offset, offset + every, ...``."""
+    check_every(every, offset)
+    kept = sorted(names)[offset::every]
+    if not kept:
+        raise BadInputError(f"--offset {offset} keeps no image of {len(names)}")
+    return kept
+
+
+def subsample_workspace(source: Source, output: Path, every: int, offset: int = 0,
+                        force: bool = False) -> Result:
+    """D1: a new workspace whose database holds every ``every``-th image (name order) and its rows."""
+    check_every(every, offset)
+    names, ids, n_verified = check_input(source)
+    kept = subsample_names(names, every, offset)
+    kept_set = set(kept)
+    with staged_folder(output, force) as staging:
+        counts = prune_copy(source.database, staging / DATABASE_NAME, (ids[name] for name in kept))
+        link_images(source.workspace, staging)
+        out = open_readonly(staging / DATABASE_NAME)
+        try:
+            n_verified_out = len(verified_pair_ids(out))
+        finally:
+            out.close()
+        summary = {
+            "every": every, "offset": offset, "n_images_input": len(names), "n_images_kept": len(kept),
+            "n_verified_pairs_input": n_verified, "n_verified_pairs_kept": n_verified_out,
+            "kept": kept, "dropped": [name for name in names if name not in kept_set],
+            "rows_by_table": {table: {"input": a, "output": b} for table, (a, b) in counts.items()},
+        }
+        index = {name: i for i, name in enumerate(names)}
+        rows = [{"name": name, "image_id": ids[name], "index": index[name]} for name in kept]
+        notes = [] if n_verified_out else ["no verified pair survives the subsample: the mapper has nothing"]
+        result = Result("subsample", source.inputs(), {"every": every, "offset": offset}, STATUS_OK, summary,
+                        "images", rows, notes)
+        write_json_atomic(staging / SUBSAMPLE_RECORD, result.to_dict())
+    return result
+
+
+# --- D2: match corruption -------------------------------------------------------------
+
+def corrupted_count(n_pairs: int, fraction: float) -> int:
+    """``round(fraction * P)`` with Python's round-half-to-even."""
+    if not 0.0 <= fraction <= 1.0:
+        raise BadInputError(f"--fraction must be between 0 and 1, got {fraction}")
+    return round(fraction * n_pairs)
+
+
+def choose_pairs(pair_ids: list[int], fraction: float, seed: int) -> list[int]:
+    """``round(fraction * P)`` of the verified pair ids, seeded, in ascending order."""
+    if seed < 0:
+        raise BadInputError(f"--seed must be non-negative, got {seed}")
+    count = corrupted_count(len(pair_ids), fraction)
+    ordered = sorted(pair_ids)
+    chosen = np.random.default_rng(seed).choice(len(ordered), size=count, replace=False)
+    return [ordered[int(i)] for i in np.sort(chosen)]
+
+
+def permute_second_column(inliers: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """Shuffle which keypoint of image 2 each inlier points to; returns the matches and how many moved.
+
+    ``inliers`` is ``(n, 2)`` or the flat ``(2n,)`` blob layout (column 2 at odd positions).
+    With two or more distinct keypoints in the column the result is never the identity.
+    """
+    flat = inliers.reshape(-1)
+    second = flat[1::2]
+    shuffled = flat.copy()
+    shuffled[1::2] = rng.permutation(second)
+    moved = int(np.count_nonzero(shuffled[1::2] != second))
+    if moved == 0 and len(second) > 1:
+        shuffled[1::2] = np.roll(second, 1)
+        moved = int(np.count_nonzero(shuffled[1::2] != second))
+    return shuffled.reshape(inliers.shape), moved
+
+
+def shuffled_rows(connection: sqlite3.Connection, pairs: list[int],
+                  rng: np.random.Generator) -> list[tuple[bytes, int, int, int]]:
+    """``(blob, pair_id, inliers, moved)`` of the given pairs (ascending), with column 2 shuffled."""
+    shuffled_blobs = []
+    for pair, rows, cols, data in iter_inlier_blobs(connection, pairs, batch=len(pairs) or 1):
+        shuffled, moved = permute_second_column(decode_matches(rows, cols, data).reshape(-1), rng)
+        shuffled_blobs.append((shuffled.tobytes(), pair, rows, moved))
+    return shuffled_blobs
+
+
+@dataclass(frozen=True)
+class Corruption:
+    """What :func:`corrupt_database` did."""
+
+    n_verified_pairs: int
+    n_inlier_matches: int
+    chosen: list[int]
+    done: list[tuple[int, int, int]]  # (pair, inliers, moved)
+
+
+def corrupt_database(database: Path, fraction: float, seed: int) -> Corruption:
+    """Shuffle the inliers of ``round(fraction * P)`` verified pairs of ``database``, a copy, in place.
+
+    The shuffles come from one generator seeded with ``[seed, 1]`` (the pair choice uses
+    ``seed``) and consumed in ascending pair order, so the same seed gives the same
+    database. Pairs are read, shuffled and written :data:`PAIRS_PER_TRANSACTION` at a
+    time, so memory does not grow with the number of pairs (and the staging folder is
+    discarded on failure).
+    """
+    connection = open_output(database)
+    done: list[tuple[int, int, int]] = []
+    try:
+        pair_ids = verified_pair_ids(connection)
+        n_inliers = count_inlier_matches(connection)
+        chosen = choose_pairs(pair_ids, fraction, seed)
+        rng = np.random.default_rng([seed, 1])
+        for start in range(0, len(chosen), PAIRS_PER_TRANSACTION):
+            batch = shuffled_rows(connection, chosen[start:start + PAIRS_PER_TRANSACTION], rng)
+            connection.execute("BEGIN")
+            connection.executemany("UPDATE two_view_geometries SET data = ? WHERE pair_id = ?",
+                                   [(blob, pair) for blob, pair, _, _ in batch])
+            connection.execute("COMMIT")
+            done += [(pair, rows, moved) for _, pair, rows, moved in batch]
+    except sqlite3.Error as exc:
+        connection.close()
+        raise database_error(database, exc, "write") from exc
+    finish_output(connection, database)
+    if [pair for pair, _, _ in done] != chosen:
+        raise RuntimeError("the corrupted pairs differ from the chosen ones")
+    return Corruption(len(pair_ids), n_inliers, chosen, done)
+
+
+def corrupt_workspace(source: Source, output: Path, fraction: float, seed: int, force: bool = False) -> Result:
+    """D2: a new workspace whose database has ``round(f * P)`` verified pairs' inliers permuted."""
+    corrupted_count(0, fraction)
+    if seed < 0:
+        raise BadInputError(f"--seed must be non-negative, got {seed}")
+    _names, _ids, n_verified = check_input(source)
+    with staged_folder(output, force) as staging:
+        target = staging / DATABASE_NAME
+        copy_database(source.database, target)
+        link_images(source.workspace, staging)
+        c = corrupt_database(target, fraction, seed)
+        if c.n_verified_pairs != n_verified:
+            raise BadInputError(f"database changed while it was being copied (is COLMAP writing?): {source.database}")
+        rows = [{"pair_id": pair, "n_inliers": count, "n_moved": moved} for pair, count, moved in c.done]
+        summary = {
+            "fraction": fraction, "seed": seed, "n_verified_pairs": n_verified, "n_chosen": len(c.chosen),
+            "n_inlier_matches": c.n_inlier_matches, "n_inliers_chosen": sum(count for _, count, _ in c.done),
+            "n_inliers_moved": sum(moved for _, _, moved in c.done), "chosen_pair_ids": c.chosen,
+        }
+        result = Result("corrupt", source.inputs(), {"fraction": fraction, "seed": seed}, STATUS_OK, summary,
+                        "pairs", rows)
+        write_json_atomic(staging / CORRUPT_RECORD, result.to_dict())
+    return result
