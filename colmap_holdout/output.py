@@ -25,6 +25,13 @@ def resolve_output(default: Path, explicit: Path | None, force: bool) -> Path:
     return explicit
 
 
+def current_umask() -> int:
+    """The process umask (read by setting it, then restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def write_text_atomic(path: Path, text: str) -> None:
     """Write through a temporary file in the same folder, then rename over ``path``.
 
@@ -36,6 +43,7 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise BadInputError(f"output folder does not exist: {folder}")
     descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:
+        os.fchmod(descriptor, 0o666 & ~current_umask())  # mkstemp's 0600 would hide results from the team
         with os.fdopen(descriptor, "w", encoding="utf-8") as handle:
             handle.write(text)
             handle.flush()

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from colmap_holdout.db.connection import database_error, open_readonly, pending_wal
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.output import current_umask
 
 #: Pages per backup step: large steps copy at file-copy speed.
 BACKUP_PAGES = 1 << 14
@@ -99,9 +100,7 @@ def staged_folder(destination: Path, force: bool = False) -> Iterator[Path]:
         staging = Path(tempfile.mkdtemp(prefix=f".{destination.name}.", suffix=".partial", dir=destination.parent))
     except OSError as exc:
         raise BadInputError(f"cannot create a folder beside {destination}: {exc.strerror or exc}") from exc
-    umask = os.umask(0o022)
-    os.umask(umask)
-    os.chmod(staging, 0o777 & ~umask)  # mkdtemp makes it private; the result is an ordinary folder
+    os.chmod(staging, 0o777 & ~current_umask())  # mkdtemp makes it private; the result is an ordinary folder
     try:
         yield staging
         replace_folder(staging, destination, force)

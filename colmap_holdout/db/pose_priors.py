@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from colmap_holdout.db.connection import open_readonly, require_colmap_schema
+from colmap_holdout.db.schema import table_columns
 from colmap_holdout.errors import BadInputError
 
 #: ``PosePrior::CoordinateSystem`` values (pycolmap.PosePriorCoordinateSystem).
@@ -46,11 +47,6 @@ def decode_doubles(blob: bytes | None, count: int) -> tuple[float, ...] | None:
     return tuple(float(v) for v in np.frombuffer(blob, dtype="<f8"))
 
 
-def column_names(connection: sqlite3.Connection, table: str) -> set[str]:
-    """The column names of a table."""
-    return {str(row[1]) for row in connection.execute(f"PRAGMA table_info({table})").fetchall()}
-
-
 def read_pose_priors(database_path: Path) -> list[PosePriorRow]:
     """Every image's position prior (empty when the database has no ``pose_priors`` table)."""
     connection = open_readonly(database_path)
@@ -58,7 +54,7 @@ def read_pose_priors(database_path: Path) -> list[PosePriorRow]:
         tables = require_colmap_schema(connection, database_path)
         if "pose_priors" not in tables:
             return []
-        columns = column_names(connection, "pose_priors")
+        columns = set(table_columns(connection, "pose_priors"))
         if "corr_data_id" in columns:
             rows = connection.execute(SQL_V4, (SENSOR_CAMERA,)).fetchall()
         elif "image_id" in columns:
