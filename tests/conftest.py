@@ -11,7 +11,7 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pycolmap
@@ -73,6 +73,14 @@ def temple_workspace() -> Path:
     """temple_ring: 19 Middlebury views (database, sparse/0; ground truth in shared)."""
     data = require_data("temple_ring")
     return cached_workspace("temple_ring", data / "images", TEMPLE_SETTINGS)
+
+
+@pytest.fixture
+def team_umask() -> Iterator[None]:
+    """Run with umask 022, as a shared project folder usually has."""
+    previous = os.umask(0o022)
+    yield
+    os.umask(previous)
 
 
 def synthetic_reconstruction(num_images: int = 20, num_points: int = 400, track_length: int = -1,

@@ -42,6 +42,7 @@ def test_score_and_align_are_byte_identical(capsys: pytest.CaptureFixture[str], 
         assert len(outputs) == 1
 
 
+@pytest.mark.usefixtures("team_umask")
 def test_results_are_readable_by_the_team(capsys: pytest.CaptureFixture[str],
                                           synthetic_workspace: Callable[..., Path]) -> None:
     workspace = synthetic_workspace(20, 200)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ast
-import os
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -13,11 +12,7 @@ from conftest import REPO
 from helpers import assert_one_line_error, run_cli
 
 
-@pytest.fixture(autouse=True)
-def team_umask() -> object:
-    previous = os.umask(0o022)
-    yield
-    os.umask(previous)
+pytestmark = pytest.mark.usefixtures("team_umask")
 
 
 def test_planted_symlink_at_the_default_output_is_replaced_not_followed(
