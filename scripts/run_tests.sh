@@ -12,6 +12,13 @@ if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check -e ".[test
   cat "$VENV/install.log"
   exit 1
 fi
+# The HTML report test renders pages in headless Chromium; CI installs Debian's package,
+# elsewhere the test skips and says why.
+if [ "${CI:-}" = "true" ] && ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  echo "== install chromium (CI)"
+  (apt-get update -qq && apt-get install -y -qq chromium) > "$VENV/apt.log" 2>&1 \
+    || { echo "chromium could not be installed (see $VENV/apt.log); the report test will skip"; }
+fi
 echo "== ruff"
 "$VENV/bin/ruff" check colmap_holdout tests scripts benchmarks
 echo "== mypy"

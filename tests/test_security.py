@@ -11,7 +11,6 @@ import pytest
 from conftest import REPO
 from helpers import assert_one_line_error, run_cli
 
-
 pytestmark = pytest.mark.usefixtures("team_umask")
 
 

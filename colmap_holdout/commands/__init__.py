@@ -41,7 +41,7 @@ def cli() -> None:
 
 
 #: Every command module defines a click command of the same name.
-COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph")
+COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph", "check", "report")
 
 
 def register_commands() -> None:

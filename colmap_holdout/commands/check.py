@@ -1,0 +1,275 @@
+"""``colmap-holdout check``: completeness, internal consistency and external accuracy, per workspace."""
+
+from __future__ import annotations
+
+from dataclasses import astuple
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from colmap_holdout import CAVEAT
+from colmap_holdout.batch import (
+    BatchRow,
+    CheckJob,
+    Target,
+    batch_result,
+    expand_workspaces,
+    reusable_document,
+    run_batch,
+    verdict_counts,
+    worst_verdict,
+    write_summary_csv,
+)
+from colmap_holdout.check import (
+    DEFAULT_MIN_REGISTRATION,
+    DEFAULT_TOLERANCE_M,
+    FAIL,
+    GCP_FILE_NAME,
+    OUTPUT_NAME,
+    PASS,
+    UNVERIFIED,
+    CheckParameters,
+    check_workspace,
+)
+from colmap_holdout.commands import common
+from colmap_holdout.commands.options import PathType, compose, output_options, split_options
+from colmap_holdout.commands.render import fmt, verdict_panel
+from colmap_holdout.errors import BadInputError, CheckFailedError, UnverifiedError
+from colmap_holdout.gnss import SOURCES
+from colmap_holdout.output import resolve_output, to_json, write_json_atomic
+from colmap_holdout.parallel import make_executor
+from colmap_holdout.sample import sample_workspace
+from colmap_holdout.workspace import load_workspace, output_root
+
+STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow", "ERROR": "red"}
+SUMMARY_COLUMNS = (
+    ("workspace", "workspace"), ("verdict", "verdict"), ("completeness", "complete"),
+    ("internal_consistency", "internal"), ("external_accuracy", "external"), ("registration_rate", "reg."),
+    ("confidence", "conf."), ("oos_rmse_m", "OOS m"),
+)
+
+#: The options that decide a check's verdicts; ``report`` takes them too.
+check_options = compose(
+    click.option("--min-registration", "min_registration", type=click.FloatRange(0, 1),
+                 default=DEFAULT_MIN_REGISTRATION, show_default=True,
+                 help="Completeness fails below this registration rate (scored model / database images)."),
+    click.option("--tolerance", "tolerance", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
+                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE) are within "
+                      f"this many metres [default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
+    click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
+                 help="Use only this GNSS source (default: pose_priors, then EXIF/XMP, then --gnss FILE)."),
+    click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),
+    click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
+    click.option("--gcps", type=PathType,
+                 help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+    split_options,
+)
+
+
+def check_parameters(min_registration: float, tolerance: float | None, gnss_source: str | None,
+                     gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float, seed: int,
+                     holdout: tuple[str, ...], holdout_list: Path | None) -> CheckParameters:
+    """The parameters the options name."""
+    return CheckParameters(min_registration=min_registration,
+                           tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
+                           tolerance_given=tolerance is not None, gnss_source=gnss_source,
+                           gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
+                           gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
+                           holdout=common.explicit_holdout(holdout, holdout_list))
+
+
+def finding_lines(document: dict[str, Any]) -> list[str]:
+    """Every finding with its verdict and evidence, then the warnings (rich markup, inputs escaped)."""
+    lines: list[str] = []
+    for finding in document["findings"]:
+        style = STYLES.get(finding["verdict"], "white")
+        lines.append(f"[bold]{escape(finding['title'])}:[/bold] [{style}]{finding['verdict']}[/{style}] - "
+                     f"{escape(finding['headline'])}")
+        lines += [f"  {escape(line)}" for line in finding["lines"]]
+    warnings = document["summary"]["warnings"]
+    if warnings:
+        lines += ["", "[bold]warnings:[/bold]"] + [f"  {escape(w)}" for w in warnings]
+    return lines
+
+
+def render_document(console: Console, document: dict[str, Any]) -> None:
+    """The verdict panel: the overall verdict, the three findings, and the caveat."""
+    s = document["summary"]
+    title = f"CHECK: {s['verdict']} (tolerance {s['tolerance_m']:g} m)"
+    verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
+                  + finding_lines(document))
+
+
+def render_batch(console: Console, rows: list[BatchRow]) -> None:
+    """The summary table (worst first), the counts, and the caveat."""
+    table = Table(title="check: one row per workspace, worst verdict first", title_justify="left")
+    for key, header in SUMMARY_COLUMNS:
+        numeric = key in ("registration_rate", "confidence", "oos_rmse_m")
+        table.add_column(header, justify="right" if numeric else "left", overflow="fold",
+                         no_wrap=key != "workspace")
+    for row in rows:
+        data = row.to_dict()
+        cells = [escape(fmt(data[key], 3)) for key, _ in SUMMARY_COLUMNS]
+        cells[1] = f"[{STYLES[row.verdict]}]{row.verdict}[/{STYLES[row.verdict]}]"
+        table.add_row(*cells)
+    console.print(table)
+    for row in rows:
+        if row.error:
+            console.print(f"[red]{escape(row.workspace)}: {escape(row.error)}[/red]")
+    counts = ", ".join(f"{n} {verdict}" for verdict, n in verdict_counts(rows).items())
+    console.print(f"[bold]batch verdict: {worst_verdict(rows)}[/bold] ({counts})")
+    console.print(f"[italic]{CAVEAT}[/italic]")
+
+
+def raise_for(verdict: str, message: str) -> None:
+    """Exit codes by verdict: FAIL (and a broken workspace in a batch) 1, UNVERIFIED 5, PASS 0."""
+    if verdict == FAIL:
+        raise CheckFailedError(message)
+    if verdict == UNVERIFIED:
+        raise UnverifiedError(message)
+
+
+def run_single(target: Target, params: CheckParameters, skip_done: bool, json_target: str | None,
+               quiet: bool) -> None:
+    """One workspace: errors propagate (exit 2), the full panel, exit by verdict."""
+    console = common.console_for(json_target)
+    document = reusable_document(target, params) if skip_done else None
+    reused = document is not None
+    if document is None:
+        workspace = load_workspace(target.workspace, input_path=target.input_path,
+                                          database_path=target.database_path, image_path=target.image_path)
+        with Progress(console=console, transient=True, disable=quiet) as progress:
+            task = progress.add_task("re-localising held-out views", total=None)
+            result = check_workspace(workspace, params,
+                                     lambda done, total: progress.update(task, completed=done, total=total))
+        document = result.to_dict()
+        if target.destination is None:
+            common.emit(result, None)
+        else:
+            write_json_atomic(target.destination, document)
+    elif json_target == "-":
+        click.echo(to_json(document), nl=False)
+    if not quiet:
+        render_document(console, document)
+        if reused:
+            console.print(f"reused {target.destination} (--skip-done: parameters and input hashes match)")
+        else:
+            common.echo_written(console, target.destination, quiet)
+    verdict = document["summary"]["verdict"]
+    raise_for(verdict, f"check: {verdict} ({document['summary']['headline']})")
+
+
+def run_many(jobs: list[CheckJob], workers: int, dask_scheduler: str | None, summary: Path | None,
+             json_target: str | None, quiet: bool) -> None:
+    """Many workspaces: a progress bar, the summary table and CSV, exit by the worst verdict."""
+    console = common.console_for(json_target)
+    executor = make_executor(workers, dask_scheduler)
+    columns = (TextColumn("checking workspaces ({task.fields[where]})"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=True, disable=quiet) as progress:
+        task = progress.add_task("check", total=len(jobs), where=executor.description)
+        rows = run_batch(jobs, executor, lambda index, outcome: progress.advance(task))
+    params = jobs[0].params
+    if summary is not None:
+        write_summary_csv(summary, rows)
+    if json_target == "-":
+        common.emit(batch_result(rows, params, [job.target.label for job in jobs], executor.description), None)
+    if not quiet:
+        render_batch(console, rows)
+        if summary is not None:
+            console.print(f"wrote {click.format_filename(str(summary))}")
+    verdict = worst_verdict(rows)
+    counts = ", ".join(f"{n} {v}" for v, n in verdict_counts(rows).items())
+    raise_for(verdict, f"check: {verdict} over {len(rows)} workspaces ({counts})")
+
+
+def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool,
+                         input_path: Path | None, database_path: Path | None, image_path: Path | None,
+                         output: Path | None, json_target: str | None, force: bool) -> list[Target]:
+    """The workspaces to check and where each one's JSON goes."""
+    if sample:
+        if workspaces or from_file or input_path:
+            raise BadInputError("--sample cannot be combined with WORKSPACE, --from-file or --input_path")
+        destination = common.planned_output(Path.cwd() / OUTPUT_NAME, output, json_target, force)
+        return [Target(sample_workspace(), destination, None, database_path, image_path)]
+    if input_path is not None:
+        if workspaces or from_file:
+            raise BadInputError("--input_path names one model: it cannot be combined with WORKSPACE or --from-file")
+        root = output_root(input_path)
+        destination = common.planned_output(root / OUTPUT_NAME, output, json_target, force)
+        return [Target(None, destination, input_path, database_path, image_path)]
+    paths = expand_workspaces(workspaces, from_file)
+    if not paths:
+        raise BadInputError("give one or more WORKSPACE folders (or a glob, --from-file, --sample)")
+    if len(paths) == 1:
+        destination = common.planned_output(paths[0] / OUTPUT_NAME, output, json_target, force)
+        return [Target(paths[0], destination, None, database_path, image_path)]
+    if output is not None or database_path is not None or image_path is not None:
+        raise BadInputError("--output, --database_path and --image_path apply to a single workspace")
+    return [Target(path, path / OUTPUT_NAME) for path in paths]
+
+
+@click.command()
+@click.argument("workspaces", nargs=-1, type=PathType)
+@click.option("--from-file", "from_file", type=PathType,
+              help="File of workspace folders, one per line (# comments; relative to the file's folder).")
+@click.option("--sample", is_flag=True, help="Check the sample workspace bundled with the package.")
+@click.option("--input_path", "input_path", type=PathType, help="A model folder instead of WORKSPACE (one only).")
+@click.option("--database_path", "database_path", type=PathType, help="The database (one workspace only).")
+@click.option("--image_path", "image_path", type=PathType, help="The images folder (one workspace only).")
+@check_options
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Check this many workspaces at once, in worker processes.")
+@click.option("--dask-scheduler", "dask_scheduler", metavar="ADDRESS",
+              help="Send the workspaces to this Dask scheduler (tcp://host:8786; needs the dask extra).")
+@click.option("--summary", type=PathType, help="Write the summary table to this CSV file.")
+@click.option("--skip-done", "skip_done", is_flag=True,
+              help="Reuse a workspace's holdout_check.json when its parameters and input hashes still match.")
+@output_options
+def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
+          database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
+          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float,
+          seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
+          summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
+          quiet: bool) -> None:
+    """Three findings per delivery: completeness, internal consistency, external accuracy.
+
+    \b
+    Completeness        FAIL below --min-registration or when sparse/ holds several models.
+    Internal            the hold-out score: no score FAILs; below 1.0 or a failed view is a
+                        fragmentation warning; a pass means internally consistent, not accurate.
+    External accuracy   out-of-sample GNSS RMSE (and GCP RMSE) against --tolerance: PASS
+                        within, FAIL beyond, UNVERIFIED with no external reference.
+    Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
+
+    Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
+    give a summary table sorted by verdict; a broken workspace is one error row.
+
+    \b
+    Examples:
+      colmap-holdout check --sample --tolerance 1.0
+      colmap-holdout check project/ --gcps project/gcp_list.txt --tolerance 0.05
+      colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
+      colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
+
+    Exit codes: 0 PASS, 1 FAIL, 2 bad input, 5 UNVERIFIED. Several workspaces: the worst
+    verdict, where a workspace that could not be checked counts as FAIL (1).
+    """
+    params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, fraction, seed,
+                              holdout, holdout_list)
+    targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
+                                   json_target, force)
+    summary_path = resolve_output(summary, summary, force) if summary is not None else None
+    if len(targets) == 1 and dask_scheduler is None and summary_path is None:
+        run_single(targets[0], params, skip_done, json_target, quiet)
+        return
+    if dask_scheduler is not None:  # the workers may run elsewhere: give them absolute paths
+        targets = [Target(*(path.absolute() if path is not None else None for path in astuple(t)))
+                   for t in targets]
+    run_many([CheckJob(t, params, skip_done) for t in targets], workers, dask_scheduler, summary_path,
+             json_target, quiet)
