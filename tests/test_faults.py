@@ -155,6 +155,8 @@ def test_score_faults_never_beat_the_truth(fault: Fault, monkeypatch: pytest.Mon
         assert fault in (model_files_vanish_after_load, estimator_returns_garbage_pose)
         if fault is estimator_returns_garbage_pose:
             assert document["summary"]["confidence"] == 0.0
+    elif run.code == 70:  # an internal error replaces the stale result, never leaves it standing
+        assert document["status"] == "error" and document["summary"]["confidence"] is None
     elif document != previous:
         assert document["status"] != "ok" and document["summary"]["confidence"] is None
     assert not list(root.glob(".holdout_score.json.*"))  # no temporary left behind

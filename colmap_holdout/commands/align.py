@@ -151,7 +151,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)
     console = common.console_for(json_target)
-    result = align_workspace(loaded, params)
+    with common.recording_errors(destination, "align", loaded, params.to_dict()):
+        result = align_workspace(loaded, params)
     common.emit(result, destination)
     if not quiet:
         render(console, result)

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import click
 from rich.console import Console
 
-from colmap_holdout.errors import BadInputError
+from colmap_holdout.errors import BadInputError, HoldoutError
 from colmap_holdout.output import resolve_output, to_json, write_json_atomic
-from colmap_holdout.result import Result
+from colmap_holdout.result import STATUS_ERROR, Result
 from colmap_holdout.sample import sample_workspace
 from colmap_holdout.split import read_holdout_list
 from colmap_holdout.workspace import Workspace, load_workspace
@@ -51,6 +54,27 @@ def planned_output(default: Path, output: Path | None, json_target: str | None, 
 def console_for(json_target: str | None) -> Console:
     """Human output goes to stderr when stdout carries the JSON."""
     return Console(stderr=json_target == "-", highlight=False)
+
+
+@contextmanager
+def recording_errors(destination: Path | None, command: str, workspace: Workspace,
+                     parameters: dict[str, Any]) -> Iterator[None]:
+    """An internal error during the computation replaces the command's result with ``status: error``.
+
+    A stale result from an earlier run must never outlive a run that failed: a script
+    reading the file would take the old, possibly perfect, score for the new one.
+    """
+    try:
+        yield
+    except HoldoutError:
+        raise
+    except Exception as exc:
+        if destination is not None:
+            inputs = {"workspace": str(workspace.root), "model": str(workspace.scored.path)}
+            failed = Result(command, inputs, parameters, STATUS_ERROR, {"confidence": None}, "rows", [],
+                            [f"internal error: {type(exc).__name__}: {exc}"])
+            write_json_atomic(destination, failed.to_dict())
+        raise
 
 
 def emit(result: Result, destination: Path | None) -> None:

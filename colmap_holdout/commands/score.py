@@ -18,6 +18,7 @@ from colmap_holdout.commands.common import (
     load_from_options,
     output_folder,
     planned_output,
+    recording_errors,
 )
 from colmap_holdout.commands.options import output_options, split_options, workspace_options
 from colmap_holdout.commands.render import key_value_table, rows_table, verdict_panel
@@ -144,7 +145,8 @@ def score(workspace: Path | None, input_path: Path | None, database_path: Path |
     loaded = load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = planned_output(output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)
     console = console_for(json_target)
-    with Progress(console=console, transient=True, disable=quiet) as progress:
+    with recording_errors(destination, "score", loaded, params.to_dict()), \
+            Progress(console=console, transient=True, disable=quiet) as progress:
         task = progress.add_task("re-localising held-out views", total=None)
         result = score_workspace(loaded, params,
                                  lambda done, total: progress.update(task, completed=done, total=total),
