@@ -184,10 +184,31 @@ def run_check_job(job: CheckJob) -> BatchRow:
         if target.destination is not None:
             write_json_atomic(target.destination, document)
         return row_from_document(target.label, document, target.destination, reused=False)
-    except HoldoutError as exc:
-        return error_row(target.label, str(exc))
     except Exception as exc:  # noqa: BLE001 - a broken workspace is a row, never a stopped batch
-        return error_row(target.label, f"internal error: {type(exc).__name__}: {exc}")
+        return failed_row(target, job.params, failure_message(exc))
+
+
+def failed_row(target: Target, params: CheckParameters, message: str) -> BatchRow:
+    """The row of a workspace that could not be checked (its stale result is replaced)."""
+    replace_stale_result(target, params, message)
+    return error_row(target.label, message)
+
+
+def failure_message(exc: Exception) -> str:
+    """A failed check as one line: the user's error as it is, anything else as internal."""
+    return str(exc) if isinstance(exc, HoldoutError) else f"internal error: {type(exc).__name__}: {exc}"
+
+
+def replace_stale_result(target: Target, params: CheckParameters, message: str) -> None:
+    """Replace an earlier run's result at the destination by an ERROR record.
+
+    A stale PASS must never outlive a check that failed. No file is created where there
+    was none, so bad input still leaves no output.
+    """
+    if target.destination is not None and target.destination.exists():
+        record = Result("check", {"workspace": target.label}, params.to_dict(), STATUS_ERROR,
+                        {"verdict": ERROR, "error": message}, "findings", [], [message])
+        write_json_atomic(target.destination, record.to_dict())
 
 
 def error_row(label: str, message: str) -> BatchRow:

@@ -8,6 +8,7 @@ of every fault is listed in docs/reliability.md.
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import math
 import os
@@ -23,7 +24,8 @@ from conftest import synthetic_reconstruction
 from helpers import run_cli
 from test_align import TRUE_SCALE, true_metric, write_gnss_file
 
-from colmap_holdout import align, output, relocalize, score, sim3, workspace
+from colmap_holdout import align, check, degrade, output, relocalize, score, sim3, stability, workspace
+from colmap_holdout.db import copy as db_copy
 from colmap_holdout.gnss import frames
 
 Fault = Callable[[pytest.MonkeyPatch, Path], None]
@@ -222,6 +224,8 @@ def test_align_faults_never_report_a_good_fit(fault: Fault, monkeypatch: pytest.
         run = run_cli(capsys, "align", root, "--gnss-source", "file", "--gnss", root / "gnss.txt")
     assert "Traceback" not in run.stderr
     result = root / "holdout_align.json"
+    if run.code in (3, 70):  # a result file now says there is no figure
+        assert json.loads(result.read_text())["status"] in ("no_evaluable_views", "error")
     if run.code == 0:
         summary = json.loads(result.read_text())["summary"]
         pytest.fail(f"{fault.__name__} gave exit 0 with rmse {summary['rmse_m']}")
@@ -230,7 +234,7 @@ def test_align_faults_never_report_a_good_fit(fault: Fault, monkeypatch: pytest.
 
 
 def test_fault_list_is_long_enough() -> None:
-    assert len({f.__name__ for f in SCORE_FAULTS + ALIGN_FAULTS}) >= 20
+    assert len({f.__name__ for f in SCORE_FAULTS + ALIGN_FAULTS + HARNESS_AND_CHECK}) >= 30
 
 
 def test_sqlite_error_type_is_what_a_corrupt_file_raises(tmp_path: Path) -> None:
@@ -246,3 +250,111 @@ def test_sqlite_error_type_is_what_a_corrupt_file_raises(tmp_path: Path) -> None
     with pytest.raises(sqlite3.DatabaseError):
         sqlite3.connect(path).execute("SELECT count(*) FROM t").fetchall()
 
+
+
+# --- the degradation harness, remap and check ----------------------------------------------------------
+
+def copy_disk_full(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(db_copy.shutil, "copyfile", raising(OSError(errno.ENOSPC, "No space left on device")))
+
+
+def prune_fails_midway(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(degrade, "prune_copy", raising(sqlite3.OperationalError("disk I/O error")))
+
+
+def shuffle_fails_midway(mp: pytest.MonkeyPatch, _: Path) -> None:
+    real = degrade.permute_second_column
+    calls: list[int] = []
+
+    def fail_third(*args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        if len(calls) == 3:
+            raise sqlite3.OperationalError("disk I/O error")
+        return real(*args, **kwargs)
+
+    mp.setattr(degrade, "permute_second_column", fail_third)
+
+
+def mapper_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(stability, "run_mapping", raising(RuntimeError("Ceres failed")))
+
+
+def mapper_returns_nothing(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(stability, "run_mapping", lambda *a, **k: {})
+
+
+HARNESS_FAULTS: list[tuple[list[str], Fault]] = [
+    (["subsample", "--every", "2"], disk_full_on_write),
+    (["subsample", "--every", "2"], prune_fails_midway),
+    (["corrupt", "--fraction", "0.5", "--seed", "1"], copy_disk_full),
+    (["corrupt", "--fraction", "0.5", "--seed", "1"], shuffle_fails_midway),
+    (["remap"], mapper_raises),
+    (["remap"], copy_disk_full),
+]
+
+
+@pytest.mark.parametrize(("args", "fault"), HARNESS_FAULTS, ids=lambda x: x.__name__ if callable(x) else x[0])
+def test_harness_faults_leave_no_output(args: list[str], fault: Fault, monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str],
+                                        synthetic_workspace: Callable[..., Path], tmp_path: Path) -> None:
+    root = synthetic_workspace(20, 200)
+    before = hashlib.sha256((root / "database.db").read_bytes()).hexdigest()
+    out = tmp_path / "out"
+    with monkeypatch.context() as mp:
+        fault(mp, root)
+        run = run_cli(capsys, args[0], root, *args[1:], "-o", out)
+    assert run.code in (2, 70) and "Traceback" not in run.stderr
+    assert not out.exists() and not list(tmp_path.glob(".out.*"))
+    assert hashlib.sha256((root / "database.db").read_bytes()).hexdigest() == before
+
+
+def test_remap_that_maps_nothing_is_no_stability_result(monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str],
+                                                        synthetic_workspace: Callable[..., Path],
+                                                        tmp_path: Path) -> None:
+    root = synthetic_workspace(20, 200)
+    with monkeypatch.context() as mp:
+        mapper_returns_nothing(mp, root)
+        run = run_cli(capsys, "remap", root, "--train-only", "-o", tmp_path / "out")
+    document = json.loads((tmp_path / "out" / "holdout_stability.json").read_text())
+    assert document["status"] != "ok" and document["summary"]["confidence"] is None, (run.code, document["status"])
+
+
+def score_internal_error(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(check, "score_workspace", raising(RuntimeError("evaluator bug")))
+
+
+def align_internal_error(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(check, "align_workspace", raising(RuntimeError("evaluator bug")))
+
+
+def score_all_views_fail(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose", lambda *a, **k: None)
+
+
+def check_database_vanishes(_: pytest.MonkeyPatch, root: Path) -> None:
+    (root / "database.db").unlink()
+
+
+@pytest.mark.parametrize("fault", [score_internal_error, align_internal_error, score_all_views_fail,
+                                   check_database_vanishes], ids=lambda f: f.__name__)
+def test_check_faults_never_pass(fault: Fault, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+                                 tmp_path: Path) -> None:
+    from conftest import copy_workspace
+
+    from colmap_holdout.sample import sample_workspace
+
+    root = copy_workspace(sample_workspace(), tmp_path / "ws")
+    assert run_cli(capsys, "check", root, "-q").code == 0  # the truth: PASS
+    with monkeypatch.context() as mp:
+        fault(mp, root)
+        run = run_cli(capsys, "check", root, "-q")
+    assert run.code != 0, run.stderr  # FAIL (1), UNVERIFIED (5) or an error: never PASS
+    result = root / "holdout_check.json"
+    if result.exists():
+        assert json.loads(result.read_text())["summary"].get("verdict") != "PASS"
+
+
+HARNESS_AND_CHECK = [f for _, f in HARNESS_FAULTS] + [mapper_returns_nothing, score_internal_error,
+                                                       align_internal_error, score_all_views_fail,
+                                                       check_database_vanishes]

@@ -19,6 +19,8 @@ from colmap_holdout.batch import (
     Target,
     batch_result,
     expand_workspaces,
+    failure_message,
+    replace_stale_result,
     reusable_document,
     run_batch,
     verdict_counts,
@@ -141,12 +143,16 @@ def run_single(target: Target, params: CheckParameters, skip_done: bool, json_ta
     document = reusable_document(target, params) if skip_done else None
     reused = document is not None
     if document is None:
-        workspace = load_workspace(target.workspace, input_path=target.input_path,
-                                          database_path=target.database_path, image_path=target.image_path)
-        with Progress(console=console, transient=True, disable=quiet) as progress:
-            task = progress.add_task("re-localising held-out views", total=None)
-            result = check_workspace(workspace, params,
-                                     lambda done, total: progress.update(task, completed=done, total=total))
+        try:
+            workspace = load_workspace(target.workspace, input_path=target.input_path,
+                                       database_path=target.database_path, image_path=target.image_path)
+            with Progress(console=console, transient=True, disable=quiet) as progress:
+                task = progress.add_task("re-localising held-out views", total=None)
+                result = check_workspace(workspace, params,
+                                         lambda done, total: progress.update(task, completed=done, total=total))
+        except Exception as exc:
+            replace_stale_result(target, params, failure_message(exc))
+            raise
         document = result.to_dict()
         if target.destination is None:
             common.emit(result, None)

@@ -11,9 +11,9 @@ from typing import Any
 import click
 from rich.console import Console
 
-from colmap_holdout.errors import BadInputError, HoldoutError
+from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError
 from colmap_holdout.output import resolve_output, to_json, write_json_atomic
-from colmap_holdout.result import STATUS_ERROR, Result
+from colmap_holdout.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
 from colmap_holdout.sample import sample_workspace
 from colmap_holdout.split import read_holdout_list
 from colmap_holdout.workspace import Workspace, load_workspace
@@ -64,16 +64,21 @@ def recording_errors(destination: Path | None, command: str, workspace: Workspac
     A stale result from an earlier run must never outlive a run that failed: a script
     reading the file would take the old, possibly perfect, score for the new one.
     """
+    def record(status: str, note: str) -> None:
+        if destination is not None:
+            inputs = {"workspace": str(workspace.root), "model": str(workspace.scored.path)}
+            failed = Result(command, inputs, parameters, status, {"confidence": None}, "rows", [], [note])
+            write_json_atomic(destination, failed.to_dict())
+
     try:
         yield
+    except NoEvaluableViewsError as exc:
+        record(STATUS_NO_EVALUABLE, str(exc))
+        raise
     except HoldoutError:
         raise
     except Exception as exc:
-        if destination is not None:
-            inputs = {"workspace": str(workspace.root), "model": str(workspace.scored.path)}
-            failed = Result(command, inputs, parameters, STATUS_ERROR, {"confidence": None}, "rows", [],
-                            [f"internal error: {type(exc).__name__}: {exc}"])
-            write_json_atomic(destination, failed.to_dict())
+        record(STATUS_ERROR, f"internal error: {type(exc).__name__}: {exc}")
         raise
 
 
