@@ -72,6 +72,8 @@ def copy_database(source: Path, destination: Path, sync: bool = False) -> None:
                 raise BadInputError(f"database changed while it was being copied (is COLMAP writing?): {source}")
     except sqlite3.Error as exc:
         raise database_error(source, exc, "copy") from exc
+    except OSError as exc:
+        raise BadInputError(f"cannot copy {source} to {destination}: {exc.strerror or exc}") from exc
     finally:
         reader.close()
     if sync:
