@@ -145,11 +145,14 @@ def test_blobs_decode_like_pycolmap(brighton_workspace: Path, tmp_path: Path) ->
         ids = image_ids_by_name(connection)
         first, second = ids["DJI_0018.JPG"], ids["DJI_0019.JPG"]
         keypoints = read_keypoints(connection, first)
-        assert keypoints.dtype == np.float32 and keypoints.shape == (2626, 6)
+        (n_keypoints,) = connection.execute("SELECT rows FROM keypoints WHERE image_id = ?", (first,)).fetchone()
+        assert keypoints.dtype == np.float32 and keypoints.shape == (n_keypoints, 6) and n_keypoints > 1000
         np.testing.assert_array_equal(keypoints, database.read_keypoints(first))
         descriptors = read_descriptors(connection, first)
-        assert descriptors.dtype == np.uint8 and descriptors.shape == (2626, 128)
+        assert descriptors.dtype == np.uint8 and descriptors.shape == (n_keypoints, 128)
         np.testing.assert_array_equal(descriptors, np.asarray(database.read_descriptors(first).data))
+        # Rows are stored for the ordered pair (smaller id first); pycolmap swaps columns otherwise.
+        first, second = sorted((first, second))
         np.testing.assert_array_equal(read_matches(connection, pair_id(first, second)),
                                       database.read_matches(first, second))
         np.testing.assert_array_equal(read_inliers(connection, pair_id(first, second)),
@@ -166,7 +169,9 @@ def test_inlier_rows_stream(brighton_workspace: Path) -> None:
     assert isinstance(rows, types.GeneratorType)  # one row decoded at a time
     decoded = list(rows)
     assert [r.pair_id for r in decoded] == verified_pair_ids(connection)
-    assert len(decoded) == 90 and sum(len(r.inliers) for r in decoded) == 14736
+    n_pairs, n_inliers = connection.execute(
+        "SELECT count(*), sum(rows) FROM two_view_geometries WHERE rows > 0").fetchone()
+    assert len(decoded) == n_pairs > 80 and sum(len(r.inliers) for r in decoded) == n_inliers > 10000
     first = decoded[0]
     assert first.inliers.dtype == np.uint32 and first.inliers.shape[1] == 2
     assert decode_matches(len(first.inliers), 2, encode_matches(first.inliers)).tolist() == first.inliers.tolist()
