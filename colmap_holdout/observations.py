@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 
 INVALID_POINT3D = np.uint64(2**64 - 1)
 POINT2D_WORDS = 3  # x f64, y f64, point3D_id u64: read as three little-endian u64 words
-IMAGE_HEADER = struct.Struct("<I4d3dI")
+IMAGE_ID = struct.Struct("<I")
+IMAGE_HEADER_BYTES = 4 + 7 * 8 + 4  # image_id u32, qvec 4 f64, tvec 3 f64, camera_id u32
 POINT3D_HEADER_BYTES = 51  # id u64, xyz 3 f64, rgb 3 u8, error f64, track length u64
 TRACK_LENGTH = struct.Struct("<Q")
 DECODE_ERRORS = (ValueError, struct.error, OSError, IndexError)
@@ -66,24 +67,30 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
     offset = 8
     chunks: list[NDArray[np.uint64]] = []
     image_ids: list[int] = []
+    sizes: list[int] = []
     for _ in range(count):
-        image_id = IMAGE_HEADER.unpack_from(data, offset)[0]
-        offset = data.index(b"\x00", offset + IMAGE_HEADER.size) + 1
-        (n_points,) = struct.unpack_from("<Q", data, offset)
+        (image_id,) = IMAGE_ID.unpack_from(data, offset)
+        offset = data.index(b"\x00", offset + IMAGE_HEADER_BYTES) + 1
+        (n_points,) = TRACK_LENGTH.unpack_from(data, offset)
         offset += 8
         if image_id in registered:
             chunks.append(np.frombuffer(data, dtype="<u8", count=POINT2D_WORDS * n_points, offset=offset))
             image_ids.append(image_id)
+            sizes.append(n_points)
         offset += 8 * POINT2D_WORDS * n_points
     if offset != len(data):
         raise ValueError(f"{path}: {len(data) - offset} bytes left after {count} images")
     words = np.concatenate(chunks) if chunks else np.zeros(0, dtype="<u8")
     points = words.reshape(-1, POINT2D_WORDS)
-    chunk_of = np.repeat(np.arange(len(chunks)), [len(c) // POINT2D_WORDS for c in chunks])
-    observed = points[:, 2] != INVALID_POINT3D
+    point_ids = points[:, 2]
+    observed = point_ids != INVALID_POINT3D
+    if observed.all():
+        counts = np.asarray(sizes, dtype=np.int64)
+        xy = points[:, :2].copy().view("<f8")
+        return grouped(image_ids, counts, point_ids.astype(np.int64), xy)
+    chunk_of = np.repeat(np.arange(len(chunks)), sizes)
     counts = np.bincount(chunk_of[observed], minlength=len(chunks))
-    points = points[observed]
-    return grouped(image_ids, counts, points[:, 2].astype(np.int64), points[:, :2].copy().view("<f8"))
+    return grouped(image_ids, counts, point_ids[observed].astype(np.int64), points[observed, :2].view("<f8"))
 
 
 def grouped(image_ids: list[int], counts: NDArray[np.int64], point_ids: NDArray[np.int64],

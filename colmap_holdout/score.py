@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -122,8 +123,9 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
         return evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params)
 
     views = []
-    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
-        for done, view in enumerate(pool.map(evaluate, held_out), start=1):
+    with ThreadPoolExecutor(max_workers=threads) if threads > 1 else nullcontext() as pool:
+        results = pool.map(evaluate, held_out) if pool is not None else map(evaluate, held_out)
+        for done, view in enumerate(results, start=1):
             views.append(view)
             if progress is not None:
                 progress(done, len(held_out))
