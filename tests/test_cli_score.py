@@ -148,52 +148,8 @@ def test_no_barrier_output_says_it_is_not_a_score(capsys: pytest.CaptureFixture[
     assert "vacuous" in run.stderr
 
 
-def truncated_model(root: Path) -> None:
-    images = root / "sparse" / "0" / "images.bin"
-    images.write_bytes(images.read_bytes()[: images.stat().st_size // 2])
-
-
-def garbage_points(root: Path) -> None:
-    (root / "sparse" / "0" / "points3D.bin").write_bytes(b"\xff" * 64)
-
-
-def garbage_text_model(root: Path) -> None:
-    folder = root / "sparse" / "0"
-    for path in folder.iterdir():
-        path.unlink()
-    for stem in ("cameras", "images", "points3D"):
-        (folder / f"{stem}.txt").write_text("1 NOT_A_MODEL 12\n")
-
-
-def empty_model(root: Path) -> None:
-    model = pycolmap.Reconstruction(root / "sparse" / "0")
-    for frame_id in list(model.reg_frame_ids()):
-        model.deregister_frame(frame_id)
-    model.write_binary(str(root / "sparse" / "0"))
-
-
-def foreign_database(root: Path) -> None:
-    (root / "database.db").unlink()
-    import sqlite3
-
-    connection = sqlite3.connect(root / "database.db")
-    connection.execute("CREATE TABLE customers (id INTEGER)")
-    connection.commit()
-    connection.close()
-
-
-def not_sqlite(root: Path) -> None:
-    (root / "database.db").write_bytes(b"this is not a database")
-
-
-@pytest.mark.parametrize("damage", [truncated_model, garbage_points, garbage_text_model, empty_model,
-                                    foreign_database, not_sqlite])
-def test_damaged_workspaces_exit_2_with_one_line(capsys: pytest.CaptureFixture[str], damage: Callable[[Path], None],
-                                                 synthetic_workspace: Callable[..., Path]) -> None:
-    workspace = synthetic_workspace(20, 200)
-    damage(workspace)
-    assert_one_line_error(run_cli(capsys, "score", workspace))
-    assert not (workspace / "holdout_score.json").exists()
+# Damaged models and databases (truncated or garbage .bin/.txt, empty models, foreign or
+# non-SQLite databases) are in the bad-input corpus: tests/bad_inputs/, tests/test_bad_inputs.py.
 
 
 @pytest.mark.parametrize("args", [
