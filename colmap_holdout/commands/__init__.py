@@ -41,7 +41,8 @@ def cli() -> None:
 
 
 #: Every command module defines a click command of the same name.
-COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph", "check", "report")
+COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph", "check", "report",
+                   "sweep")
 
 
 def register_commands() -> None:
