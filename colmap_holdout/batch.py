@@ -29,7 +29,7 @@ from colmap_holdout.check import (
     check_workspace,
     input_hashes,
 )
-from colmap_holdout.errors import BadInputError, HoldoutError
+from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.output import write_json_atomic, write_text_atomic
 from colmap_holdout.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.result import STATUS_ERROR, Result
@@ -196,7 +196,7 @@ def failed_row(target: Target, params: CheckParameters, message: str) -> BatchRo
 
 def failure_message(exc: Exception) -> str:
     """A failed check as one line: the user's error as it is, anything else as internal."""
-    return str(exc) if isinstance(exc, HoldoutError) else f"internal error: {type(exc).__name__}: {exc}"
+    return str(exc) if isinstance(exc, HoldoutError) else internal_error_message(exc)
 
 
 def replace_stale_result(target: Target, params: CheckParameters, message: str) -> None:

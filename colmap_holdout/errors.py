@@ -1,6 +1,17 @@
 """The error hierarchy. Exit codes are assigned to these in one place: ``commands.main``."""
 
 
+def describe(exc: BaseException) -> str:
+    """An exception as one line: ``Type: message``."""
+    text = str(exc).strip().replace("\n", " ")
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def internal_error_message(exc: BaseException) -> str:
+    """How an unexpected exception (a bug, never a result) is reported."""
+    return f"internal error: {describe(exc)}"
+
+
 class HoldoutError(Exception):
     """Base class of every error the tool reports to its user."""
 

@@ -19,7 +19,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Generic, Protocol, TypeVar
 
-from colmap_holdout.errors import BadInputError
+from colmap_holdout.errors import BadInputError, describe
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -42,12 +42,6 @@ class TaskOutcome(Generic[R]):
     def ok(self) -> bool:
         """True when the job returned a value."""
         return self.error is None
-
-
-def describe(exc: BaseException) -> str:
-    """An exception as one line."""
-    text = str(exc).strip().replace("\n", " ")
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 class Executor(Protocol):

@@ -39,10 +39,10 @@ import numpy as np
 from colmap_holdout import __version__
 from colmap_holdout.align import AlignParameters, align_workspace
 from colmap_holdout.degrade import CORRUPT_RECORD, SUBSAMPLE_RECORD, Source, corrupt_workspace, subsample_workspace
-from colmap_holdout.errors import BadInputError, HoldoutError
+from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.mapping import colmap_log_level
 from colmap_holdout.output import write_json_atomic, write_text_atomic
-from colmap_holdout.parallel import Executor, OnDone, TaskOutcome, describe, make_executor
+from colmap_holdout.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.proxies import model_proxies
 from colmap_holdout.reference import PosedImages
 from colmap_holdout.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -448,7 +448,7 @@ def compute_level(job: LevelJob) -> dict[str, Any]:
         add_reason(row, str(exc))
     except Exception as exc:  # noqa: BLE001 - one level's failure is its row, never the sweep's
         row["status"] = STATUS_FAILED
-        add_reason(row, f"internal error: {describe(exc)}")
+        add_reason(row, internal_error_message(exc))
     row["runtime_s"] = round(time.monotonic() - started, 3)
     return row
 

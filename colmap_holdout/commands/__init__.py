@@ -18,6 +18,7 @@ from colmap_holdout.errors import (
     GateNotMetError,
     NoEvaluableViewsError,
     UnverifiedError,
+    internal_error_message,
 )
 
 EXIT_OK = 0
@@ -81,4 +82,4 @@ def main(argv: Sequence[str] | None = None) -> None:
     except UnverifiedError as exc:
         fail(str(exc), EXIT_UNVERIFIED)
     except Exception as exc:  # noqa: BLE001 - never a traceback, never a pass
-        fail(f"internal error: {type(exc).__name__}: {exc}".replace("\n", " "), EXIT_INTERNAL)
+        fail(internal_error_message(exc), EXIT_INTERNAL)

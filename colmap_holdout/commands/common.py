@@ -11,7 +11,7 @@ from typing import Any
 import click
 from rich.console import Console
 
-from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError
+from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError, internal_error_message
 from colmap_holdout.output import resolve_output, to_json, write_json_atomic
 from colmap_holdout.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
 from colmap_holdout.sample import sample_workspace
@@ -78,7 +78,7 @@ def recording_errors(destination: Path | None, command: str, workspace: Workspac
     except HoldoutError:
         raise
     except Exception as exc:
-        record(STATUS_ERROR, f"internal error: {type(exc).__name__}: {exc}")
+        record(STATUS_ERROR, internal_error_message(exc))
         raise
 
 
