@@ -21,7 +21,7 @@ from colmap_holdout.commands.common import (
     recording_errors,
 )
 from colmap_holdout.commands.options import output_options, split_options, workspace_options
-from colmap_holdout.commands.render import key_value_table, rows_table, verdict_panel
+from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
 from colmap_holdout.errors import GateNotMetError, NoEvaluableViewsError
 from colmap_holdout.relocalize import DEFAULT_MAX_ERROR_PX
 from colmap_holdout.result import STATUS_OK, Result
@@ -78,10 +78,10 @@ def render(console: Console, result: Result) -> None:
         ("confidence", s["confidence"]), ("mAA fine (0.03/0.1/0.3 deg)", s["mAA_fine"]),
         ("localisation rate", s["loc_rate"]), ("registered images", s["n_registered"]),
         ("held out", s["n_held_out"]), ("trusted 3D points", s["n_trusted_points"]),
-        ("median / p90 rot_err (deg)", f"{_f(s['median_rot_err_deg'])} / {_f(s['p90_rot_err_deg'])}"),
-        ("median / p90 dir_err (deg)", f"{_f(s['median_dir_err_deg'])} / {_f(s['p90_dir_err_deg'])}"),
+        ("median / p90 rot_err (deg)", f"{fmt(s['median_rot_err_deg'])} / {fmt(s['p90_rot_err_deg'])}"),
+        ("median / p90 dir_err (deg)", f"{fmt(s['median_dir_err_deg'])} / {fmt(s['p90_dir_err_deg'])}"),
         ("median centre offset (model units, rel. extent)",
-         f"{_f(s['median_centre_offset'])} ({_f(s['median_centre_offset_rel'])})"),
+         f"{fmt(s['median_centre_offset'])} ({fmt(s['median_centre_offset_rel'])})"),
         ("registration rate", s["registration_rate"]), ("models", s["n_models"]),
         ("scored model", s["scored_model"]),
     ]))
@@ -96,10 +96,6 @@ def render(console: Console, result: Result) -> None:
                       f"{'met' if gate['passed'] else 'NOT met'} ({gate['note']})")
     headline, style, lines = reading(s)
     verdict_panel(console, headline, style, lines)
-
-
-def _f(value: float | None) -> str:
-    return "-" if value is None else f"{value:.4g}"
 
 
 @click.command()
