@@ -36,8 +36,14 @@ EXIT_INTERRUPTED = 130
 def cli() -> None:
     """Trust checks for COLMAP structure-from-motion deliveries.
 
-    score runs the track-leakage-free hold-out (internal consistency). A passing score
-    does not certify accuracy: only an external reference (GNSS, GCPs) can.
+    For a delivery, run `check`: completeness, internal consistency (the hold-out
+    `score`) and external accuracy (`align` against GNSS or GCPs), each with its verdict.
+    A passing internal score does not certify accuracy: only an external reference can.
+
+    \b
+    Try it on the bundled sample:
+      colmap-holdout score --sample
+      colmap-holdout check --sample
     """
 
 
