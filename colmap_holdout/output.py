@@ -11,9 +11,26 @@ from typing import Any
 from colmap_holdout.errors import BadInputError
 
 
+def is_row_list(value: Any) -> bool:
+    """A list of flat records (the per-view, per-image or per-level table of a result)."""
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
 def to_json(document: dict[str, Any]) -> str:
-    """Deterministic JSON text, fields in schema order."""
-    return json.dumps(document, indent=2, allow_nan=False) + "\n"
+    """Deterministic JSON text, fields in schema order, indented, one table row per line.
+
+    Rows are encoded by json's C encoder, one line each: indenting thousands of rows
+    field by field takes json's pure-Python path and is ~10x slower.
+    """
+    parts = []
+    for key, value in document.items():
+        if is_row_list(value):
+            rows = ",\n".join(f"    {json.dumps(row, allow_nan=False)}" for row in value)
+            text = f"[\n{rows}\n  ]"
+        else:
+            text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")
+        parts.append(f"  {json.dumps(key)}: {text}")
+    return "{\n" + ",\n".join(parts) + "\n}\n"
 
 
 def resolve_output(default: Path, explicit: Path | None, force: bool) -> Path:
