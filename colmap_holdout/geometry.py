@@ -49,8 +49,3 @@ def bounding_box_diagonal(points: Array) -> float:
     if len(points) < 2:
         return 0.0
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-
-
-def is_finite_pose(pose: pycolmap.Rigid3d) -> bool:
-    """True when every rotation and translation entry is finite."""
-    return bool(np.all(np.isfinite(rotation_matrix(pose))) and np.all(np.isfinite(translation(pose))))

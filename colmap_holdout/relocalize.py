@@ -10,9 +10,7 @@ import numpy as np
 import pycolmap
 
 from colmap_holdout.geometry import (
-    camera_centre,
     direction_error_deg,
-    is_finite_pose,
     rotation_error_deg,
     rotation_matrix,
     translation,
@@ -85,14 +83,16 @@ def estimate_pose(correspondences: Correspondences, camera: pycolmap.Camera,
 def compare_poses(name: str, n_trusted: int, n_inliers: int, stored: pycolmap.Rigid3d,
                   estimated: pycolmap.Rigid3d) -> ViewResult:
     """Rotation, translation-direction and centre errors of an estimate against the stored pose."""
-    if not (is_finite_pose(stored) and is_finite_pose(estimated)):
+    r_stored, t_stored = rotation_matrix(stored), translation(stored)
+    r_estimated, t_estimated = rotation_matrix(estimated), translation(estimated)
+    if not all(np.isfinite(a).all() for a in (r_stored, t_stored, r_estimated, t_estimated)):
         return ViewResult.failure(name, n_trusted, "pose is not finite", n_inliers)
-    rot = rotation_error_deg(rotation_matrix(stored), rotation_matrix(estimated))
-    direction = direction_error_deg(translation(stored), translation(estimated))
+    rot = rotation_error_deg(r_stored, r_estimated)
+    direction = direction_error_deg(t_stored, t_estimated)
     if not (math.isfinite(rot) and math.isfinite(direction)):
         return ViewResult.failure(name, n_trusted, "translation direction undefined (zero translation)",
                                   n_inliers)
-    offset = float(np.linalg.norm(camera_centre(stored) - camera_centre(estimated)))
+    offset = float(np.linalg.norm(r_estimated.T @ t_estimated - r_stored.T @ t_stored))  # |C_s - C_e|, C = -R^T t
     return ViewResult(name, n_trusted, n_inliers, True, rot, direction, max(rot, direction), offset, None)
 
 
