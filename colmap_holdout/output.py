@@ -10,6 +10,9 @@ from typing import Any
 
 from colmap_holdout.errors import BadInputError
 
+#: One compact, strict encoder for table rows (json.dumps would build one per call).
+ROW_ENCODER = json.JSONEncoder(allow_nan=False)
+
 
 def is_row_list(value: Any) -> bool:
     """A list of flat records (the per-view, per-image or per-level table of a result)."""
@@ -23,9 +26,10 @@ def to_json(document: dict[str, Any]) -> str:
     field by field takes json's pure-Python path and is ~10x slower.
     """
     parts = []
+    encode_row = ROW_ENCODER.encode
     for key, value in document.items():
         if is_row_list(value):
-            rows = ",\n".join(f"    {json.dumps(row, allow_nan=False)}" for row in value)
+            rows = ",\n".join(f"    {encode_row(row)}" for row in value)
             text = f"[\n{rows}\n  ]"
         else:
             text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")

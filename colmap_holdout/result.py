@@ -23,14 +23,19 @@ def tool_info() -> dict[str, str]:
     return {"name": TOOL_NAME, "version": __version__, "pycolmap": str(pycolmap.__version__)}
 
 
+PLAIN_TYPES = (int, str, bool, type(None))
+
+
 def json_safe(value: Any) -> Any:
     """Replace non-finite floats with None, recursively, so the JSON is strict."""
+    if type(value) in PLAIN_TYPES:
+        return value
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
+        return {str(k): v if type(v) in PLAIN_TYPES else json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
+        return [v if type(v) in PLAIN_TYPES else json_safe(v) for v in value]
     return value
 
 
