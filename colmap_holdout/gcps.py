@@ -27,6 +27,7 @@ from pyproj import CRS
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.gnss.frames import LocalFrame, parse_crs, to_wgs84
 from colmap_holdout.sim3 import ResidualStats, Similarity
+from colmap_holdout.workspace import registered_images
 
 UTM_HEADER = re.compile(r"^WGS84\s+UTM\s+(\d{1,2})\s*([NS])$", re.IGNORECASE)
 
@@ -100,7 +101,7 @@ def parse_gcp_list(path: Path) -> GcpList:
 def triangulate(reconstruction: pycolmap.Reconstruction, observations: list[GcpObservation],
                 seed: int) -> tuple[np.ndarray | None, int, int]:
     """The model-frame point of one GCP, its usable observation count and inlier count."""
-    by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+    by_name = registered_images(reconstruction)
     usable = [o for o in observations if o.image_name in by_name]
     if len(usable) < 2:
         return None, len(usable), 0

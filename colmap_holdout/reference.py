@@ -25,7 +25,7 @@ from colmap_holdout.errors import BadInputError
 from colmap_holdout.geometry import bounding_box_diagonal, camera_centre, rotation_error_deg, rotation_matrix
 from colmap_holdout.metrics import accuracy_by_threshold, mean_average_accuracy, percentile, threshold_key
 from colmap_holdout.sim3 import MIN_POINTS, Similarity, fit_similarity
-from colmap_holdout.workspace import registered_names
+from colmap_holdout.workspace import registered_images, registered_names
 
 Array = np.ndarray
 
@@ -44,7 +44,7 @@ class PosedImages:
     @classmethod
     def of(cls, reconstruction: pycolmap.Reconstruction, names: Sequence[str]) -> PosedImages:
         """The poses of ``names`` (registered in ``reconstruction``), in that order."""
-        by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+        by_name = registered_images(reconstruction)
         poses = [by_name[name].cam_from_world() for name in names]
         centres = np.array([camera_centre(p) for p in poses], dtype=np.float64).reshape(-1, 3)
         rotations = np.array([rotation_matrix(p) for p in poses], dtype=np.float64).reshape(-1, 3, 3)

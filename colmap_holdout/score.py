@@ -34,7 +34,7 @@ from colmap_holdout.trusted import (
     trusted_point_ids,
     view_correspondences,
 )
-from colmap_holdout.workspace import Workspace, registered_names
+from colmap_holdout.workspace import Workspace, registered_images, registered_names
 
 Progress = Callable[[int, int], None]
 
@@ -108,7 +108,7 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
     Views run on ``threads`` threads (pycolmap releases the GIL); each view's RANSAC seed
     depends only on its name, so the result does not depend on the thread count.
     """
-    by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+    by_name = registered_images(reconstruction)
     held_out_ids = [by_name[name].image_id for name in held_out]
     observations, points = load_tables(reconstruction, model_path)
     trusted: PointIds | None

@@ -40,7 +40,7 @@ from colmap_holdout.relocalize import compare_poses
 from colmap_holdout.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.score import camera_extent
 from colmap_holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
-from colmap_holdout.workspace import Workspace
+from colmap_holdout.workspace import Workspace, registered_images
 
 OUTPUT_NAME = "holdout_stability.json"
 DATABASE_NAME = "database.db"
@@ -74,11 +74,6 @@ class ModelComparison:
         return {c.name: c for c in self.images}
 
 
-def images_by_name(reconstruction: pycolmap.Reconstruction) -> dict[str, pycolmap.Image]:
-    """Registered images keyed by name."""
-    return {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
-
-
 def centres(images: dict[str, pycolmap.Image], names: Sequence[str]) -> np.ndarray:
     """The ``(n, 3)`` camera centres of the named images."""
     return np.array([camera_centre(images[name].cam_from_world()) for name in names], dtype=np.float64)
@@ -91,7 +86,7 @@ def compare_models(reference: pycolmap.Reconstruction, candidate: pycolmap.Recon
     Errors are in the reference's frame and units. Fewer than 3 shared images, or a
     degenerate (e.g. collinear) set of centres, gives no alignment and no comparison.
     """
-    ref_images, cand_images = images_by_name(reference), images_by_name(candidate)
+    ref_images, cand_images = registered_images(reference), registered_images(candidate)
     shared = sorted(set(ref_images) & set(cand_images) & (set(restrict) if restrict is not None else set(ref_images)))
     if len(shared) < MIN_SHARED:
         return ModelComparison(shared, None, [])

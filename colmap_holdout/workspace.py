@@ -47,6 +47,11 @@ class Workspace:
         return self.scored.n_registered / len(self.database_images)
 
 
+def registered_images(reconstruction: pycolmap.Reconstruction) -> dict[str, pycolmap.Image]:
+    """Registered images keyed by name."""
+    return {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+
+
 def registered_names(reconstruction: pycolmap.Reconstruction) -> list[str]:
     """Sorted names of the registered images; duplicate names are bad input."""
     names = [reconstruction.image(image_id).name for image_id in reconstruction.reg_image_ids()]
