@@ -21,10 +21,10 @@ from colmap_holdout.db.connection import database_error
 from colmap_holdout.db.copy import copy_database, finish_output, link_images, open_output
 from colmap_holdout.db.schema import inspect_schema
 from colmap_holdout.db.tables import (
-    count_inlier_matches,
     iter_inlier_blobs,
     require_verified_pairs,
     verified_pair_ids,
+    verified_pairs_and_inliers,
 )
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.output import write_json_atomic
@@ -196,8 +196,7 @@ def corrupt_database(database: Path, fraction: float, seed: int) -> Corruption:
     connection = open_output(database)
     done: list[tuple[int, int, int]] = []
     try:
-        pair_ids = verified_pair_ids(connection)
-        n_inliers = count_inlier_matches(connection)
+        pair_ids, n_inliers = verified_pairs_and_inliers(connection)
         chosen = choose_pairs(pair_ids, fraction, seed)
         rng = np.random.default_rng([seed, 1])
         for start in range(0, len(chosen), PAIRS_PER_TRANSACTION):

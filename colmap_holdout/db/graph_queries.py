@@ -6,8 +6,7 @@ import sqlite3
 from collections.abc import Iterator
 
 from colmap_holdout.db.schema import image_pair
-
-SQL_PAIR_INLIERS = "SELECT pair_id, rows FROM two_view_geometries WHERE rows >= ? ORDER BY pair_id"
+from colmap_holdout.db.tables import SQL_PAIR_INLIERS
 
 
 def pair_inlier_counts(connection: sqlite3.Connection, min_inliers: int = 1) -> Iterator[tuple[int, int, int]]:

@@ -40,13 +40,17 @@ def table_row_counts(connection: sqlite3.Connection, tables: set[str] | frozense
 
 def verified_pair_ids(connection: sqlite3.Connection) -> list[int]:
     """Pair ids of the verified two-view geometries (inlier count > 0), ascending."""
-    rows = connection.execute("SELECT pair_id FROM two_view_geometries WHERE rows > 0 ORDER BY pair_id")
-    return [int(row[0]) for row in rows]
+    return verified_pairs_and_inliers(connection)[0]
 
 
-def count_inlier_matches(connection: sqlite3.Connection) -> int:
-    """Total inlier matches over all two-view geometries."""
-    return int(connection.execute("SELECT coalesce(sum(rows), 0) FROM two_view_geometries").fetchone()[0])
+#: Pair ids and inlier counts of the two-view geometries with at least ``?`` inliers, by pair id.
+SQL_PAIR_INLIERS = "SELECT pair_id, rows FROM two_view_geometries WHERE rows >= ? ORDER BY pair_id"
+
+
+def verified_pairs_and_inliers(connection: sqlite3.Connection) -> tuple[list[int], int]:
+    """Verified pair ids (ascending) and the total inlier matches, from one scan of the table."""
+    rows = connection.execute(SQL_PAIR_INLIERS, (1,)).fetchall()
+    return [int(pair) for pair, _ in rows], sum(int(n) for _, n in rows)
 
 
 def require_verified_pairs(connection: sqlite3.Connection, path: Path) -> int:
