@@ -10,9 +10,8 @@ from rich.console import Console
 
 from colmap_holdout.align import AlignParameters, align_workspace
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, output_options, split_options, workspace_options
+from colmap_holdout.commands.options import PathType, output_options, parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
-from colmap_holdout.commands.score import parse_thresholds
 from colmap_holdout.gnss import SOURCES
 from colmap_holdout.result import Result
 

@@ -22,6 +22,17 @@ def compose(*decorators: Callable[[Any], Any]) -> Callable[[Any], Any]:
     return apply
 
 
+def parse_thresholds(text: str) -> tuple[float, ...]:
+    """``"1,3,5"`` to ``(1.0, 3.0, 5.0)``."""
+    try:
+        values = tuple(float(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise click.BadParameter(f"not a comma-separated list of numbers: {text!r}") from None
+    if not values or any(not v > 0 for v in values):
+        raise click.BadParameter(f"thresholds must be positive numbers: {text!r}")
+    return values
+
+
 workspace_options = compose(
     click.argument("workspace", required=False, type=PathType),
     click.option("--input_path", "input_path", type=PathType,

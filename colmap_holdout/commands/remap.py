@@ -11,9 +11,8 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from colmap_holdout.commands.common import explicit_holdout, load_from_options
-from colmap_holdout.commands.options import split_options, workspace_options
+from colmap_holdout.commands.options import parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
-from colmap_holdout.commands.score import parse_thresholds
 from colmap_holdout.commands.subsample import new_workspace_options
 from colmap_holdout.db.copy import check_destination
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError

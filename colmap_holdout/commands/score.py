@@ -20,7 +20,7 @@ from colmap_holdout.commands.common import (
     planned_output,
     recording_errors,
 )
-from colmap_holdout.commands.options import output_options, split_options, workspace_options
+from colmap_holdout.commands.options import output_options, parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
 from colmap_holdout.errors import GateNotMetError, NoEvaluableViewsError
 from colmap_holdout.relocalize import DEFAULT_MAX_ERROR_PX
@@ -33,17 +33,6 @@ VIEW_COLUMNS = (
     ("name", "view"), ("n_trusted", "trusted"), ("n_inliers", "inliers"), ("rot_err_deg", "rot°"),
     ("dir_err_deg", "dir°"), ("err_deg", "err°"), ("centre_offset", "offset"), ("reason", "reason"),
 )
-
-
-def parse_thresholds(text: str) -> tuple[float, ...]:
-    """``"1,3,5"`` to ``(1.0, 3.0, 5.0)``."""
-    try:
-        values = tuple(float(part) for part in text.split(",") if part.strip())
-    except ValueError:
-        raise click.BadParameter(f"not a comma-separated list of numbers: {text!r}") from None
-    if not values or any(not v > 0 for v in values):
-        raise click.BadParameter(f"thresholds must be positive numbers: {text!r}")
-    return values
 
 
 def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
