@@ -14,17 +14,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.random import default_rng
+from numpy.typing import NDArray
 
 from colmap_holdout.db import image_ids_by_name, open_readonly, prune_copy, staged_folder
-from colmap_holdout.db.blobs import decode_matches
 from colmap_holdout.db.connection import database_error
-from colmap_holdout.db.copy import copy_database, finish_output, link_images, open_output
+from colmap_holdout.db.copy import copy_database_reading, link_images, open_output
 from colmap_holdout.db.schema import inspect_schema
 from colmap_holdout.db.tables import (
-    iter_inlier_blobs,
+    no_verified_pairs,
     require_verified_pairs,
+    rewrite_inliers,
+    verified_inlier_counts,
     verified_pair_ids,
-    verified_pairs_and_inliers,
 )
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.output import write_json_atomic
@@ -33,8 +35,6 @@ from colmap_holdout.result import STATUS_OK, Result
 DATABASE_NAME = "database.db"
 SUBSAMPLE_RECORD = "holdout_subsample.json"
 CORRUPT_RECORD = "holdout_corrupt.json"
-#: Pairs rewritten per transaction by ``corrupt`` (bounds the journal's memory).
-PAIRS_PER_TRANSACTION = 256
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,17 @@ class Source:
         """The JSON ``inputs`` block."""
         return {"workspace": str(self.workspace) if self.workspace else None, "database": str(self.database),
                 "database_bytes": self.database.stat().st_size}
+
+
+def check_database(source: Source) -> None:
+    """Reject a database that is not COLMAP's, or that another process holds locked."""
+    connection = open_readonly(source.database)
+    try:
+        inspect_schema(connection, source.database)
+    except sqlite3.Error as exc:
+        raise database_error(source.database, exc) from exc
+    finally:
+        connection.close()
 
 
 def check_input(source: Source) -> tuple[list[str], dict[str, int], int]:
@@ -143,35 +154,25 @@ def choose_pairs(pair_ids: list[int], fraction: float, seed: int) -> list[int]:
         raise BadInputError(f"--seed must be non-negative, got {seed}")
     count = corrupted_count(len(pair_ids), fraction)
     ordered = sorted(pair_ids)
-    chosen = np.random.default_rng(seed).choice(len(ordered), size=count, replace=False)
+    chosen = default_rng(seed).choice(len(ordered), size=count, replace=False)
     return [ordered[int(i)] for i in np.sort(chosen)]
 
 
-def permute_second_column(inliers: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, int]:
-    """Shuffle which keypoint of image 2 each inlier points to; returns the matches and how many moved.
+def permute_second_column(flat: NDArray[np.uint32], rng: np.random.Generator) -> int:
+    """Shuffle, in place, which keypoint of image 2 each inlier points to; returns how many moved.
 
-    ``inliers`` is ``(n, 2)`` or the flat ``(2n,)`` blob layout (column 2 at odd positions).
+    ``flat`` is the blob layout: image 1 and image 2 keypoint indices alternate. The
+    generator is consumed exactly as ``rng.permutation`` of the column would consume it.
     With two or more distinct keypoints in the column the result is never the identity.
     """
-    flat = inliers.reshape(-1)
     second = flat[1::2]
-    shuffled = flat.copy()
-    shuffled[1::2] = rng.permutation(second)
-    moved = int(np.count_nonzero(shuffled[1::2] != second))
+    original = second.copy()
+    rng.shuffle(second)
+    moved = int(np.count_nonzero(second != original))
     if moved == 0 and len(second) > 1:
-        shuffled[1::2] = np.roll(second, 1)
-        moved = int(np.count_nonzero(shuffled[1::2] != second))
-    return shuffled.reshape(inliers.shape), moved
-
-
-def shuffled_rows(connection: sqlite3.Connection, pairs: list[int],
-                  rng: np.random.Generator) -> list[tuple[bytes, int, int, int]]:
-    """``(blob, pair_id, inliers, moved)`` of the given pairs (ascending), with column 2 shuffled."""
-    shuffled_blobs = []
-    for pair, rows, cols, data in iter_inlier_blobs(connection, pairs, batch=len(pairs) or 1):
-        shuffled, moved = permute_second_column(decode_matches(rows, cols, data).reshape(-1), rng)
-        shuffled_blobs.append((shuffled.tobytes(), pair, rows, moved))
-    return shuffled_blobs
+        second[:] = np.roll(original, 1)
+        moved = int(np.count_nonzero(second != original))
+    return moved
 
 
 @dataclass(frozen=True)
@@ -184,35 +185,37 @@ class Corruption:
     done: list[tuple[int, int, int]]  # (pair, inliers, moved)
 
 
-def corrupt_database(database: Path, fraction: float, seed: int) -> Corruption:
+def corrupt_database(database: Path, counts: list[tuple[int, int]], fraction: float, seed: int,
+                     source: Path) -> Corruption:
     """Shuffle the inliers of ``round(fraction * P)`` verified pairs of ``database``, a copy, in place.
 
-    The shuffles come from one generator seeded with ``[seed, 1]`` (the pair choice uses
-    ``seed``) and consumed in ascending pair order, so the same seed gives the same
-    database. Pairs are read, shuffled and written :data:`PAIRS_PER_TRANSACTION` at a
-    time, so memory does not grow with the number of pairs (and the staging folder is
-    discarded on failure).
+    ``counts`` are its ``(pair_id, inliers)`` from :func:`verified_inlier_counts`, read
+    while it was copied. The shuffles come from one generator seeded with ``[seed, 1]``
+    (the pair choice uses ``seed``) and consumed in ascending pair order, so the same
+    seed gives the same database. Each blob is rewritten in place, one at a time, in one
+    transaction without a journal (the staging folder, not SQLite, is the unit of
+    atomicity), so memory does not grow with the number of pairs. ``source`` names the
+    input in errors.
     """
+    if not counts:
+        raise no_verified_pairs(source)
+    inliers = dict(counts)
+    chosen = choose_pairs(list(inliers), fraction, seed)
+    rng = default_rng([seed, 1])
     connection = open_output(database)
-    done: list[tuple[int, int, int]] = []
     try:
-        pair_ids, n_inliers = verified_pairs_and_inliers(connection)
-        chosen = choose_pairs(pair_ids, fraction, seed)
-        rng = np.random.default_rng([seed, 1])
-        for start in range(0, len(chosen), PAIRS_PER_TRANSACTION):
-            batch = shuffled_rows(connection, chosen[start:start + PAIRS_PER_TRANSACTION], rng)
-            connection.execute("BEGIN")
-            connection.executemany("UPDATE two_view_geometries SET data = ? WHERE pair_id = ?",
-                                   [(blob, pair) for blob, pair, _, _ in batch])
-            connection.execute("COMMIT")
-            done += [(pair, rows, moved) for _, pair, rows, moved in batch]
+        connection.execute("BEGIN")
+        moved = rewrite_inliers(connection, [(pair, inliers[pair]) for pair in chosen],
+                                lambda flat: permute_second_column(flat, rng))
+        connection.execute("COMMIT")
     except sqlite3.Error as exc:
+        raise database_error(source, exc, "write the copy of") from exc
+    except BadInputError as exc:
+        raise BadInputError(f"{exc}: {source}") from exc
+    finally:
         connection.close()
-        raise database_error(database, exc, "write") from exc
-    finish_output(connection, database)
-    if [pair for pair, _, _ in done] != chosen:
-        raise RuntimeError("the corrupted pairs differ from the chosen ones")
-    return Corruption(len(pair_ids), n_inliers, chosen, done)
+    done = [(pair, inliers[pair], n) for pair, n in zip(chosen, moved, strict=True)]
+    return Corruption(len(counts), sum(inliers.values()), chosen, done)
 
 
 def corrupt_workspace(source: Source, output: Path, fraction: float, seed: int, force: bool = False) -> Result:
@@ -220,14 +223,13 @@ def corrupt_workspace(source: Source, output: Path, fraction: float, seed: int, 
     corrupted_count(0, fraction)
     if seed < 0:
         raise BadInputError(f"--seed must be non-negative, got {seed}")
-    _names, _ids, n_verified = check_input(source)
+    check_database(source)
     with staged_folder(output, force) as staging:
         target = staging / DATABASE_NAME
-        copy_database(source.database, target)
+        counts = copy_database_reading(source.database, target, verified_inlier_counts)
         link_images(source.workspace, staging)
-        c = corrupt_database(target, fraction, seed)
-        if c.n_verified_pairs != n_verified:
-            raise BadInputError(f"database changed while it was being copied (is COLMAP writing?): {source.database}")
+        c = corrupt_database(target, counts, fraction, seed, source.database)
+        n_verified = c.n_verified_pairs
         rows = [{"pair_id": pair, "n_inliers": count, "n_moved": moved} for pair, count, moved in c.done]
         summary = {
             "fraction": fraction, "seed": seed, "n_verified_pairs": n_verified, "n_chosen": len(c.chosen),

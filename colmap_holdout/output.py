@@ -19,6 +19,25 @@ def is_row_list(value: Any) -> bool:
     return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
 
 
+#: What json's C encoder writes between two rows of a table, and between them on separate lines.
+ROW_BOUNDARY = "}, {"
+LINE_BOUNDARY = "},\n    {"
+
+
+def encode_rows(rows: list[dict[str, Any]]) -> str:
+    """A table's rows, one compact JSON object per line, indented by four spaces.
+
+    The whole table goes through json's C encoder in one call, and is then split at
+    the row boundaries. The split is trusted only when it finds exactly one boundary
+    between each two rows, which no row then contains (not in a string, not in a
+    nested value); otherwise each row is encoded on its own.
+    """
+    pieces = ROW_ENCODER.encode(rows)[1:-1].split(ROW_BOUNDARY)
+    if len(pieces) == len(rows):
+        return "    " + LINE_BOUNDARY.join(pieces)
+    return ",\n".join(f"    {ROW_ENCODER.encode(row)}" for row in rows)
+
+
 def to_json(document: dict[str, Any]) -> str:
     """Deterministic JSON text, fields in schema order, indented, one table row per line.
 
@@ -26,11 +45,9 @@ def to_json(document: dict[str, Any]) -> str:
     field by field takes json's pure-Python path and is ~10x slower.
     """
     parts = []
-    encode_row = ROW_ENCODER.encode
     for key, value in document.items():
         if is_row_list(value):
-            rows = ",\n".join(f"    {encode_row(row)}" for row in value)
-            text = f"[\n{rows}\n  ]"
+            text = f"[\n{encode_rows(value)}\n  ]"
         else:
             text = json.dumps(value, indent=2, allow_nan=False).replace("\n", "\n  ")
         parts.append(f"  {json.dumps(key)}: {text}")

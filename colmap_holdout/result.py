@@ -23,7 +23,8 @@ def tool_info() -> dict[str, str]:
     return {"name": TOOL_NAME, "version": __version__, "pycolmap": str(pycolmap.__version__)}
 
 
-PLAIN_TYPES = (int, str, bool, type(None))
+PLAIN_TYPES = frozenset({int, str, bool, type(None)})
+KEY_TYPES = frozenset({str})
 
 
 def json_safe(value: Any) -> Any:
@@ -33,6 +34,8 @@ def json_safe(value: Any) -> Any:
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
+        if PLAIN_TYPES.issuperset(map(type, value.values())) and KEY_TYPES.issuperset(map(type, value)):
+            return dict(value)  # a flat row of plain values (checked at C speed): nothing to replace
         return {str(k): v if type(v) in PLAIN_TYPES else json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [v if type(v) in PLAIN_TYPES else json_safe(v) for v in value]

@@ -52,6 +52,7 @@ EXPECTED = {
     'corrupt_foreign_sqlite': 'not a COLMAP database',
     'corrupt_existing_output': 'output exists',
     'corrupt_no_two_view_geometries': 'the database has no verified two-view geometries',
+    'corrupt_truncated_inlier_blobs': 'is corrupt (',
     'remap_no_two_view_geometries': 'the database has no verified two-view geometries',
     'remap_wrong_schema_version': 'cannot read images from',
     'stats_missing_column': 'stats_missing_column.csv: no column',

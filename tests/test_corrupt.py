@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from test_db import (
     user_tables,
 )
 
+from colmap_holdout import degrade
+from colmap_holdout.db import tables
 from colmap_holdout.db.blobs import decode_matches
 
 
@@ -119,3 +122,41 @@ def test_fraction_1_on_a_synthetic_scene_corrupts_every_pair(synthetic_workspace
     original, shuffled = geometries(workspace / "database.db"), geometries(tmp_path / "all" / "database.db")
     assert record["summary"]["n_chosen"] == record["summary"]["n_verified_pairs"] == len(original) == 66
     assert all(original[pair] != shuffled[pair] for pair in original)
+
+
+def test_shuffle_consumes_the_generator_like_permutation() -> None:
+    """Records made before the in-place shuffle stay reproducible: the same seed moves the same keypoints."""
+    inliers = np.random.default_rng(0).integers(0, 5000, (180, 2)).astype(np.uint32)
+    flat = inliers.reshape(-1).copy()
+    ours, reference = np.random.default_rng([5, 1]), np.random.default_rng([5, 1])
+    moved = degrade.permute_second_column(flat, ours)
+    expected = reference.permutation(inliers[:, 1])
+    np.testing.assert_array_equal(flat[1::2], expected)
+    np.testing.assert_array_equal(flat[0::2], inliers[:, 0])
+    assert moved == np.count_nonzero(expected != inliers[:, 1]) > 170
+    assert ours.random() == reference.random()  # both generators are in the same state afterwards
+
+
+def test_a_shuffle_that_is_the_identity_is_rolled() -> None:
+    flat = np.array([0, 7, 1, 8], dtype=np.uint32)
+    for seed in range(64):  # a 2-element shuffle is the identity for about half of the seeds
+        trial = flat.copy()
+        assert degrade.permute_second_column(trial, np.random.default_rng(seed)) == 2
+        assert trial.tolist() == [0, 8, 1, 7]
+    same = np.array([0, 4, 1, 4], dtype=np.uint32)
+    assert degrade.permute_second_column(same, np.random.default_rng(0)) == 0  # nothing can move
+
+
+def test_in_place_and_update_rewrites_agree(brighton_workspace: Path, tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """Blob I/O (Python 3.11+) and the SELECT/UPDATE fallback write the same database."""
+    expected = tables.rewrite_in_place if sys.version_info >= (3, 11) else tables.rewrite_by_update
+    assert degrade.rewrite_inliers is expected
+    fast = corrupt(brighton_workspace, tmp_path / "fast", 0.8, 5, capsys)
+    monkeypatch.setattr(degrade, "rewrite_inliers", tables.rewrite_by_update)
+    portable = corrupt(brighton_workspace, tmp_path / "portable", 0.8, 5, capsys)
+    assert fast["pairs"] == portable["pairs"] and len(fast["pairs"]) == round(0.8 * 90) == 72
+    for table in user_tables(brighton_workspace / "database.db"):
+        assert table_rows(tmp_path / "fast" / "database.db", table) == \
+            table_rows(tmp_path / "portable" / "database.db", table), table

@@ -27,8 +27,15 @@ from colmap_holdout.db import (
     verified_pair_ids,
 )
 from colmap_holdout.db.blobs import decode_matches, encode_matches
+from colmap_holdout.db.copy import copy_database_reading
 from colmap_holdout.db.schema import MAX_IMAGE_ID, SQL_IMAGE_ID1, SQL_IMAGE_ID2, image_pair, pair_id
-from colmap_holdout.db.tables import image_ids_by_name, read_descriptors, read_keypoints, read_matches
+from colmap_holdout.db.tables import (
+    image_ids_by_name,
+    read_descriptors,
+    read_keypoints,
+    read_matches,
+    verified_inlier_counts,
+)
 from colmap_holdout.errors import BadInputError
 
 LOCK_HOLDER = (
@@ -294,3 +301,26 @@ def test_copy_carries_a_pending_wal_without_touching_the_input(brighton_workspac
         writer.close()
     assert table_rows(tmp_path / "copy.db", "cameras") == expected
     assert table_rows(tmp_path / "copy.db", "cameras") != table_rows(brighton_workspace / "database.db", "cameras")
+
+
+def test_copy_database_reading_reads_what_it_copies(brighton_workspace: Path, tmp_path: Path) -> None:
+    """The read runs on the input while the file is copied; its errors are read errors, and the input is untouched."""
+    source = brighton_workspace / "database.db"
+    before = folder_digest(brighton_workspace)
+    counts = copy_database_reading(source, tmp_path / "copy.db", verified_inlier_counts)
+    connection = sqlite3.connect(tmp_path / "copy.db")
+    try:
+        assert counts == verified_inlier_counts(connection) and len(counts) == 90
+        assert sum(n for _, n in counts) == connection.execute(
+            "SELECT sum(rows) FROM two_view_geometries WHERE rows > 0").fetchone()[0]
+    finally:
+        connection.close()
+    assert (tmp_path / "copy.db").read_bytes() == source.read_bytes()
+
+    def broken(_: sqlite3.Connection) -> None:
+        raise sqlite3.OperationalError("disk I/O error")
+
+    with pytest.raises(BadInputError, match=r"^cannot read database .*: disk I/O error$"):
+        copy_database_reading(source, tmp_path / "again.db", broken)
+    assert (tmp_path / "again.db").read_bytes() == source.read_bytes()  # the copy still finished before the error
+    assert folder_digest(brighton_workspace) == before

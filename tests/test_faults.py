@@ -275,6 +275,10 @@ def shuffle_fails_midway(mp: pytest.MonkeyPatch, _: Path) -> None:
     mp.setattr(degrade, "permute_second_column", fail_third)
 
 
+def scan_fails_during_copy(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(degrade, "verified_inlier_counts", raising(sqlite3.OperationalError("disk I/O error")))
+
+
 def mapper_raises(mp: pytest.MonkeyPatch, _: Path) -> None:
     mp.setattr(stability, "run_mapping", raising(RuntimeError("Ceres failed")))
 
@@ -288,6 +292,7 @@ HARNESS_FAULTS: list[tuple[list[str], Fault]] = [
     (["subsample", "--every", "2"], prune_fails_midway),
     (["corrupt", "--fraction", "0.5", "--seed", "1"], copy_disk_full),
     (["corrupt", "--fraction", "0.5", "--seed", "1"], shuffle_fails_midway),
+    (["corrupt", "--fraction", "0.5", "--seed", "1"], scan_fails_during_copy),
     (["remap"], mapper_raises),
     (["remap"], copy_disk_full),
 ]

@@ -11,14 +11,17 @@ import os
 import shutil
 import sqlite3
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TypeVar
 
 from colmap_holdout.db.connection import database_error, open_readonly, pending_wal
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.output import current_umask
 
+T = TypeVar("T")
 #: Pages per backup step: large steps copy at file-copy speed.
 BACKUP_PAGES = 1 << 14
 
@@ -26,13 +29,13 @@ BACKUP_PAGES = 1 << 14
 def open_output(path: Path) -> sqlite3.Connection:
     """A connection to a database being built in a staging folder.
 
-    The staging folder is the unit of atomicity (it is discarded on failure, and
-    renamed into place only when complete), so the per-transaction journal only needs
-    to live in memory and SQLite need not sync. Like ``cp``, this is safe against a
-    killed process, not against a power cut.
+    The staging folder is the unit of atomicity (it is discarded on any failure, and
+    renamed into place only when complete), so SQLite keeps no rollback journal and
+    need not sync: a transaction is never rolled back into a database that is kept.
+    Like ``cp``, this is safe against a killed process, not against a power cut.
     """
     connection = sqlite3.connect(path.resolve().as_uri(), uri=True, isolation_level=None)
-    connection.execute("PRAGMA journal_mode = MEMORY")
+    connection.execute("PRAGMA journal_mode = OFF")
     connection.execute("PRAGMA synchronous = OFF")
     return connection
 
@@ -46,12 +49,20 @@ def finish_output(connection: sqlite3.Connection, path: Path, sync: bool = False
 
 
 def copy_database(source: Path, destination: Path, sync: bool = False) -> None:
-    """Copy a database without ever opening it for writing.
+    """Copy a database without ever opening it for writing (see :func:`copy_database_reading`)."""
+    copy_database_reading(source, destination, lambda _: None, sync)
+
+
+def copy_database_reading(source: Path, destination: Path, read: Callable[[sqlite3.Connection], T],
+                          sync: bool = False) -> T:
+    """Copy a database without ever opening it for writing, and ``read`` it meanwhile.
 
     With no pending WAL the file is the whole database: it is copied as a file (at
-    file-copy speed) while a read-only connection holds SQLite's shared lock (rollback
-    journal) and the file is checked to be unchanged afterwards. A pending WAL is
-    carried over through SQLite's backup API instead. ``sync=True`` also fsyncs the copy.
+    file-copy speed, in a worker thread) while a read-only connection holds SQLite's
+    shared lock (rollback journal), and the file is checked to be unchanged afterwards.
+    ``read`` runs on that connection during the copy, so what it reads is what was
+    copied, at no extra wall time. A pending WAL is carried over through SQLite's backup
+    API instead, and ``read`` then reads the copy. ``sync=True`` also fsyncs the copy.
     """
     reader = open_readonly(source)
     try:
@@ -59,13 +70,17 @@ def copy_database(source: Path, destination: Path, sync: bool = False) -> None:
             writer = sqlite3.connect(destination, isolation_level=None)
             try:
                 reader.backup(writer, pages=BACKUP_PAGES)
+                value = reading(writer, read, source)
             finally:
                 writer.close()
         else:
             reader.execute("BEGIN")
             reader.execute("SELECT count(*) FROM sqlite_master").fetchone()  # takes the shared lock
             before = source.stat()
-            shutil.copyfile(source, destination)
+            with ThreadPoolExecutor(max_workers=1, thread_name_prefix="copy") as worker:
+                copying = worker.submit(shutil.copyfile, source, destination)
+                value = reading(reader, read, source)  # on an error, the pool still waits for the copy
+            copying.result()
             after = source.stat()
             reader.execute("COMMIT")
             if (before.st_size, before.st_mtime_ns) != (after.st_size, after.st_mtime_ns) or pending_wal(source):
@@ -79,6 +94,15 @@ def copy_database(source: Path, destination: Path, sync: bool = False) -> None:
     if sync:
         with destination.open("rb") as handle:
             os.fsync(handle.fileno())
+    return value
+
+
+def reading(connection: sqlite3.Connection, read: Callable[[sqlite3.Connection], T], source: Path) -> T:
+    """``read(connection)``, with its SQLite errors reported as reading ``source`` (not as copying it)."""
+    try:
+        return read(connection)
+    except sqlite3.Error as exc:
+        raise database_error(source, exc) from exc
 
 
 def check_destination(destination: Path, force: bool) -> None:

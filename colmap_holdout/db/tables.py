@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import Iterator, Sequence
+import sys
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.db.blobs import MatchArray, decode_descriptors, decode_keypoints, decode_matches, encode_matches
+from colmap_holdout.db.blobs import MatchArray, decode_descriptors, decode_keypoints, decode_matches
 from colmap_holdout.db.connection import database_error
 from colmap_holdout.db.schema import image_pair, quote_identifier
 from colmap_holdout.errors import BadInputError
@@ -40,17 +41,16 @@ def table_row_counts(connection: sqlite3.Connection, tables: set[str] | frozense
 
 def verified_pair_ids(connection: sqlite3.Connection) -> list[int]:
     """Pair ids of the verified two-view geometries (inlier count > 0), ascending."""
-    return verified_pairs_and_inliers(connection)[0]
+    return [pair for pair, _ in verified_inlier_counts(connection)]
 
 
 #: Pair ids and inlier counts of the two-view geometries with at least ``?`` inliers, by pair id.
 SQL_PAIR_INLIERS = "SELECT pair_id, rows FROM two_view_geometries WHERE rows >= ? ORDER BY pair_id"
 
 
-def verified_pairs_and_inliers(connection: sqlite3.Connection) -> tuple[list[int], int]:
-    """Verified pair ids (ascending) and the total inlier matches, from one scan of the table."""
-    rows = connection.execute(SQL_PAIR_INLIERS, (1,)).fetchall()
-    return [int(pair) for pair, _ in rows], sum(int(n) for _, n in rows)
+def verified_inlier_counts(connection: sqlite3.Connection) -> list[tuple[int, int]]:
+    """``(pair_id, inlier count)`` of every verified two-view geometry, ascending, from one scan."""
+    return [(int(pair), int(rows)) for pair, rows in connection.execute(SQL_PAIR_INLIERS, (1,))]
 
 
 def require_verified_pairs(connection: sqlite3.Connection, path: Path) -> int:
@@ -60,8 +60,13 @@ def require_verified_pairs(connection: sqlite3.Connection, path: Path) -> int:
     except sqlite3.Error as exc:
         raise database_error(path, exc) from exc
     if count == 0:
-        raise BadInputError(f"the database has no verified two-view geometries (run feature matching first): {path}")
+        raise no_verified_pairs(path)
     return count
+
+
+def no_verified_pairs(path: Path) -> BadInputError:
+    """The error for a database the mapper would have nothing to map from."""
+    return BadInputError(f"the database has no verified two-view geometries (run feature matching first): {path}")
 
 
 def read_inliers(connection: sqlite3.Connection, pair: int) -> MatchArray:
@@ -96,17 +101,6 @@ def read_descriptors(connection: sqlite3.Connection, image_id: int) -> NDArray[n
     return decode_descriptors(int(row[0]), int(row[1]), row[2])
 
 
-def iter_inlier_blobs(connection: sqlite3.Connection, pairs: Sequence[int],
-                      batch: int = 256) -> Iterator[tuple[int, int, int, bytes | None]]:
-    """``(pair_id, rows, cols, blob)`` of the given pairs (ascending), undecoded, ``batch`` per query."""
-    for start in range(0, len(pairs), batch):
-        chunk = [int(p) for p in pairs[start:start + batch]]
-        sql = (f"SELECT pair_id, rows, cols, data FROM two_view_geometries "
-               f"WHERE pair_id IN ({', '.join('?' * len(chunk))}) ORDER BY pair_id")
-        for pair, rows, cols, data in connection.execute(sql, chunk):
-            yield int(pair), int(rows), int(cols), data
-
-
 def iter_two_view_geometries(connection: sqlite3.Connection,
                              verified_only: bool = True) -> Iterator[TwoViewGeometryRow]:
     """Every two-view geometry in pair-id order, decoded one row at a time."""
@@ -118,9 +112,54 @@ def iter_two_view_geometries(connection: sqlite3.Connection,
         yield TwoViewGeometryRow(int(pair), first, second, int(config), decode_matches(int(rows), int(cols), data))
 
 
-def write_inliers(connection: sqlite3.Connection, pair: int, inliers: MatchArray) -> None:
-    """Replace the inlier matches of one pair (same count; the caller holds the transaction)."""
-    cursor = connection.execute("UPDATE two_view_geometries SET rows = ?, cols = 2, data = ? WHERE pair_id = ?",
-                                (len(inliers), encode_matches(inliers), pair))
-    if cursor.rowcount != 1:
-        raise KeyError(f"no two-view geometry for pair {pair}")
+#: Bytes per match: two uint32 keypoint indices.
+MATCH_BYTES = 8
+#: Rewrites one pair's inliers, given as a writable flat uint32 array (the blob layout), and returns a count.
+InlierRewrite = Callable[[NDArray[np.uint32]], int]
+
+
+def writable_inliers(pair: int, rows: int, data: bytes | None) -> NDArray[np.uint32]:
+    """A writable flat copy of an inlier blob, which must hold exactly ``rows`` index pairs."""
+    size = 0 if data is None else len(data)
+    if data is None or size != rows * MATCH_BYTES:
+        raise BadInputError(f"two-view geometry of pair {pair} is corrupt ({size} bytes of data for {rows} inliers)")
+    return np.frombuffer(data, dtype=np.uint32).copy()
+
+
+def rewrite_by_update(connection: sqlite3.Connection, pairs: Iterable[tuple[int, int]],
+                      rewrite: InlierRewrite) -> list[int]:
+    """Rewrite the inliers of ``(pair_id, rows)`` pairs with SELECT and UPDATE (any Python).
+
+    Each pair's inliers go through ``rewrite``, whose results are returned in order.
+    The caller holds the transaction.
+    """
+    results = []
+    for pair, rows in pairs:
+        row = connection.execute("SELECT data FROM two_view_geometries WHERE pair_id = ?", (pair,)).fetchone()
+        flat = writable_inliers(pair, rows, None if row is None else row[0])
+        results.append(rewrite(flat))
+        connection.execute("UPDATE two_view_geometries SET data = ? WHERE pair_id = ?", (flat.tobytes(), pair))
+    return results
+
+
+if sys.version_info >= (3, 11):
+    def rewrite_in_place(connection: sqlite3.Connection, pairs: Iterable[tuple[int, int]],
+                         rewrite: InlierRewrite) -> list[int]:
+        """:func:`rewrite_by_update` through SQLite's incremental blob I/O (Python 3.11+).
+
+        A blob keeps its size, so only its bytes change and no row is rebuilt: faster
+        than SELECT plus UPDATE, with the same result.
+        """
+        results = []
+        open_blob = connection.blobopen
+        for pair, rows in pairs:
+            with open_blob("two_view_geometries", "data", pair) as blob:
+                flat = writable_inliers(pair, rows, blob.read())
+                results.append(rewrite(flat))
+                blob.seek(0)
+                blob.write(flat)
+        return results
+
+    rewrite_inliers = rewrite_in_place
+else:
+    rewrite_inliers = rewrite_by_update

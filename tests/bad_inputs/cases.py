@@ -96,6 +96,14 @@ def no_two_view_geometries(ws: Path) -> None:
     connection.close()
 
 
+def truncated_inlier_blobs(ws: Path) -> None:
+    """Every verified pair's inlier blob loses its last match, so blobs no longer fit their row counts."""
+    connection = sqlite3.connect(ws / "database.db")
+    connection.execute("UPDATE two_view_geometries SET data = substr(data, 1, length(data) - 8) WHERE rows > 0")
+    connection.commit()
+    connection.close()
+
+
 def images_from(source: str) -> Setup:
     def setup(ws: Path) -> None:
         (ws / "images").mkdir()
@@ -179,6 +187,8 @@ CASES = [
          existing_output),
     Case("corrupt_no_two_view_geometries", ("corrupt", "{ws}", "--fraction", "0.5", "--seed", "1", "-o", "{out}"),
          no_two_view_geometries),
+    Case("corrupt_truncated_inlier_blobs", ("corrupt", "{ws}", "--fraction", "1", "--seed", "1", "-o", "{out}"),
+         truncated_inlier_blobs),
     Case("remap_no_two_view_geometries", ("remap", "{ws}", "-o", "{out}"), no_two_view_geometries),
     Case("remap_wrong_schema_version", ("remap", "{ws}", "-o", "{out}"), wrong_schema_version),
     # statistics and the match graph
