@@ -101,20 +101,27 @@ def run_child(op: str, database: Path, scratch: Path) -> dict:
 
 
 def bench_degrade(scratch: Path, n_images: int, neighbours: int, n_inliers: int, repeats: int) -> None:
+    """Each round runs every operation once, in turn, so a slow spell of the machine hits them alike.
+
+    The ratio to a plain copy is the median over rounds of each round's own ratio.
+    """
+    ops = ("copy", "copy+fsync", "corrupt", "subsample")
     for scale in (neighbours // 2, neighbours):
         database = scratch / f"synthetic_{scale}.db"
         info = build_database(database, n_images, scale, n_inliers)
         print(f"\nsynthetic database: {info['images']} images, {info['pairs']} pairs, "
               f"{info['inlier_matches']:,} inlier matches, {info['bytes'] / 1e6:.1f} MB")
-        results = {op: [run_child(op, database, scratch) for _ in range(repeats)]
-                   for op in ("copy", "copy+fsync", "corrupt", "subsample")}
-        copy_s = statistics.median(r["seconds"] for r in results["copy"])
-        for op, runs in results.items():
+        run_child("copy", database, scratch)  # warm the page cache and the imports
+        rounds = [{op: run_child(op, database, scratch) for op in ops} for _ in range(repeats)]
+        for op in ops:
+            runs = [r[op] for r in rounds]
             seconds = statistics.median(r["seconds"] for r in runs)
+            ratios = sorted(r[op]["seconds"] / r["copy"]["seconds"] for r in rounds)
             peak = max(r["rss_peak_kib"] for r in runs) / 1024
             base = max(r["rss_before_kib"] for r in runs) / 1024
-            print(f"  {op:10s} {seconds:7.3f} s  ratio to copy {seconds / copy_s:5.2f}x  "
-                  f"peak RSS {peak:6.1f} MiB (after imports {base:6.1f} MiB, +{peak - base:5.1f})")
+            print(f"  {op:10s} {seconds:7.3f} s  ratio to copy {statistics.median(ratios):5.2f}x "
+                  f"(rounds {ratios[0]:.2f}-{ratios[-1]:.2f})  peak RSS {peak:6.1f} MiB "
+                  f"(after imports {base:6.1f} MiB, +{peak - base:5.1f})")
         database.unlink()
 
 
