@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from colmap_holdout.db import image_ids_by_name, open_readonly, prune_copy, staged_folder
 from colmap_holdout.db.connection import database_error
 from colmap_holdout.db.copy import copy_database_reading, link_images, open_output
-from colmap_holdout.db.schema import inspect_schema
+from colmap_holdout.db.schema import read_colmap_database
 from colmap_holdout.db.tables import (
     no_verified_pairs,
     require_verified_pairs,
@@ -65,26 +65,15 @@ class Source:
 
 def check_database(source: Source) -> None:
     """Reject a database that is not COLMAP's, or that another process holds locked."""
-    connection = open_readonly(source.database)
-    try:
-        inspect_schema(connection, source.database)
-    except sqlite3.Error as exc:
-        raise database_error(source.database, exc) from exc
-    finally:
-        connection.close()
+    with read_colmap_database(source.database):
+        pass
 
 
 def check_input(source: Source) -> tuple[list[str], dict[str, int], int]:
     """Sorted image names, ``name -> id`` and the verified-pair count; rejects unusable input."""
-    connection = open_readonly(source.database)
-    try:
-        inspect_schema(connection, source.database)
+    with read_colmap_database(source.database) as connection:
         ids = image_ids_by_name(connection)
         n_verified = require_verified_pairs(connection, source.database)
-    except sqlite3.Error as exc:
-        raise database_error(source.database, exc) from exc
-    finally:
-        connection.close()
     if not ids:
         raise BadInputError(f"the database has no images: {source.database}")
     return sorted(ids), ids, n_verified
@@ -229,10 +218,9 @@ def corrupt_workspace(source: Source, output: Path, fraction: float, seed: int, 
         counts = copy_database_reading(source.database, target, verified_inlier_counts)
         link_images(source.workspace, staging)
         c = corrupt_database(target, counts, fraction, seed, source.database)
-        n_verified = c.n_verified_pairs
         rows = [{"pair_id": pair, "n_inliers": count, "n_moved": moved} for pair, count, moved in c.done]
         summary = {
-            "fraction": fraction, "seed": seed, "n_verified_pairs": n_verified, "n_chosen": len(c.chosen),
+            "fraction": fraction, "seed": seed, "n_verified_pairs": c.n_verified_pairs, "n_chosen": len(c.chosen),
             "n_inlier_matches": c.n_inlier_matches, "n_inliers_chosen": sum(count for _, count, _ in c.done),
             "n_inliers_moved": sum(moved for _, _, moved in c.done), "chosen_pair_ids": c.chosen,
         }

@@ -11,7 +11,6 @@ itself: in the paper the densest graph was the one that fragmented.
 
 from __future__ import annotations
 
-import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,9 +18,8 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from colmap_holdout.db.connection import database_error, open_readonly
 from colmap_holdout.db.graph_queries import pair_inlier_counts
-from colmap_holdout.db.schema import inspect_schema
+from colmap_holdout.db.schema import read_colmap_database
 from colmap_holdout.db.tables import image_ids_by_name
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.result import STATUS_OK, Result
@@ -44,15 +42,9 @@ def read_match_graph(database: Path, min_inliers: int = DEFAULT_MIN_INLIERS) -> 
     """Build the match graph of a database (opened read-only)."""
     if min_inliers < 1:
         raise BadInputError(f"--min-inliers must be at least 1 (got {min_inliers})")
-    connection = open_readonly(database)
-    try:
-        inspect_schema(connection, database)
+    with read_colmap_database(database) as connection:
         ids = image_ids_by_name(connection)
         pairs = list(pair_inlier_counts(connection, min_inliers))
-    except sqlite3.Error as exc:
-        raise database_error(database, exc) from exc
-    finally:
-        connection.close()
     if not ids:
         raise BadInputError(f"the database has no images: {database}")
     names = {image_id: name for name, image_id in ids.items()}

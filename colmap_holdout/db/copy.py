@@ -22,6 +22,7 @@ from colmap_holdout.errors import BadInputError
 from colmap_holdout.output import current_umask
 
 T = TypeVar("T")
+
 #: Pages per backup step: large steps copy at file-copy speed.
 BACKUP_PAGES = 1 << 14
 

@@ -10,12 +10,14 @@ keyed by ``image_id``. Both encode an image pair as
 from __future__ import annotations
 
 import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import pycolmap
 
-from colmap_holdout.db.connection import V4_TABLES, require_colmap_schema
+from colmap_holdout.db.connection import V4_TABLES, database_error, open_readonly, require_colmap_schema
 from colmap_holdout.errors import BadInputError
 
 #: COLMAP's ``kMaxNumImages``: the base of the pair-id encoding.
@@ -84,3 +86,19 @@ def inspect_schema(connection: sqlite3.Connection, path: Path) -> SchemaInfo:
         raise BadInputError(f"cannot read database {path}: {exc}") from exc
     major = 4 if V4_TABLES - {"pose_priors"} <= tables else 3
     return SchemaInfo(path, tables, major, prior_column)
+
+
+@contextmanager
+def read_colmap_database(path: Path) -> Iterator[sqlite3.Connection]:
+    """A read-only connection to a database checked to be COLMAP's (locked or foreign: bad input).
+
+    SQLite errors inside the block become one clear line naming ``path``.
+    """
+    connection = open_readonly(path)
+    try:
+        inspect_schema(connection, path)
+        yield connection
+    except sqlite3.Error as exc:
+        raise database_error(path, exc) from exc
+    finally:
+        connection.close()
