@@ -23,9 +23,9 @@ from pathlib import Path
 
 import pycolmap
 
-from colmap_holdout.batch import CheckJob, Target, run_batch
-from colmap_holdout.check import OUTPUT_NAME, CheckParameters
-from colmap_holdout.parallel import InlineExecutor, ProcessExecutor
+from colmap_holdout.delivery.batch import CheckJob, Target, run_batch
+from colmap_holdout.delivery.check import OUTPUT_NAME, CheckParameters
+from colmap_holdout.io.parallel import InlineExecutor, ProcessExecutor
 
 
 def synthetic_model(folder: Path, num_images: int, num_points: int) -> None:

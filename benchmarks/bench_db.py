@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parent.parent
 CHILD = r"""
 import json, resource, sys, time
 from pathlib import Path
-from colmap_holdout.degrade import Source, corrupt_workspace, subsample_workspace
+from colmap_holdout.harness.degrade import Source, corrupt_workspace, subsample_workspace
 op, database, output = sys.argv[1], Path(sys.argv[2]), Path(sys.argv[3])
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 start = time.perf_counter()
@@ -126,9 +126,9 @@ def bench_degrade(scratch: Path, n_images: int, neighbours: int, n_inliers: int,
 
 
 def bench_remap(scratch: Path, repeats: int) -> None:
-    from colmap_holdout.mapping import MappingSettings, colmap_log_level, incremental_pipeline_options
-    from colmap_holdout.stability import RemapInput, RemapParameters, remap_workspace
-    from colmap_holdout.workspace import load_workspace
+    from colmap_holdout.io.workspace import load_workspace
+    from colmap_holdout.remap.mapping import MappingSettings, colmap_log_level, incremental_pipeline_options
+    from colmap_holdout.remap.stability import RemapInput, RemapParameters, remap_workspace
 
     workspaces = sorted((REPO / "tests" / ".cache").glob("*-*"))
     if not workspaces:

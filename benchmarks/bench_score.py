@@ -21,13 +21,13 @@ from pathlib import Path
 import pycolmap
 from synthetic_strip import strip_reconstruction
 
-from colmap_holdout.observations import load_tables
-from colmap_holdout.output import write_json_atomic
-from colmap_holdout.relocalize import estimate_pose, view_seed
-from colmap_holdout.score import ScoreParameters, score_workspace
-from colmap_holdout.split import hashed_holdout
-from colmap_holdout.trusted import allowed_rows, trusted_point_ids, view_correspondences
-from colmap_holdout.workspace import load_workspace, registered_names
+from colmap_holdout.holdout.relocalize import estimate_pose, view_seed
+from colmap_holdout.holdout.score import ScoreParameters, score_workspace
+from colmap_holdout.holdout.split import hashed_holdout
+from colmap_holdout.holdout.trusted import allowed_rows, trusted_point_ids, view_correspondences
+from colmap_holdout.io.observations import load_tables
+from colmap_holdout.io.output import write_json_atomic
+from colmap_holdout.io.workspace import load_workspace, registered_names
 
 
 def floor_seconds(model: Path, params: ScoreParameters) -> tuple[float, float]:

@@ -16,7 +16,7 @@ import sqlite3
 import tempfile
 from pathlib import Path
 
-from colmap_holdout.reconstruct import ReconstructionSettings, reconstruct_workspace
+from colmap_holdout.io.reconstruct import ReconstructionSettings, reconstruct_workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET = ROOT / "colmap_holdout" / "sample" / "brighton_beach"

@@ -23,7 +23,7 @@ import numpy as np
 import pycolmap
 from scipy.spatial.transform import Rotation
 
-from colmap_holdout.score import ScoreParameters, score_reconstruction
+from colmap_holdout.holdout.score import ScoreParameters, score_reconstruction
 
 FOCAL, WIDTH, HEIGHT = 800.0, 640, 480
 SLIP_DEG = 4.0

@@ -17,7 +17,7 @@ from pathlib import Path
 import pycolmap
 import pytest
 
-from colmap_holdout.reconstruct import ReconstructionSettings, reconstruct_workspace
+from colmap_holdout.io.reconstruct import ReconstructionSettings, reconstruct_workspace
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = Path(os.environ.get("COLMAP_HOLDOUT_SHARED", REPO.parent / "shared"))

@@ -24,9 +24,14 @@ from conftest import synthetic_reconstruction
 from helpers import run_cli
 from test_align import TRUE_SCALE, true_metric, write_gnss_file
 
-from colmap_holdout import align, check, degrade, output, relocalize, score, sim3, stability, workspace
+from colmap_holdout.accuracy import align, sim3
+from colmap_holdout.accuracy.gnss import frames
 from colmap_holdout.db import copy as db_copy
-from colmap_holdout.gnss import frames
+from colmap_holdout.delivery import check
+from colmap_holdout.harness import degrade
+from colmap_holdout.holdout import relocalize, score
+from colmap_holdout.io import output, workspace
+from colmap_holdout.remap import stability
 
 Fault = Callable[[pytest.MonkeyPatch, Path], None]
 

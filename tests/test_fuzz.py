@@ -15,11 +15,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from colmap_holdout.accuracy.gcps import parse_gcp_list
+from colmap_holdout.accuracy.gnss.exif import UnreadableExifError, exif_gps, image_dji_fields, read_exif_tags
+from colmap_holdout.accuracy.gnss.textfile import parse_rows
+from colmap_holdout.accuracy.gnss.xmp import XMP_HEADER, dji_fields, find_packet
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.gcps import parse_gcp_list
-from colmap_holdout.gnss.exif import UnreadableExifError, exif_gps, image_dji_fields, read_exif_tags
-from colmap_holdout.gnss.textfile import parse_rows
-from colmap_holdout.gnss.xmp import XMP_HEADER, dji_fields, find_packet
 
 EXAMPLES = int(os.environ.get("COLMAP_HOLDOUT_FUZZ_EXAMPLES", "1000"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow],

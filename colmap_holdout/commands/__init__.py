@@ -11,7 +11,6 @@ from collections.abc import Sequence
 
 import click
 
-from colmap_holdout import __version__
 from colmap_holdout.errors import (
     BadInputError,
     CheckFailedError,
@@ -20,6 +19,7 @@ from colmap_holdout.errors import (
     UnverifiedError,
     internal_error_message,
 )
+from colmap_holdout.meta import __version__
 
 EXIT_OK = 0
 EXIT_FAIL = 1

@@ -8,12 +8,12 @@ from typing import Any
 import click
 from rich.console import Console
 
-from colmap_holdout.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import PathType, output_options, parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
-from colmap_holdout.gnss import SOURCES
-from colmap_holdout.result import Result
+from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
 IMAGE_COLUMNS = (

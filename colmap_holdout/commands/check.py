@@ -12,8 +12,11 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from colmap_holdout import CAVEAT
-from colmap_holdout.batch import (
+from colmap_holdout.accuracy.gnss import SOURCES
+from colmap_holdout.commands import common
+from colmap_holdout.commands.options import PathType, compose, output_options, split_options
+from colmap_holdout.commands.render import fmt, verdict_panel
+from colmap_holdout.delivery.batch import (
     BatchRow,
     CheckJob,
     Target,
@@ -27,7 +30,7 @@ from colmap_holdout.batch import (
     worst_verdict,
     write_summary_csv,
 )
-from colmap_holdout.check import (
+from colmap_holdout.delivery.check import (
     DEFAULT_MIN_REGISTRATION,
     DEFAULT_TOLERANCE_M,
     FAIL,
@@ -38,15 +41,12 @@ from colmap_holdout.check import (
     CheckParameters,
     check_workspace,
 )
-from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, compose, output_options, split_options
-from colmap_holdout.commands.render import fmt, verdict_panel
 from colmap_holdout.errors import BadInputError, CheckFailedError, UnverifiedError
-from colmap_holdout.gnss import SOURCES
-from colmap_holdout.output import resolve_output, to_json, write_json_atomic
-from colmap_holdout.parallel import make_executor
+from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
+from colmap_holdout.io.parallel import make_executor
+from colmap_holdout.io.workspace import load_workspace, output_root
+from colmap_holdout.meta import CAVEAT
 from colmap_holdout.sample import sample_workspace
-from colmap_holdout.workspace import load_workspace, output_root
 
 STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow", "ERROR": "red"}
 SUMMARY_COLUMNS = (

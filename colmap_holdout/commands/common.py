@@ -12,11 +12,11 @@ import click
 from rich.console import Console
 
 from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError, internal_error_message
-from colmap_holdout.output import resolve_output, to_json, write_json_atomic
-from colmap_holdout.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
+from colmap_holdout.holdout.split import read_holdout_list
+from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
+from colmap_holdout.io.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
+from colmap_holdout.io.workspace import Workspace, load_workspace
 from colmap_holdout.sample import sample_workspace
-from colmap_holdout.split import read_holdout_list
-from colmap_holdout.workspace import Workspace, load_workspace
 
 
 def load_from_options(workspace: Path | None, input_path: Path | None, database_path: Path | None,

@@ -9,8 +9,8 @@ from rich.console import Console
 
 from colmap_holdout.commands.render import key_value_table
 from colmap_holdout.commands.subsample import degrade_input_options, new_workspace_options, written
-from colmap_holdout.degrade import CORRUPT_RECORD, Source, corrupt_workspace
-from colmap_holdout.result import Result
+from colmap_holdout.harness.degrade import CORRUPT_RECORD, Source, corrupt_workspace
+from colmap_holdout.io.result import Result
 
 
 def render(console: Console, result: Result, output: Path) -> None:

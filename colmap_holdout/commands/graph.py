@@ -12,9 +12,9 @@ from colmap_holdout.commands.common import console_for, echo_written, emit, plan
 from colmap_holdout.commands.options import output_options
 from colmap_holdout.commands.render import key_value_table, rows_table
 from colmap_holdout.commands.subsample import degrade_input_options
-from colmap_holdout.degrade import Source
-from colmap_holdout.graph import DEFAULT_MIN_INLIERS, graph_database
-from colmap_holdout.result import Result
+from colmap_holdout.experiments.graph import DEFAULT_MIN_INLIERS, graph_database
+from colmap_holdout.harness.degrade import Source
+from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_graph.json"
 #: Above this many images, only the weakest-connected ones are listed on the terminal.

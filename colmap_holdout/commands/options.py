@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from colmap_holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 
 PathType = click.Path(path_type=Path)
 

@@ -9,9 +9,9 @@ from rich.console import Console
 
 from colmap_holdout.commands.options import PathType
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.plot import FIGURES, plot_tables
-from colmap_holdout.stats.analysis import DEFAULT_ERROR
-from colmap_holdout.stats.table import load_captures
+from colmap_holdout.experiments.plot import FIGURES, plot_tables
+from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
+from colmap_holdout.experiments.stats.table import load_captures
 
 
 def prepare_folder(folder: Path, force: bool) -> None:

@@ -16,11 +16,11 @@ from colmap_holdout.commands.render import fmt, key_value_table, rows_table, ver
 from colmap_holdout.commands.subsample import new_workspace_options
 from colmap_holdout.db.copy import check_destination
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
-from colmap_holdout.mapping import MAPPERS, colmap_log_level
-from colmap_holdout.model_files import model_format
-from colmap_holdout.result import STATUS_OK, Result
-from colmap_holdout.stability import OUTPUT_NAME, RemapInput, RemapParameters, plan_images, remap_workspace
-from colmap_holdout.workspace import Workspace
+from colmap_holdout.io.model_files import model_format
+from colmap_holdout.io.result import STATUS_OK, Result
+from colmap_holdout.io.workspace import Workspace
+from colmap_holdout.remap.mapping import MAPPERS, colmap_log_level
+from colmap_holdout.remap.stability import OUTPUT_NAME, RemapInput, RemapParameters, plan_images, remap_workspace
 
 IMAGE_COLUMNS = (("name", "image"), ("reregistered", "re-reg."), ("rot_err_deg", "rot°"), ("dir_err_deg", "dir°"),
                  ("centre_residual", "centre res."), ("reason", "note"))

@@ -9,18 +9,10 @@ from rich.console import Console
 from rich.panel import Panel
 from rich.table import Table
 
-from colmap_holdout import CAVEAT
+from colmap_holdout.io.formatting import fmt
+from colmap_holdout.meta import CAVEAT
 
-
-def fmt(value: Any, digits: int = 4) -> str:
-    """A compact cell: None as a dash, floats to a few significant digits."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.{digits}g}"
-    return str(value)
+__all__ = ["fmt", "key_value_table", "rows_table", "verdict_panel"]
 
 
 def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:

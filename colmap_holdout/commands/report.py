@@ -7,14 +7,14 @@ from pathlib import Path
 import click
 from rich.console import Console
 
-from colmap_holdout.batch import Target, reusable_document
-from colmap_holdout.check import OUTPUT_NAME as CHECK_NAME
-from colmap_holdout.check import check_workspace
 from colmap_holdout.commands import common
 from colmap_holdout.commands.check import check_options, check_parameters
 from colmap_holdout.commands.options import PathType, workspace_options
-from colmap_holdout.output import resolve_output, write_text_atomic
-from colmap_holdout.report import OUTPUT_NAME, render_report
+from colmap_holdout.delivery.batch import Target, reusable_document
+from colmap_holdout.delivery.check import OUTPUT_NAME as CHECK_NAME
+from colmap_holdout.delivery.check import check_workspace
+from colmap_holdout.delivery.report import OUTPUT_NAME, render_report
+from colmap_holdout.io.output import resolve_output, write_text_atomic
 
 
 @click.command()

@@ -23,9 +23,9 @@ from colmap_holdout.commands.common import (
 from colmap_holdout.commands.options import output_options, parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
 from colmap_holdout.errors import GateNotMetError, NoEvaluableViewsError
-from colmap_holdout.relocalize import DEFAULT_MAX_ERROR_PX
-from colmap_holdout.result import STATUS_OK, Result
-from colmap_holdout.score import ScoreParameters, score_workspace
+from colmap_holdout.holdout.relocalize import DEFAULT_MAX_ERROR_PX
+from colmap_holdout.holdout.score import ScoreParameters, score_workspace
+from colmap_holdout.io.result import STATUS_OK, Result
 
 OUTPUT_NAME = "holdout_score.json"
 FEW_VIEWS = 5

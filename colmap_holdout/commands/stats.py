@@ -11,15 +11,15 @@ from rich.console import Console
 from colmap_holdout.commands.common import console_for, echo_written, emit, planned_output
 from colmap_holdout.commands.options import PathType, output_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table
-from colmap_holdout.result import Result
-from colmap_holdout.stats.analysis import (
+from colmap_holdout.experiments.stats.analysis import (
     DEFAULT_ERROR,
     DEFAULT_SIGNALS,
     HIGHER_IS_BETTER,
     StatsParameters,
     stats_tables,
 )
-from colmap_holdout.stats.discrimination import N_BOOTSTRAP
+from colmap_holdout.experiments.stats.discrimination import N_BOOTSTRAP
+from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_stats.json"
 CAPTURE_COLUMNS = (("name", "capture"), ("n", "n"), ("n_dropped", "missing"), ("pearson_r", "r"),

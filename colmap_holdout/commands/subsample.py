@@ -11,8 +11,8 @@ from rich.console import Console
 
 from colmap_holdout.commands.options import PathType, compose
 from colmap_holdout.commands.render import key_value_table
-from colmap_holdout.degrade import SUBSAMPLE_RECORD, Source, subsample_workspace
-from colmap_holdout.result import Result
+from colmap_holdout.harness.degrade import SUBSAMPLE_RECORD, Source, subsample_workspace
+from colmap_holdout.io.result import Result
 
 #: The input of the degradation commands: a workspace folder or a bare database.
 degrade_input_options = compose(

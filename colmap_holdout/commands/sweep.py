@@ -13,10 +13,7 @@ from colmap_holdout.commands.common import console_for, emit
 from colmap_holdout.commands.options import PathType
 from colmap_holdout.commands.render import fmt, rows_table
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
-from colmap_holdout.parallel import TaskOutcome, make_executor
-from colmap_holdout.result import STATUS_OK, Result
-from colmap_holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
-from colmap_holdout.sweep import (
+from colmap_holdout.experiments.sweep import (
     CSV_NAME,
     DEFAULT_CORRUPTION_MAX_RUNTIME_S,
     JSON_NAME,
@@ -27,6 +24,9 @@ from colmap_holdout.sweep import (
     plan_sweep,
     resolve_input,
 )
+from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.io.parallel import TaskOutcome, make_executor
+from colmap_holdout.io.result import STATUS_OK, Result
 
 LEVEL_COLUMNS = (("level", "level"), ("status", "status"), ("n_models", "models"), ("n_registered", "reg."),
                  ("confidence", "conf."), ("mAA_fine", "fine mAA"), ("median_rot_err_deg", "med rot°"),

@@ -19,7 +19,7 @@ from typing import TypeVar
 
 from colmap_holdout.db.connection import database_error, open_readonly, pending_wal
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.output import current_umask
+from colmap_holdout.io.output import current_umask
 
 T = TypeVar("T")
 

@@ -1,0 +1,257 @@
+"""``align``: absolute accuracy against GNSS, a ground-truth model, and withheld GCPs (SPEC "align").
+
+Camera centres are fitted to GNSS positions by a seven-parameter similarity in a local
+east-north-up frame (metres, pyproj). The in-sample fit uses every image with a position;
+the out-of-sample fit uses only the retained images of the hold-out split and is measured
+on the held-out ones. Every number says which it is (``summary.sample_of``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pycolmap
+
+from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
+from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
+from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
+from colmap_holdout.accuracy.sim3 import (
+    MIN_POINTS,
+    ROBUST_DROP_FRACTION,
+    ResidualStats,
+    Similarity,
+    fit_similarity,
+    residual_vectors,
+    robust_refit,
+)
+from colmap_holdout.errors import BadInputError
+from colmap_holdout.holdout.geometry import bounding_box_diagonal
+from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
+from colmap_holdout.io.result import STATUS_OK, Result
+from colmap_holdout.io.workspace import Workspace, read_model
+
+#: Second over first singular value of the centred camera centres below which they count as nearly collinear.
+COLLINEAR_RATIO = 0.02
+IN_SAMPLE = "in_sample"
+OUT_OF_SAMPLE = "out_of_sample"
+#: Which summary numbers are in-sample (fit and measured on the same images) or not.
+SAMPLE_OF = {
+    **dict.fromkeys(("rmse_m", "median_m", "p90_m", "max_m", "rmse_h_m", "rmse_v_m", "robust_rmse_m",
+                     "rmse_rel_extent", "scale", "split_train_rmse_m", "median_rot_err_deg",
+                     "median_centre_err", "centre_mAA", "gcp_rmse_m", "gcp_rmse_h_m", "gcp_rmse_v_m"), IN_SAMPLE),
+    **dict.fromkeys(("oos_rmse_m", "oos_median_m", "oos_p90_m", "oos_max_m", "oos_rmse_h_m", "oos_rmse_v_m",
+                     "ref_oos_median_centre_err", "ref_oos_median_rot_err_deg"), OUT_OF_SAMPLE),
+}
+GCP_NOTE = ("GCP errors are independent of the fit (GCPs never enter it), but the similarity itself is the "
+            "in-sample camera fit; GCP heights must be on the same vertical datum as the camera positions.")
+HEIGHT_NOTE = ("heights are used as the source gives them (EXIF GPSAltitude is often above sea level, not the "
+               "ellipsoid); a constant offset is absorbed by the fit, a datum mix is not.")
+
+
+@dataclass(frozen=True)
+class AlignParameters:
+    """Every choice that determines an alignment."""
+
+    gnss_source: str | None = None
+    gnss_file: Path | None = None
+    crs: str | None = None
+    fraction: float = DEFAULT_FRACTION
+    seed: int = DEFAULT_SEED
+    holdout: tuple[str, ...] = ()
+    reference: Path | None = None
+    ref_thresholds: tuple[float, ...] = ()
+    gcps: Path | None = None
+    robust_drop_fraction: float = ROBUST_DROP_FRACTION
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form for the JSON ``parameters`` block."""
+        data = dataclasses.asdict(self)
+        for key in ("gnss_file", "reference", "gcps"):
+            data[key] = str(data[key]) if data[key] is not None else None
+        data["holdout"] = list(self.holdout)
+        data["ref_thresholds"] = list(self.ref_thresholds)
+        return data
+
+
+@dataclass
+class GnssAlignment:
+    """The in-sample fit, the split fit, and their statistics."""
+
+    frame: LocalFrame
+    similarity: Similarity
+    summary: dict[str, Any]
+    rows: dict[str, dict[str, Any]]
+    notes: list[str]
+
+
+def stats_fields(stats: ResidualStats, prefix: str = "") -> dict[str, Any]:
+    """``rmse_m``, ``median_m``... (or ``oos_rmse_m``...) from residual statistics."""
+    return {f"{prefix}rmse_m": stats.rmse, f"{prefix}median_m": stats.median, f"{prefix}p90_m": stats.p90,
+            f"{prefix}max_m": stats.max, f"{prefix}rmse_h_m": stats.rmse_h, f"{prefix}rmse_v_m": stats.rmse_v}
+
+
+def residual_row(vector: np.ndarray) -> dict[str, Any]:
+    """3D, horizontal and vertical parts of one residual (ENU metres)."""
+    return {"residual_m": float(np.linalg.norm(vector)), "residual_h_m": float(np.linalg.norm(vector[:2])),
+            "residual_v_m": float(vector[2])}
+
+
+def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
+    """Where an image's position came from, and the position."""
+    return {"source": fix.source, "rtk_flag": fix.rtk_flag, "rtk_fixed": fix.rtk_fixed,
+            "gnss_std_m": list(fix.std_m) if fix.std_m is not None else None, "position_detail": fix.detail,
+            "lat": fix.lat, "lon": fix.lon, "h": fix.h, "enu_m": enu.tolist()}
+
+
+def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], held_out: Sequence[str],
+               collection: GnssCollection, drop_fraction: float = ROBUST_DROP_FRACTION) -> GnssAlignment:
+    """In-sample fit on every image with a position, split fit on the retained ones."""
+    fixes = collection.fixes
+    common = [name for name in names if name in fixes]
+    if len(common) < MIN_POINTS:
+        tried = ", ".join(collection.tried) or "no source"
+        raise BadInputError(f"only {len(common)} of {len(names)} registered images have a GNSS position "
+                            f"(tried: {tried}); a similarity needs at least {MIN_POINTS} (images without GPS?)")
+    lat = np.array([fixes[n].lat for n in common])
+    lon = np.array([fixes[n].lon for n in common])
+    h = np.array([fixes[n].h for n in common])
+    frame = LocalFrame.around(lat, lon, h)
+    enu = frame.enu(lat, lon, h)
+    centres = PosedImages.of(reconstruction, common).centres
+    full = fit_similarity(centres, enu, "GNSS similarity")
+    full_vectors = residual_vectors(full, centres, enu)
+    stats = ResidualStats.of(full_vectors)
+    robust = robust_refit(centres, enu, full, drop_fraction)
+    extent = bounding_box_diagonal(enu)
+
+    held = set(held_out)
+    test = np.array([name in held for name in common])
+    train = ~test
+    notes: list[str] = []
+    spread = np.linalg.svd(centres - centres.mean(axis=0), compute_uv=False)
+    if spread[1] < COLLINEAR_RATIO * spread[0]:
+        notes.append("the camera centres are nearly collinear (one flight line): the rotation about that line "
+                     "is weakly determined; camera residuals are still valid, GCP errors may not be")
+    split_vectors: np.ndarray | None = None
+    split_summary: dict[str, Any] = {"n_oos": int(test.sum()), **stats_fields(ResidualStats.of(np.empty((0, 3))),
+                                                                               "oos_"), "split_train_rmse_m": None}
+    if not test.any():
+        notes.append("no held-out image has a GNSS position: there is no out-of-sample residual")
+    elif train.sum() < MIN_POINTS:
+        notes.append(f"fewer than {MIN_POINTS} retained images have GNSS: no out-of-sample fit")
+    else:
+        split = fit_similarity(centres[train], enu[train], "out-of-sample GNSS similarity")
+        split_vectors = residual_vectors(split, centres, enu)
+        split_summary.update(stats_fields(ResidualStats.of(split_vectors[test]), "oos_"))
+        split_summary["split_train_rmse_m"] = ResidualStats.of(split_vectors[train]).rmse
+
+    rows: dict[str, dict[str, Any]] = {}
+    for index, name in enumerate(common):
+        row = fix_row(fixes[name], enu[index])
+        vector = split_vectors[index] if split_vectors is not None else full_vectors[index]
+        row.update(residual_row(vector))
+        row["in_sample"] = bool(split_vectors is None or train[index])
+        row["residual_full_fit_m"] = float(np.linalg.norm(full_vectors[index]))
+        row["robust_kept"] = bool(robust.kept[index])
+        rows[name] = row
+
+    missing = [name for name in names if name not in fixes]
+    rtk_known = [fixes[n] for n in common if fixes[n].rtk_flag is not None]
+    summary: dict[str, Any] = {
+        "source": collection.source_label(),
+        "sources": collection.source_counts(),
+        "sources_tried": collection.tried,
+        "n_common": len(common),
+        "n_without_gnss": len(missing),
+        "without_gnss": missing,
+        "gnss_coverage": len(common) / len(names),
+        **stats_fields(stats),
+        "robust_rmse_m": robust.stats.rmse,
+        "robust_n_kept": int(robust.kept.sum()),
+        "robust_scale": robust.similarity.scale,
+        "rmse_rel_extent": stats.rmse / extent if stats.rmse is not None and extent > 0 else None,
+        "gnss_extent_m": extent,
+        "scale": full.scale,
+        "similarity": full.to_dict(),
+        "n_rtk_known": len(rtk_known),
+        "n_rtk_fixed": sum(bool(f.rtk_fixed) for f in rtk_known),
+        "enu_origin": {"lat": frame.lat0, "lon": frame.lon0, "h": frame.h0},
+        **split_summary,
+    }
+    if missing:
+        shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
+        notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
+                        f"position and are not in the fit ({shown})")
+    return GnssAlignment(frame, full, summary, rows, notes)
+
+
+def empty_gnss_summary() -> dict[str, Any]:
+    """The GNSS fields when no source exists (``--reference`` alone)."""
+    keys = ("source", "rmse_m", "median_m", "p90_m", "max_m", "rmse_h_m", "rmse_v_m", "robust_rmse_m",
+            "rmse_rel_extent", "oos_rmse_m", "oos_median_m", "scale")
+    return {**dict.fromkeys(keys), "n_common": 0, "n_oos": 0, "sources": {}, "sources_tried": []}
+
+
+def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
+    """The ``align`` command's computation on a loaded workspace."""
+    reconstruction = workspace.reconstruction
+    names = workspace.registered_names
+    held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
+    request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
+                          parse_crs(params.crs) if params.crs else None)
+    known = set(names) | set(workspace.database_images or [])
+    notes: list[str] = []
+    alignment: GnssAlignment | None = None
+    collection = collect_gnss(request, names, known)
+    if collection.fixes or params.reference is None or params.gnss_source is not None:
+        if not available_sources(request):
+            raise BadInputError("no GNSS source: no database, no images folder and no --gnss FILE")
+        alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction)
+        summary = alignment.summary
+        notes += collection.notes + alignment.notes + [HEIGHT_NOTE]
+    else:
+        summary = empty_gnss_summary()
+        notes.append(f"no GNSS position for any registered image (tried: {', '.join(collection.tried) or 'none'}): "
+                     "only the --reference comparison is reported")
+    summary.update({"n_registered": len(names), "n_held_out": len(held_out), "held_out": held_out,
+                    "n_models": len(workspace.models), "scored_model": workspace.scored.index})
+    rows = {name: {"name": name, "residual_m": None, "in_sample": name not in held_out, "source": None,
+                   "rtk_flag": None} for name in names}
+    for name, row in (alignment.rows.items() if alignment else []):
+        rows[name].update(row)
+    for name in held_out:
+        rows[name]["held_out"] = True
+
+    if params.reference is not None:
+        ref_summary, ref_rows = compare_to_reference(reconstruction, read_model(params.reference), held_out,
+                                                     params.ref_thresholds)
+        summary.update(ref_summary)
+        for name, row in ref_rows.items():
+            rows[name].update(row)
+    if params.gcps is not None:
+        if alignment is None:
+            raise BadInputError("--gcps needs GNSS positions of the cameras (the camera-based similarity)")
+        gcp_summary, gcp_rows = evaluate_gcps(reconstruction, parse_gcp_list(params.gcps), alignment.similarity,
+                                              alignment.frame, params.seed)
+        summary.update(gcp_summary)
+        summary["gcp_points"] = gcp_rows
+        notes.append(GCP_NOTE)
+    summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
+    inputs = {
+        "workspace": str(workspace.root),
+        "model": str(workspace.scored.path),
+        "database": str(workspace.database_path) if workspace.database_path else None,
+        "image_path": str(workspace.image_path) if workspace.image_path else None,
+        "gnss_file": str(params.gnss_file) if params.gnss_file else None,
+        "reference": str(params.reference) if params.reference else None,
+        "gcps": str(params.gcps) if params.gcps else None,
+    }
+    for row in rows.values():
+        row.setdefault("held_out", False)
+    return Result("align", inputs, params.to_dict(), STATUS_OK, summary, "images", list(rows.values()), notes)

@@ -1,0 +1,365 @@
+"""``check``: three separate findings about a delivery, and one overall verdict.
+
+The paper's lesson, made operational: completeness, internal consistency and external
+accuracy are three different questions, and a perfect internal score certifies nothing.
+
+- **Completeness**: the registration rate, the number of models and the share of the
+  registered images that sit in the scored model. FAIL below ``min_registration`` or when
+  the delivery is split into several models.
+- **Internal consistency**: the hold-out score (:func:`colmap_holdout.holdout.score.score_workspace`).
+  No evaluable score is a FAIL; a confidence below 1.0 or a held-out view that failed is a
+  fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
+- **External accuracy**: the out-of-sample GNSS RMSE (and the GCP RMSE when a GCP file is
+  given or found) from :func:`colmap_holdout.accuracy.align.align_workspace`, against a tolerance in
+  metres. PASS within it, FAIL beyond it, UNVERIFIED without any external reference.
+
+Overall: FAIL if any finding fails, otherwise UNVERIFIED if any finding could not be
+verified (no external reference; no database to count registrations against), otherwise
+PASS. Warnings never turn a verdict into a pass or a fail; they are listed beside it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
+from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.sim3 import MIN_POINTS
+from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
+from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
+from colmap_holdout.io.workspace import Workspace
+from colmap_holdout.meta import CAVEAT
+
+PASS = "PASS"
+FAIL = "FAIL"
+UNVERIFIED = "UNVERIFIED"
+WARNING = "WARNING"
+#: A workspace that could not be checked at all (batch rows only).
+ERROR = "ERROR"
+#: Worst first: the order of batch summaries and the rule for a batch's exit code.
+VERDICT_ORDER = (ERROR, FAIL, UNVERIFIED, WARNING, PASS)
+
+DEFAULT_MIN_REGISTRATION = 0.95
+#: Metres. A placeholder for the delivery's own specification, stated beside every verdict.
+DEFAULT_TOLERANCE_M = 1.0
+#: The GCP file looked for in a workspace when ``--gcps`` is not given (OpenDroneMap's name).
+GCP_FILE_NAME = "gcp_list.txt"
+#: Fewer out-of-sample images than this is flagged as a small sample.
+FEW_OOS = 5
+OUTPUT_NAME = "holdout_check.json"
+
+COMPLETENESS = "completeness"
+INTERNAL = "internal_consistency"
+EXTERNAL = "external_accuracy"
+FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy"}
+
+
+@dataclass(frozen=True)
+class CheckParameters:
+    """Every choice that determines a check."""
+
+    min_registration: float = DEFAULT_MIN_REGISTRATION
+    tolerance_m: float = DEFAULT_TOLERANCE_M
+    tolerance_given: bool = False
+    gnss_source: str | None = None
+    gnss_file: Path | None = None
+    crs: str | None = None
+    gcps: Path | None = None
+    fraction: float = DEFAULT_FRACTION
+    seed: int = DEFAULT_SEED
+    holdout: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form for the JSON ``parameters`` block."""
+        data = dataclasses.asdict(self)
+        for key in ("gnss_file", "gcps"):
+            data[key] = str(data[key]) if data[key] is not None else None
+        data["holdout"] = list(self.holdout)
+        return data
+
+    def score_parameters(self) -> ScoreParameters:
+        """The hold-out score's parameters (its defaults, this split)."""
+        return ScoreParameters(fraction=self.fraction, seed=self.seed, holdout=self.holdout)
+
+    def align_parameters(self, gcps: Path | None) -> AlignParameters:
+        """The alignment's parameters (the same split, so out-of-sample means the same images)."""
+        return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
+                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps)
+
+
+@dataclass
+class Finding:
+    """One of the three answers: a verdict, a one-line headline, its evidence and any warnings."""
+
+    name: str
+    verdict: str
+    headline: str
+    lines: list[str]
+    evidence: dict[str, Any]
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def title(self) -> str:
+        """The finding's name for people."""
+        return FINDING_TITLES[self.name]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The finding as one JSON row."""
+        return {"finding": self.name, "title": self.title, "verdict": self.verdict, "headline": self.headline,
+                "lines": self.lines, "warnings": self.warnings, "evidence": self.evidence, "caveat": CAVEAT}
+
+
+@dataclass
+class CheckResult(Result):
+    """A check's result, which also carries the score and align documents it was built on."""
+
+    parts: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The stable JSON document, with ``score`` and ``align`` (or null) appended."""
+        document = super().to_dict()
+        document.update(self.parts)
+        return document
+
+
+def completeness_finding(score_summary: dict[str, Any], min_registration: float) -> Finding:
+    """Registration rate, number of models and the scored model's share of the registered images."""
+    models = score_summary["models"]
+    n_models = len(models)
+    total_registered = sum(model["n_registered"] for model in models)
+    scored = score_summary["n_registered"]
+    share = scored / total_registered if total_registered else None
+    rate = score_summary["registration_rate"]
+    n_database = score_summary["n_database_images"]
+    evidence = {"registration_rate": rate, "n_registered": scored, "n_database_images": n_database,
+                "n_models": n_models, "scored_model": score_summary["scored_model"],
+                "scored_model_share": share, "min_registration": min_registration,
+                "models": [{"index": m["index"], "n_registered": m["n_registered"]} for m in models]}
+    lines = [f"registration rate: {rate:.3f} ({scored}/{n_database} database images in the scored model)"
+             if rate is not None else f"registration rate: unknown (no database); {scored} images registered",
+             f"models: {n_models}" + (f" (the scored model holds {share:.1%} of the {total_registered} registered "
+                                      "images)" if n_models > 1 and share is not None else "")]
+    problems = []
+    if n_models > 1:
+        sizes = ", ".join(f"sparse/{m['index']}: {m['n_registered']}" for m in models)
+        problems.append(f"the delivery is split into {n_models} models ({sizes} images)")
+    if rate is not None and rate < min_registration:
+        problems.append(f"registration rate {rate:.3f} is below --min-registration {min_registration:g}")
+    if problems:
+        return Finding(COMPLETENESS, FAIL, "; ".join(problems), lines, evidence)
+    if rate is None:
+        return Finding(COMPLETENESS, UNVERIFIED, "one model, but no database to count the unregistered images",
+                       lines, evidence)
+    return Finding(COMPLETENESS, PASS, f"one model holding {rate:.1%} of the images "
+                   f"(at least {min_registration:.0%} required)", lines, evidence)
+
+
+def internal_finding(score: Result) -> Finding:
+    """The hold-out score: no score fails; anything short of perfect is a fragmentation warning."""
+    s = score.summary
+    confidence = s["confidence"]
+    failed = [view["name"] for view in score.rows if not view["localized"]]
+    evidence = {"confidence": confidence, "loc_rate": s["loc_rate"], "n_held_out": s["n_held_out"],
+                "n_localized": s["n_localized"], "failed_views": failed, "mAA_by_threshold": s["mAA_by_threshold"],
+                "median_rot_err_deg": s["median_rot_err_deg"], "median_dir_err_deg": s["median_dir_err_deg"],
+                "status": score.status}
+    thresholds = ", ".join(s["mAA_by_threshold"] or {})
+    lines = [f"confidence (mAA at {thresholds} deg): {confidence:.3f}" if confidence is not None
+             else "confidence: none (no held-out view could be evaluated)",
+             f"held-out views localised: {s['n_localized']}/{s['n_held_out']} (loc rate {s['loc_rate']:.3f})"]
+    warnings = []
+    if s["n_held_out"] < FEW_OOS:
+        warnings.append(f"only {s['n_held_out']} held-out view(s): a small sample for a hold-out score")
+    if score.status == STATUS_NO_EVALUABLE or confidence is None:
+        return Finding(INTERNAL, FAIL, "no held-out view could be evaluated: there is no score (never a pass)",
+                       lines, evidence, warnings)
+    if confidence < 1.0 or failed:
+        detail = f"{len(failed)} held-out view(s) failed to re-localise" if failed else \
+            "some held-out views disagree with the model"
+        return Finding(INTERNAL, WARNING, f"fragmentation warning: {detail} (confidence {confidence:.3f})",
+                       lines, evidence, warnings)
+    return Finding(INTERNAL, PASS, "internally consistent (every held-out view re-localised within 1 deg); "
+                   "this is not a certificate of accuracy", lines, evidence, warnings)
+
+
+def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
+    """External accuracy when there is nothing external to compare with."""
+    return Finding(EXTERNAL, UNVERIFIED, f"no external reference: {reason}",
+                   [f"tolerance: {tolerance_m:g} m (nothing to compare it with)",
+                    "accuracy is unknown: give camera GNSS positions (pose priors, EXIF, --gnss FILE), "
+                    "and surveyed GCPs (--gcps) where there are some"],
+                   {"tolerance_m": tolerance_m, "reason": reason, "oos_rmse_m": None, "gcp_rmse_m": None})
+
+
+def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
+    """Out-of-sample GNSS RMSE and GCP RMSE against the tolerance; in-sample numbers are evidence only."""
+    s = align.summary
+    measured: list[tuple[str, float]] = []
+    if s.get("oos_rmse_m") is not None:
+        measured.append((f"GNSS out-of-sample RMSE over {s['n_oos']} held-out images", s["oos_rmse_m"]))
+    if s.get("gcp_rmse_m") is not None:
+        measured.append((f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]))
+    evidence = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
+                "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"), "in_sample_rmse_m": s.get("rmse_m"),
+                "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
+                "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": {"oos_rmse_m": "out_of_sample",
+                                                                   "in_sample_rmse_m": "in_sample",
+                                                                   "gcp_rmse_m": "independent_points"}}
+    stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
+    lines = [f"tolerance: {tolerance_m:g} m{stated}"]
+    lines += [f"{label}: {value:.3f} m" for label, value in measured]
+    if s.get("rmse_m") is not None:
+        lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
+                     "the fit saw these images)")
+    warnings = []
+    if s.get("n_oos") and s["n_oos"] < FEW_OOS and s.get("oos_rmse_m") is not None:
+        warnings.append(f"only {s['n_oos']} out-of-sample GNSS image(s): a small sample")
+    if s.get("rmse_m") is not None:
+        warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
+                        "RTK to centimetres")
+    if not measured:
+        return Finding(EXTERNAL, UNVERIFIED, "no out-of-sample residual (no held-out image has GNSS, "
+                       "and no GCP was evaluated)", lines, evidence, warnings)
+    beyond = [(label, value) for label, value in measured if value > tolerance_m]
+    if beyond:
+        worst = max(value for _, value in beyond)
+        return Finding(EXTERNAL, FAIL, f"beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
+                       f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
+    worst = max(value for _, value in measured)
+    return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
+                   "the external reference (out-of-sample)", lines, evidence, warnings)
+
+
+def overall_verdict(findings: Sequence[Finding]) -> str:
+    """FAIL if any finding fails, otherwise UNVERIFIED if any is unverified, otherwise PASS."""
+    verdicts = {finding.verdict for finding in findings}
+    if FAIL in verdicts:
+        return FAIL
+    if UNVERIFIED in verdicts:
+        return UNVERIFIED
+    return PASS
+
+
+def overall_headline(verdict: str, findings: Sequence[Finding]) -> str:
+    """The overall verdict explained in words (without the verdict itself)."""
+    if verdict == FAIL:
+        return "failing findings: " + ", ".join(f.title.lower() for f in findings if f.verdict == FAIL)
+    warned = [f for f in findings if f.verdict == WARNING]
+    suffix = f"; warning on {', '.join(f.title.lower() for f in warned)}" if warned else ""
+    if verdict == UNVERIFIED:
+        unverified = ", ".join(f.title.lower() for f in findings if f.verdict == UNVERIFIED)
+        return f"unverified findings: {unverified}{suffix}"
+    return "complete, internally consistent, and within tolerance of the external reference" + suffix
+
+
+def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
+    """``--gcps`` when given, else ``WORKSPACE/gcp_list.txt`` when present."""
+    if explicit is not None:
+        return explicit
+    candidate = workspace.root / GCP_FILE_NAME
+    return candidate if candidate.is_file() else None
+
+
+def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | None:
+    """Why no GNSS alignment is possible (None when one is): absence is UNVERIFIED, not an error."""
+    request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
+                          parse_crs(params.crs) if params.crs else None)
+    if not available_sources(request):
+        return "no GNSS source (no database, no images folder, no --gnss file)"
+    names = workspace.registered_names
+    collection = collect_gnss(request, names, set(names) | set(workspace.database_images or []))
+    found = sum(name in collection.fixes for name in names)
+    if found < MIN_POINTS:
+        tried = ", ".join(collection.tried) or "no source"
+        return (f"only {found} of {len(names)} registered images have a GNSS position (tried: {tried}); "
+                f"a similarity needs at least {MIN_POINTS}")
+    return None
+
+
+def sha256_file(path: Path) -> str:
+    """The hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with path.open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
+                 extra: Iterable[Path | None] = ()) -> dict[str, str]:
+    """sha256 of every file of every model, the database (and its WAL) and the GNSS/GCP files."""
+    paths: list[Path] = []
+    for folder in model_folders:
+        paths += sorted(p for p in folder.iterdir() if p.is_file())
+    if database_path is not None:
+        paths.append(database_path)
+        wal = database_path.with_name(database_path.name + "-wal")
+        if wal.is_file():
+            paths.append(wal)
+    paths += [p for p in extra if p is not None and p.is_file()]
+    return {str(path.resolve()): sha256_file(path) for path in paths}
+
+
+def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
+    """The input hashes of a loaded workspace."""
+    return input_hashes([m.path for m in workspace.models], workspace.database_path,
+                        [params.gnss_file, gcp_file(workspace, params.gcps)])
+
+
+def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
+    """The three findings and the overall verdict of one loaded workspace."""
+    score = score_workspace(workspace, params.score_parameters(), progress)
+    findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
+    gcps = gcp_file(workspace, params.gcps)
+    notes: list[str] = []
+    align: Result | None = None
+    reason = missing_gnss_reason(workspace, params)
+    if reason is None:
+        align = align_workspace(workspace, params.align_parameters(gcps))
+        findings.append(external_finding(align, params.tolerance_m, params.tolerance_given))
+    else:
+        if gcps is not None:
+            reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
+        findings.append(no_reference_finding(reason, params.tolerance_m))
+    verdict = overall_verdict(findings)
+    warnings = [f"{f.title}: {w}" for f in findings for w in f.warnings]
+    warnings += [f"{f.title}: {f.headline}" for f in findings if f.verdict == WARNING]
+    summary = {
+        "verdict": verdict,
+        "headline": overall_headline(verdict, findings),
+        "findings": {f.name: f.verdict for f in findings},
+        "warnings": warnings,
+        "tolerance_m": params.tolerance_m,
+        "min_registration": params.min_registration,
+        "confidence": score.summary["confidence"],
+        "loc_rate": score.summary["loc_rate"],
+        "registration_rate": score.summary["registration_rate"],
+        "n_models": score.summary["n_models"],
+        "oos_rmse_m": align.summary.get("oos_rmse_m") if align else None,
+        "gcp_rmse_m": align.summary.get("gcp_rmse_m") if align else None,
+        "input_hashes": workspace_hashes(workspace, params),
+    }
+    if align is None:
+        notes.append(f"external accuracy UNVERIFIED: {reason}")
+    inputs = {**score.inputs, "image_path": str(workspace.image_path) if workspace.image_path else None,
+              "gnss_file": str(params.gnss_file) if params.gnss_file else None,
+              "gcps": str(gcps) if gcps else None}
+    parts = {"score": part_document(score), "align": part_document(align) if align else None}
+    status = STATUS_OK
+    return CheckResult("check", inputs, params.to_dict(), status, summary, "findings",
+                       [f.to_dict() for f in findings], notes, parts)
+
+
+def part_document(result: Result) -> dict[str, Any]:
+    """A sub-result without the fields the check document already carries."""
+    document = result.to_dict()
+    for key in ("schema_version", "tool", "caveat"):
+        document.pop(key, None)
+    return document

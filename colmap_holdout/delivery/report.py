@@ -1,0 +1,257 @@
+"""``report``: a check as one self-contained HTML page (inline CSS and SVG, no scripts, no network).
+
+The page shows the overall verdict beside the caveat, the three findings with their
+evidence, the per-view hold-out errors (log scale, with the mAA thresholds), the camera
+positions in plan view coloured by GNSS residual (in-sample circles, out-of-sample
+triangles), and the per-view and per-image tables. Every string from the data is escaped
+with :func:`html.escape`; a Content-Security-Policy forbids anything but inline styles.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from html import escape
+from typing import Any
+
+from colmap_holdout.io.formatting import fmt
+from colmap_holdout.meta import CAVEAT
+
+OUTPUT_NAME = "holdout_report.html"
+CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'"
+VERDICT_COLOURS = {"PASS": "#1a7f37", "FAIL": "#cf222e", "UNVERIFIED": "#9a6700", "WARNING": "#9a6700",
+                   "ERROR": "#cf222e"}
+#: Viridis anchors, low to high residual.
+RAMP = ("#440154", "#3b528b", "#21918c", "#5ec962", "#fde725")
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px auto;max-width:1100px;
+color:#1f2328;padding:0 16px}
+h1{font-size:1.5em;margin:0 0 4px} h2{font-size:1.2em;margin:28px 0 8px;border-bottom:1px solid #d0d7de}
+.verdict{font-size:2em;font-weight:700;padding:12px 18px;border-radius:8px;color:#fff;display:inline-block}
+.caveat{font-style:italic;background:#f6f8fa;border-left:4px solid #9a6700;padding:8px 12px;margin:10px 0}
+.findings{display:flex;gap:12px;flex-wrap:wrap}
+.finding{flex:1 1 300px;border:1px solid #d0d7de;border-radius:8px;padding:10px 14px}
+.finding h3{margin:0 0 6px;font-size:1.05em} .badge{color:#fff;border-radius:4px;padding:1px 6px;font-weight:700}
+.finding ul{margin:6px 0;padding-left:18px} .small{font-size:.85em;color:#57606a}
+table{border-collapse:collapse;font-size:.85em;margin:6px 0} th,td{border:1px solid #d0d7de;padding:3px 7px}
+th{background:#f6f8fa} td.num{text-align:right;font-variant-numeric:tabular-nums} .fail{color:#cf222e}
+svg{background:#fff;border:1px solid #d0d7de;border-radius:6px} .meta td:first-child{font-weight:600}
+"""
+
+
+def cell(value: Any, digits: int = 4) -> str:
+    """A table cell as escaped text (the terminal tables' formatting)."""
+    return escape(fmt(value, digits))
+
+
+def badge(verdict: str) -> str:
+    """A coloured verdict label."""
+    colour = VERDICT_COLOURS.get(verdict, "#57606a")
+    return f'<span class="badge" style="background:{colour}">{escape(verdict)}</span>'
+
+
+def ramp_colour(t: float) -> str:
+    """The colour at ``t`` in [0, 1] along the viridis anchors (linear in RGB)."""
+    t = min(1.0, max(0.0, t)) * (len(RAMP) - 1)
+    low = min(int(t), len(RAMP) - 2)
+    a, b = RAMP[low], RAMP[low + 1]
+    mix = [round(int(a[i:i + 2], 16) + (int(b[i:i + 2], 16) - int(a[i:i + 2], 16)) * (t - low)) for i in (1, 3, 5)]
+    return "#" + "".join(f"{c:02x}" for c in mix)
+
+
+def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], numeric: frozenset[str]) -> str:
+    """An HTML table of rows: ``columns`` pairs each row key with its header."""
+    head = "".join(f"<th>{escape(header)}</th>" for _, header in columns)
+    body = []
+    for row in rows:
+        cells = []
+        for key, _ in columns:
+            css = ' class="num"' if key in numeric else ""
+            cells.append(f"<td{css}>{cell(row.get(key))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def finding_card(finding: dict[str, Any]) -> str:
+    """One finding: its verdict, headline, evidence lines and warnings."""
+    items = "".join(f"<li>{escape(line)}</li>" for line in finding["lines"])
+    warnings = "".join(f"<li>{escape(w)}</li>" for w in finding["warnings"])
+    return (f'<div class="finding"><h3>{escape(finding["title"])} {badge(finding["verdict"])}</h3>'
+            f'<div>{escape(finding["headline"])}</div><ul>{items}</ul>'
+            + (f'<div class="small">warnings:</div><ul class="small">{warnings}</ul>' if warnings else "")
+            + f'<div class="small caveat">{escape(finding["caveat"])}</div></div>')
+
+
+def error_plot(views: Sequence[dict[str, Any]], thresholds: Sequence[float]) -> str:
+    """Per-view hold-out error (degrees, log scale) with the mAA thresholds; failed views in red."""
+    width, height, left, right, top, bottom = 760, 300, 60, 20, 20, 90
+    errors = [v["err_deg"] for v in views if v.get("err_deg") is not None]
+    low = 10 ** math.floor(math.log10(max(min(errors), 1e-6))) if errors else 1e-3
+    low = min(low, 1e-3)
+    high = 10 ** math.ceil(math.log10(max([*errors, *thresholds, 10.0])))
+    span = math.log10(high) - math.log10(low)
+
+    def y(value: float) -> float:
+        return top + (height - top - bottom) * (1 - (math.log10(max(value, low)) - math.log10(low)) / span)
+
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" role="img" '
+             'aria-label="hold-out error per held-out view">']
+    decade = low
+    while decade <= high * 1.0001:
+        parts.append(f'<line x1="{left}" x2="{width - right}" y1="{y(decade):.1f}" y2="{y(decade):.1f}" '
+                     'stroke="#eaeef2"/>')
+        parts.append(f'<text x="{left - 6}" y="{y(decade) + 4:.1f}" font-size="11" text-anchor="end">'
+                     f'{escape(f"{decade:g}")}</text>')
+        decade *= 10
+    for number, threshold in enumerate(thresholds):
+        parts.append(f'<line x1="{left}" x2="{width - right}" y1="{y(threshold):.1f}" y2="{y(threshold):.1f}" '
+                     'stroke="#9a6700" stroke-dasharray="5,4"/>')
+        parts.append(f'<text x="{width - right - 2 - 48 * number}" y="{y(threshold) - 3:.1f}" font-size="10" '
+                     f'text-anchor="end" fill="#9a6700">{escape(f"{threshold:g}")} deg</text>')
+    n = max(len(views), 1)
+    step = (width - left - right) / n
+    bar = max(1.0, min(40.0, step * 0.7))
+    base = y(low)
+    for index, view in enumerate(views):
+        x = left + step * (index + 0.5)
+        name = escape(str(view["name"]))
+        if view.get("localized") and view.get("err_deg") is not None:
+            error = float(view["err_deg"])
+            top_y = y(error)
+            parts.append(f'<rect x="{x - bar / 2:.1f}" y="{top_y:.1f}" width="{bar:.1f}" '
+                         f'height="{max(base - top_y, 0.5):.1f}" fill="#21918c"><title>{name}: '
+                         f'{error:.4g} deg</title></rect>')
+        else:
+            parts.append(f'<text x="{x:.1f}" y="{top + 14}" font-size="14" text-anchor="middle" fill="#cf222e">'
+                         f'&#x2716;<title>{name}: not re-localised</title></text>')
+        if len(views) <= 40:
+            parts.append(f'<text x="{x:.1f}" y="{height - bottom + 12}" font-size="10" text-anchor="end" '
+                         f'transform="rotate(-45 {x:.1f} {height - bottom + 12})">{name}</text>')
+    parts.append(f'<text x="14" y="{(height - bottom + top) / 2:.0f}" font-size="11" '
+                 f'transform="rotate(-90 14 {(height - bottom + top) / 2:.0f})" text-anchor="middle">'
+                 'err_deg = max(rot, dir) (deg, log)</text></svg>')
+    return "".join(parts)
+
+
+def plan_plot(images: Sequence[dict[str, Any]]) -> str:
+    """Camera positions (east, north; GNSS metres) coloured by residual; held-out images as triangles."""
+    placed = [row for row in images if row.get("enu_m") is not None and row.get("residual_m") is not None]
+    if not placed:
+        return '<p class="small">No GNSS positions: no plan view.</p>'
+    size, margin, bar_w = 520, 40, 190
+    east = [row["enu_m"][0] for row in placed]
+    north = [row["enu_m"][1] for row in placed]
+    residuals = [row["residual_m"] for row in placed]
+    extent = max(max(east) - min(east), max(north) - min(north), 1e-9)
+    scale = (size - 2 * margin) / extent
+    cx, cy = (max(east) + min(east)) / 2, (max(north) + min(north)) / 2
+    r_low, r_high = min(residuals), max(residuals)
+    r_span = r_high - r_low if r_high > r_low else 1.0
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{size + bar_w}" height="{size}" role="img" '
+             'aria-label="camera positions coloured by GNSS residual">']
+    for row, e, n, r in zip(placed, east, north, residuals, strict=True):
+        x = size / 2 + (e - cx) * scale
+        yy = size / 2 - (n - cy) * scale
+        colour = ramp_colour((r - r_low) / r_span)
+        label = (f'{escape(str(row["name"]))}: {escape(f"{r:.3g}")} m '
+                 f'({"in-sample" if row.get("in_sample") else "out-of-sample"})')
+        if row.get("in_sample"):
+            parts.append(f'<circle cx="{x:.1f}" cy="{yy:.1f}" r="6" fill="{colour}" stroke="#fff">'
+                         f'<title>{label}</title></circle>')
+        else:
+            points = f"{x:.1f},{yy - 9:.1f} {x - 8:.1f},{yy + 6:.1f} {x + 8:.1f},{yy + 6:.1f}"
+            parts.append(f'<polygon points="{points}" fill="{colour}" stroke="#000" stroke-width="1.5">'
+                         f'<title>{label}</title></polygon>')
+    length = 10 ** math.floor(math.log10(extent / 4)) if extent > 0 else 1
+    parts.append(f'<line x1="{margin}" x2="{margin + length * scale:.1f}" y1="{size - 14}" y2="{size - 14}" '
+                 f'stroke="#1f2328" stroke-width="2"/><text x="{margin}" y="{size - 20}" font-size="11">'
+                 f'{escape(f"{length:g}")} m</text>')
+    parts.append(f'<text x="{margin}" y="16" font-size="11">N &#x2191; (east-north, GNSS frame)</text>')
+    x0 = size + 20
+    for step in range(50):
+        parts.append(f'<rect x="{x0}" y="{60 + (49 - step) * 6}" width="18" height="6" '
+                     f'fill="{ramp_colour(step / 49)}"/>')
+    parts.append(f'<text x="{x0 + 24}" y="68" font-size="11">{escape(f"{r_high:.3g}")} m</text>'
+                 f'<text x="{x0 + 24}" y="358" font-size="11">{escape(f"{r_low:.3g}")} m</text>'
+                 f'<text x="{x0}" y="48" font-size="11">GNSS residual</text>'
+                 f'<circle cx="{x0 + 8}" cy="400" r="6" fill="#888"/>'
+                 f'<text x="{x0 + 20}" y="404" font-size="11">in-sample (in the fit)</text>'
+                 f'<polygon points="{x0 + 8},{411} {x0},{426} {x0 + 16},{426}" fill="#888" stroke="#000"/>'
+                 f'<text x="{x0 + 20}" y="424" font-size="11">out-of-sample</text></svg>')
+    return "".join(parts)
+
+
+VIEW_COLUMNS = (("name", "view"), ("n_trusted", "trusted"), ("n_inliers", "inliers"), ("localized", "localised"),
+                ("rot_err_deg", "rot (deg)"), ("dir_err_deg", "dir (deg)"), ("err_deg", "err (deg)"),
+                ("centre_offset", "centre offset"), ("reason", "reason"))
+IMAGE_COLUMNS = (("name", "image"), ("sample", "sample"), ("residual_m", "residual (m)"),
+                 ("residual_h_m", "horizontal (m)"), ("residual_v_m", "vertical (m)"), ("source", "source"),
+                 ("rtk_flag", "RTK flag"))
+NUMERIC = frozenset({"n_trusted", "n_inliers", "rot_err_deg", "dir_err_deg", "err_deg", "centre_offset",
+                     "residual_m", "residual_h_m", "residual_v_m", "rtk_flag", "n_registered"})
+
+
+def render_report(document: dict[str, Any]) -> str:
+    """The whole page for one check document."""
+    s = document["summary"]
+    verdict = s["verdict"]
+    score = document.get("score") or {}
+    align = document.get("align")
+    views = score.get("views", [])
+    thresholds = score.get("parameters", {}).get("thresholds", [1.0, 3.0, 5.0])
+    workspace = document["inputs"].get("workspace") or document["inputs"].get("model")
+    colour = VERDICT_COLOURS.get(verdict, "#57606a")
+    out = [
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
+        f'<meta http-equiv="Content-Security-Policy" content="{escape(CSP)}">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>colmap-holdout check: {escape(verdict)} - {escape(str(workspace))}</title>",
+        f"<style>{CSS}</style></head><body>",
+        f"<h1>Delivery check: {escape(str(workspace))}</h1>",
+        f'<div id="verdict" class="verdict" style="background:{colour}">{escape(verdict)}</div>',
+        f'<p id="headline"><strong>{escape(s["headline"])}</strong> &middot; tolerance '
+        f'{float(s["tolerance_m"]):g} m &middot; minimum registration {float(s["min_registration"]):g}</p>',
+        f'<div class="caveat" id="caveat">{escape(document.get("caveat", CAVEAT))}</div>',
+        "<h2>Findings</h2><div class=\"findings\">",
+        *[finding_card(finding) for finding in document["findings"]],
+        "</div>",
+    ]
+    if s["warnings"]:
+        out.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{escape(w)}</li>" for w in s["warnings"]) + "</ul>")
+    out.append("<h2>Hold-out errors per held-out view (internal consistency)</h2>")
+    out.append('<p class="small">Each held-out view is re-localised against the 3D points only retained images '
+               'triangulate; the dashed lines are the mAA thresholds. A red cross is a view that could not be '
+               're-localised: it counts as a failure at every threshold.</p>')
+    out.append(error_plot(views, thresholds))
+    out.append("<h2>Camera positions, coloured by GNSS residual (external accuracy)</h2>")
+    if align is not None:
+        out.append('<p class="small">Residuals of the similarity fitted on the retained (in-sample) images; the '
+                   'held-out images (triangles) never entered that fit, so their residuals are out-of-sample.</p>')
+        out.append(plan_plot(align.get("images", [])))
+    else:
+        out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')
+    out.append("<h2>Held-out views</h2>" + table(views, VIEW_COLUMNS, NUMERIC))
+    if align is not None:
+        images = [{**row, "sample": "in-sample" if row.get("in_sample") else "out-of-sample"}
+                  for row in align.get("images", [])]
+        out.append("<h2>Images: GNSS residuals</h2>" + table(images, IMAGE_COLUMNS, NUMERIC))
+        if align.get("summary", {}).get("gcp_points"):
+            out.append("<h2>Ground-control points (never in the fit)</h2>" + table(
+                align["summary"]["gcp_points"], (("gcp", "GCP"), ("n_usable", "views"), ("error_m", "error (m)"),
+                                                 ("error_h_m", "horizontal (m)"), ("error_v_m", "vertical (m)")),
+                NUMERIC | {"n_usable", "error_m", "error_h_m", "error_v_m"}))
+    models = score.get("summary", {}).get("models", [])
+    out.append("<h2>Models in the delivery</h2>" + table(
+        models, (("index", "sparse/N"), ("n_registered", "registered images"), ("n_points3D", "3D points")),
+        NUMERIC | {"index", "n_points3D"}))
+    notes = document.get("notes", []) + (align or {}).get("notes", []) + score.get("notes", [])
+    if notes:
+        out.append("<h2>Notes</h2><ul>" + "".join(f"<li>{escape(n)}</li>" for n in notes) + "</ul>")
+    tool = document.get("tool", {})
+    meta = [("workspace", workspace), ("model", document["inputs"].get("model")),
+            ("database", document["inputs"].get("database")), ("tool", f"{tool.get('name')} {tool.get('version')}"),
+            ("pycolmap", tool.get("pycolmap")), ("schema", document.get("schema_version"))]
+    out.append('<h2>Inputs</h2><table class="meta">' + "".join(
+        f"<tr><td>{escape(k)}</td><td>{cell(v)}</td></tr>" for k, v in meta) + "</table>")
+    out.append(f'<p class="caveat">{escape(document.get("caveat", CAVEAT))}</p></body></html>\n')
+    return "\n".join(out)

@@ -1,0 +1,128 @@
+"""PNG figures of sweep tables, like the paper's Fig. (sparsity): signal against true error.
+
+(a) ``confidence`` against the true error on a log x-axis: a flat line of points at
+1.0 across a wide error range is the saturation. (b) The continuous
+``median_rot_err_deg`` against the true error, both axes log. One colour per capture.
+matplotlib is an optional extra (``colmap-holdout[plot]``); figures are drawn with the
+Agg canvas directly (no pyplot, no global backend switch) and written atomically.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from colmap_holdout.errors import BadInputError
+from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
+from colmap_holdout.experiments.stats.table import Capture, require_columns
+
+PLOT_EXTRA = "install colmap-holdout[plot] (matplotlib)"
+DPI = 150
+SIZE_IN = (6.4, 4.4)
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One figure: the signal on y, whether y is log-scaled, and the file name."""
+
+    signal: str
+    filename: str
+    title: str
+    log_y: bool
+
+
+FIGURES = (
+    Figure("confidence", "confidence_vs_error.png", "Hold-out confidence vs true error", log_y=False),
+    Figure("median_rot_err_deg", "rot_err_vs_error.png", "Median hold-out rotation error vs true error", log_y=True),
+)
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """A written figure and the points it could not show (missing, or not positive on a log axis)."""
+
+    path: Path
+    n_points: int
+    n_left_out: int
+
+
+def series(capture: Capture, figure: Figure, error: str) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """The points of one capture that the figure's axes can show, and how many it cannot."""
+    x, y = capture.numeric(error), capture.numeric(figure.signal)
+    keep = np.isfinite(x) & np.isfinite(y) & (x > 0)
+    if figure.log_y:
+        keep &= y > 0
+    return x[keep], y[keep], int((~keep).sum())
+
+
+def save_atomic(fig: Any, path: Path) -> None:
+    """Render a figure to a temporary PNG beside ``path``, then rename it into place."""
+    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(descriptor)
+    umask = os.umask(0o022)
+    os.umask(umask)
+    try:
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes it private; a figure is an ordinary file
+        fig.savefig(temporary, format="png", dpi=DPI)
+        os.replace(temporary, path)
+    except OSError as exc:
+        raise BadInputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    finally:
+        Path(temporary).unlink(missing_ok=True)  # gone already after a successful rename
+
+
+def draw(captures: Sequence[Capture], figure: Figure, folder: Path, error: str = DEFAULT_ERROR) -> Drawn:
+    """Draw one figure of every capture into ``folder``."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure as MplFigure
+    except ImportError:
+        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
+    fig = MplFigure(figsize=SIZE_IN)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    shown = left_out = 0
+    for index, capture in enumerate(captures):
+        x, y, dropped = series(capture, figure, error)
+        left_out += dropped
+        shown += x.size
+        order = np.argsort(x)
+        ax.plot(x[order], y[order], marker="o", linestyle="-", linewidth=0.8, alpha=0.85,
+                color=f"C{index % 10}", label=f"{capture.name} (n={x.size})")
+    if shown == 0:
+        raise BadInputError(f"nothing to plot for {figure.signal}: no row has a positive {error} "
+                            f"and a {'positive' if figure.log_y else 'finite'} {figure.signal}")
+    ax.set_xscale("log")
+    if figure.log_y:
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(-0.03, 1.05)
+    ax.set_xlabel(f"true error: {error} (log scale)")
+    ax.set_ylabel(figure.signal + (" (log scale)" if figure.log_y else ""))
+    ax.set_title(figure.title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    if left_out:
+        ax.annotate(f"{left_out} row(s) not shown (missing or non-positive)", xy=(0.01, 0.01),
+                    xycoords="axes fraction", fontsize=7, color="0.4")
+    fig.tight_layout()
+    path = folder / figure.filename
+    save_atomic(fig, path)
+    return Drawn(path, shown, left_out)
+
+
+def plot_tables(captures: Sequence[Capture], folder: Path, error: str = DEFAULT_ERROR,
+                figures: Sequence[Figure] = FIGURES) -> list[Drawn]:
+    """Every figure whose signal column the tables have (bad input if they have none)."""
+    wanted = [f for f in figures if all(c.has(f.signal) for c in captures)]
+    if not wanted:
+        raise BadInputError(f"the tables have none of the plotted columns: {', '.join(f.signal for f in figures)}")
+    require_columns(captures, [error])
+    return [draw(captures, figure, folder, error) for figure in wanted]

@@ -1,0 +1,224 @@
+"""v1: the track-leakage-free hold-out score (SPEC "v1")."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pycolmap
+from numpy.typing import NDArray
+
+from colmap_holdout.holdout.geometry import bounding_box_diagonal, camera_centre
+from colmap_holdout.holdout.metrics import (
+    DEFAULT_THRESHOLDS,
+    FINE_THRESHOLDS,
+    accuracy_by_threshold,
+    mean_average_accuracy,
+    percentile,
+    threshold_key,
+)
+from colmap_holdout.holdout.relocalize import DEFAULT_MAX_ERROR_PX, ViewResult, relocalize_view
+from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
+from colmap_holdout.holdout.trusted import (
+    PointIds,
+    allowed_rows,
+    leaked_point_ids,
+    trusted_point_ids,
+    view_correspondences,
+)
+from colmap_holdout.io.observations import Observations, PointTable, load_tables
+from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
+from colmap_holdout.io.workspace import Workspace, registered_images, registered_names
+
+Progress = Callable[[int, int], None]
+
+LEAKED_NOTE = (
+    "--no-barrier: held-out views were re-localised against points they helped triangulate. "
+    "This is the vacuous leaked ablation (errors tend to 0 whatever the model's accuracy); "
+    "it is not a score."
+)
+GATE_NOTE = (
+    "--min-confidence is a candidate gate that the paper does not validate: no known "
+    "threshold separates failure from benign undersampling."
+)
+
+
+@dataclass(frozen=True)
+class ScoreParameters:
+    """Every choice that determines a score."""
+
+    fraction: float = DEFAULT_FRACTION
+    seed: int = DEFAULT_SEED
+    tau: int = 2
+    thresholds: tuple[float, ...] = DEFAULT_THRESHOLDS
+    fine_thresholds: tuple[float, ...] = FINE_THRESHOLDS
+    barrier: bool = True
+    max_error_px: float = DEFAULT_MAX_ERROR_PX
+    holdout: tuple[str, ...] = ()
+    min_confidence: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form for the JSON ``parameters`` block."""
+        data = dataclasses.asdict(self)
+        data["thresholds"] = list(self.thresholds)
+        data["fine_thresholds"] = list(self.fine_thresholds)
+        data["holdout"] = list(self.holdout)
+        return data
+
+
+@dataclass
+class HoldoutEvaluation:
+    """Per-view outcomes of a hold-out evaluation on one reconstruction."""
+
+    held_out: list[str]
+    n_trusted_points: int
+    views: list[ViewResult]
+    extent: float
+
+
+def camera_extent(reconstruction: pycolmap.Reconstruction) -> float:
+    """Diagonal of the bounding box of the registered camera centres."""
+    centres = [camera_centre(reconstruction.image(i).cam_from_world()) for i in reconstruction.reg_image_ids()]
+    return bounding_box_diagonal(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
+
+
+def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observations, PointTable],
+                  image: pycolmap.Image, allowed: NDArray[np.bool_] | None, params: ScoreParameters) -> ViewResult:
+    """Gather one view's trusted correspondences and re-localise it; any error fails the view."""
+    try:
+        correspondences = view_correspondences(*tables, image.image_id, allowed)
+        stored = image.cam_from_world()
+        camera = reconstruction.camera(image.camera_id)
+    except Exception as exc:  # noqa: BLE001 - fail closed
+        return ViewResult.failure(image.name, 0, f"error: {type(exc).__name__}: {exc}")
+    return relocalize_view(image.name, stored, correspondences, camera, params.seed, params.max_error_px)
+
+
+def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str], params: ScoreParameters,
+                     progress: Progress | None = None, model_path: Path | None = None,
+                     threads: int = 1) -> HoldoutEvaluation:
+    """Re-localise every held-out view against the trusted points (or all its points, leaked).
+
+    Views run on ``threads`` threads (pycolmap releases the GIL); each view's RANSAC seed
+    depends only on its name, so the result does not depend on the thread count.
+    """
+    by_name = registered_images(reconstruction)
+    held_out_ids = [by_name[name].image_id for name in held_out]
+    observations, points = load_tables(reconstruction, model_path)
+    trusted: PointIds | None
+    if params.barrier:
+        trusted = trusted_point_ids(observations, held_out_ids, params.tau)
+        n_trusted_points = len(trusted)
+    else:
+        trusted = None
+        n_trusted_points = len(leaked_point_ids(observations, held_out_ids))
+    allowed = allowed_rows(points, trusted)
+    def evaluate(name: str) -> ViewResult:
+        return evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params)
+
+    views = []
+    with ThreadPoolExecutor(max_workers=threads) if threads > 1 else nullcontext() as pool:
+        results = pool.map(evaluate, held_out) if pool is not None else map(evaluate, held_out)
+        for done, view in enumerate(results, start=1):
+            views.append(view)
+            if progress is not None:
+                progress(done, len(held_out))
+    return HoldoutEvaluation(list(held_out), n_trusted_points, views, camera_extent(reconstruction))
+
+
+def view_rows(evaluation: HoldoutEvaluation) -> list[dict[str, Any]]:
+    """The per-view table, with the centre offset also relative to the model extent."""
+    rows = []
+    for view in evaluation.views:
+        row = dataclasses.asdict(view)
+        offset = view.centre_offset
+        row["centre_offset_rel"] = offset / evaluation.extent if offset is not None and evaluation.extent > 0 else None
+        rows.append(row)
+    return rows
+
+
+def summarise(evaluation: HoldoutEvaluation, params: ScoreParameters) -> tuple[str, dict[str, Any]]:
+    """Status and summary statistics; no localised view means no confidence (fail closed)."""
+    views = evaluation.views
+    errors = [v.err_deg for v in views]
+    n_localized = sum(v.localized for v in views)
+    status = STATUS_OK if n_localized > 0 else STATUS_NO_EVALUABLE
+    by_threshold = accuracy_by_threshold(errors, params.thresholds)
+    median_offset = percentile([v.centre_offset for v in views], 50)
+    summary: dict[str, Any] = {
+        "confidence": mean_average_accuracy(errors, params.thresholds) if status == STATUS_OK else None,
+        "mAA_by_threshold": {threshold_key(t): a for t, a in by_threshold.items()} if status == STATUS_OK else None,
+        "mAA_fine": mean_average_accuracy(errors, params.fine_thresholds) if status == STATUS_OK else None,
+        "loc_rate": n_localized / len(views),
+        "n_held_out": len(views),
+        "n_localized": n_localized,
+        "held_out": evaluation.held_out,
+        "n_trusted_points": evaluation.n_trusted_points,
+        "median_rot_err_deg": percentile([v.rot_err_deg for v in views], 50),
+        "p90_rot_err_deg": percentile([v.rot_err_deg for v in views], 90),
+        "median_dir_err_deg": percentile([v.dir_err_deg for v in views], 50),
+        "p90_dir_err_deg": percentile([v.dir_err_deg for v in views], 90),
+        "median_centre_offset": median_offset,
+        "p90_centre_offset": percentile([v.centre_offset for v in views], 90),
+        "median_centre_offset_rel": median_offset / evaluation.extent
+        if median_offset is not None and evaluation.extent > 0 else None,
+        "model_extent": evaluation.extent,
+        "barrier": params.barrier,
+    }
+    return status, summary
+
+
+def gate_summary(confidence: float | None, min_confidence: float) -> dict[str, Any]:
+    """The optional ``--min-confidence`` gate; an absent confidence never passes."""
+    return {
+        "min_confidence": min_confidence,
+        "passed": confidence is not None and confidence >= min_confidence,
+        "validated": False,
+        "note": GATE_NOTE,
+    }
+
+
+def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreParameters,
+                         progress: Progress | None = None, model_path: Path | None = None,
+                         threads: int = 1) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
+    """Split, evaluate and summarise one reconstruction: status, summary and per-view rows.
+
+    ``model_path``, the folder the reconstruction was read from, lets its ``images.bin``
+    be decoded directly (fast); without it pycolmap's objects are walked.
+    """
+    names = registered_names(reconstruction)
+    held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
+    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads)
+    status, summary = summarise(evaluation, params)
+    summary["n_registered"] = len(names)
+    return status, summary, view_rows(evaluation)
+
+
+def score_workspace(workspace: Workspace, params: ScoreParameters,
+                    progress: Progress | None = None, threads: int = 1) -> Result:
+    """The ``score`` command's computation on a loaded workspace."""
+    status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress,
+                                                 workspace.scored.path, threads)
+    summary["registration_rate"] = workspace.registration_rate
+    summary["n_database_images"] = len(workspace.database_images) if workspace.database_images is not None else None
+    summary["n_models"] = len(workspace.models)
+    summary["scored_model"] = workspace.scored.index
+    summary["models"] = [
+        {"index": m.index, "path": str(m.path), "n_registered": m.n_registered, "n_points3D": m.n_points3D}
+        for m in workspace.models
+    ]
+    if params.min_confidence is not None:
+        summary["gate"] = gate_summary(summary["confidence"], params.min_confidence)
+    notes = [] if params.barrier else [LEAKED_NOTE]
+    inputs = {
+        "workspace": str(workspace.root),
+        "model": str(workspace.scored.path),
+        "database": str(workspace.database_path) if workspace.database_path else None,
+    }
+    return Result("score", inputs, params.to_dict(), status, summary, "views", rows, notes)

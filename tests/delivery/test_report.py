@@ -1,0 +1,78 @@
+"""``report``: a self-contained HTML page, rendered by headless Chromium (no network, no scripts)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from helpers import run_cli
+from test_check import copy_sample
+
+from colmap_holdout import CAVEAT
+from colmap_holdout.delivery.report import OUTPUT_NAME
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed "
+                                    "(apt-get install -y chromium)")
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync")
+
+
+def chromium(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run headless Chromium with a fresh profile and logging on stderr."""
+    assert CHROMIUM is not None
+    with tempfile.TemporaryDirectory(prefix="chromium-profile-") as profile:
+        return subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--enable-logging=stderr", "--v=0",
+                               *args], capture_output=True, text=True, timeout=120, check=False)
+
+
+def test_page_is_self_contained_and_escaped(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    root = copy_sample(tmp_path / 'odd <b>&"name')
+    run = run_cli(capsys, "report", root, "--tolerance", "0.5")
+    assert run.code == 0, run.stderr
+    page = (root / OUTPUT_NAME).read_text()
+    assert "<script" not in page.lower() and "http://" not in page.replace('xmlns="http://www.w3.org/2000/svg"', "")
+    assert "https://" not in page and "<link" not in page and "@import" not in page
+    assert 'odd &lt;b&gt;&amp;&quot;name' in page and 'odd <b>&"name' not in page
+    assert '<div id="verdict" class="verdict" style="background:#cf222e">FAIL</div>' in page
+    assert "0.548 m &gt; 0.5 m" in page and page.count("<svg") == 2
+    assert page.count("<polygon") == 2 + 1  # two held-out images, one legend symbol
+    again = run_cli(capsys, "report", root, "--output", root / OUTPUT_NAME)
+    assert again.code == 2 and "--force" in again.stderr
+
+
+def test_page_without_gnss(capsys: pytest.CaptureFixture[str], synthetic_workspace: Callable[..., Path]) -> None:
+    root = synthetic_workspace(20, 400)
+    run = run_cli(capsys, "report", root, "--quiet")
+    assert run.code == 0 and run.stdout == ""  # the verdict is on the page, not in the exit code
+    page = (root / OUTPUT_NAME).read_text()
+    assert '<div id="verdict" class="verdict" style="background:#9a6700">UNVERIFIED</div>' in page
+    assert "No GNSS alignment: external accuracy is unverified." in page
+    assert page.count("<svg") == 1 and page.count("<rect") == 2  # one bar per held-out view
+    assert not (root / "holdout_check.json").exists()
+
+
+@needs_chromium
+def test_chromium_renders_the_verdict_without_console_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert run_cli(capsys, "report", "--sample").code == 0
+    url = (tmp_path / OUTPUT_NAME).as_uri()
+    dom = chromium("--dump-dom", url)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert re.search(r'<div id="verdict"[^>]*>PASS</div>', dom.stdout)
+    assert "complete, internally consistent, and within tolerance" in dom.stdout
+    assert "tolerance 1 m" in dom.stdout and CAVEAT.split(":")[0] in dom.stdout
+    assert dom.stdout.count("<svg") == 2 and "DJI_0019.JPG" in dom.stdout
+    console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line
+               or "Refused to" in line or "net::ERR" in line]
+    assert console == []
+    shot = tmp_path / "shot.png"
+    screenshot = chromium("--hide-scrollbars", "--window-size=1200,1600", f"--screenshot={shot}", url)
+    assert screenshot.returncode == 0 and shot.stat().st_size > 20_000
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,148 @@
+"""The match-graph profile: a hand-built database with a known bridge, and the real brighton_beach."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pycolmap
+import pytest
+from helpers import assert_one_line_error, run_cli
+
+from colmap_holdout.experiments.graph import graph_database, read_match_graph
+
+NAMES = ["a.jpg", "b.jpg", "c.jpg", "d.jpg", "e.jpg", "f.jpg", "g.jpg"]
+#: Two triangles joined by the bridge c-d (weak: 20 inliers); g.jpg matches nothing.
+EDGES = {("a.jpg", "b.jpg"): 100, ("a.jpg", "c.jpg"): 120, ("b.jpg", "c.jpg"): 80, ("c.jpg", "d.jpg"): 20,
+         ("d.jpg", "e.jpg"): 90, ("d.jpg", "f.jpg"): 60, ("e.jpg", "f.jpg"): 70}
+
+
+def build_database(path: Path) -> Path:
+    """A COLMAP database with images and verified two-view geometries only (written by pycolmap)."""
+    database = pycolmap.Database.open(str(path))
+    camera = pycolmap.Camera.create_from_model_id(1, pycolmap.CameraModelId.PINHOLE, 500.0, 640, 480)
+    camera_id = database.write_camera(camera)
+    ids = {name: database.write_image(pycolmap.Image(name=name, camera_id=camera_id)) for name in NAMES}
+    for (first, second), inliers in EDGES.items():
+        matches = np.stack([np.arange(inliers), np.arange(inliers)], axis=1).astype(np.uint32)
+        geometry = pycolmap.TwoViewGeometry(config=pycolmap.TwoViewGeometryConfiguration.CALIBRATED,
+                                            inlier_matches=matches)
+        database.write_two_view_geometry(ids[first], ids[second], geometry)
+    database.close()
+    return path
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def laplacian_second_eigenvalue(edges: list[tuple[str, str]]) -> float:
+    """The Fiedler value from a dense eigen-decomposition (an independent check of networkx's solver)."""
+    nodes = sorted({n for e in edges for n in e})
+    laplacian = np.zeros((len(nodes), len(nodes)))
+    for u, v in edges:
+        i, j = nodes.index(u), nodes.index(v)
+        laplacian[i, j] = laplacian[j, i] = -1.0
+        laplacian[i, i] += 1.0
+        laplacian[j, j] += 1.0
+    return float(np.linalg.eigvalsh(laplacian)[1])
+
+
+def test_known_bridge_and_articulation_points(tmp_path: Path) -> None:
+    database = build_database(tmp_path / "database.db")
+    result = graph_database(database)
+    s = result.summary
+    assert s["n_images"] == 7 and s["n_pairs"] == 7 and s["n_isolated"] == 1
+    assert s["density"] == pytest.approx(7 / 21)
+    assert s["articulation_points"] == ["c.jpg", "d.jpg"]
+    assert s["bridges"] == [["c.jpg", "d.jpg"]]
+    assert s["n_components"] == 2 and s["component_sizes"] == [6, 1]
+    assert s["fiedler_value"] == 0.0  # disconnected: g.jpg is isolated
+    assert s["fiedler_value_largest_component"] == pytest.approx(laplacian_second_eigenvalue(list(EDGES)), abs=1e-8)
+    assert s["median_inliers_per_pair"] == 80.0 and s["total_inliers"] == sum(EDGES.values())
+    rows = {row["name"]: row for row in result.rows}
+    assert rows["c.jpg"]["degree"] == 3 and rows["c.jpg"]["inliers"] == 220 and rows["c.jpg"]["articulation_point"]
+    assert rows["g.jpg"]["degree"] == 0 and rows["g.jpg"]["component"] == 1
+    assert any("2 components" in note for note in result.notes)
+
+
+def test_min_inliers_drops_the_weak_bridge(tmp_path: Path) -> None:
+    database = build_database(tmp_path / "database.db")
+    s = graph_database(database, min_inliers=50).summary
+    assert s["n_pairs"] == 6 and s["n_components"] == 3 and s["component_sizes"] == [3, 3, 1]
+    assert s["bridges"] == [] and s["articulation_points"] == []
+    assert s["fiedler_value_largest_component"] == pytest.approx(3.0)  # a triangle: K3 has lambda_2 = 3
+
+
+def test_real_brighton_profile(brighton_workspace: Path) -> None:
+    database = brighton_workspace / "database.db"
+    before = digest(database)
+    result = graph_database(database)
+    s = result.summary
+    assert s["n_images"] == 18 and s["n_components"] == 1 and s["n_isolated"] == 0
+    assert 0.0 < s["density"] <= 1.0 and s["density"] == pytest.approx(s["n_pairs"] / (18 * 17 / 2))
+    graph = read_match_graph(database).graph
+    assert s["fiedler_value"] > 0.0
+    assert s["fiedler_value"] == pytest.approx(laplacian_second_eigenvalue(list(graph.edges)), abs=1e-8)
+    assert s["fiedler_value"] <= nx.node_connectivity(graph) <= min(d for _, d in graph.degree())
+    assert sum(row["degree"] for row in result.rows) == 2 * s["n_pairs"]
+    # measured on the cached workspace (pycolmap 4.2.1, 2048 SIFT features at 1600 px)
+    assert (s["n_pairs"], s["median_inliers_per_pair"]) == (90, 93.5)
+    assert s["fiedler_value"] == pytest.approx(2.786, abs=1e-3)
+    assert s["articulation_points"] == [] and s["bridges"] == []
+    assert digest(database) == before
+    assert sorted(p.name for p in brighton_workspace.iterdir()) == ["database.db", "sparse"]
+
+
+def test_cli_writes_the_workspace_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    workspace = tmp_path / "ws"
+    workspace.mkdir()
+    build_database(workspace / "database.db")
+    run = run_cli(capsys, "graph", workspace)
+    assert run.code == 0, run.stderr
+    document = json.loads((workspace / "holdout_graph.json").read_text())
+    assert document["command"] == "graph" and document["status"] == "ok"
+    assert {"schema_version", "tool", "inputs", "parameters", "summary", "images"} <= document.keys()
+    assert len(document["images"]) == 7 and document["parameters"] == {"min_inliers": 1}
+    assert "articulation points" in run.stdout and "c.jpg" in run.stdout
+    by_path = run_cli(capsys, "graph", "--database_path", workspace / "database.db", "--min-inliers", "50",
+                      "--json", "-")
+    assert by_path.code == 0 and by_path.json()["summary"]["n_components"] == 3
+
+
+def test_cli_bad_input(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    assert_one_line_error(run_cli(capsys, "graph", tmp_path / "nowhere"))
+    not_sqlite = tmp_path / "fake.db"
+    not_sqlite.write_text("hello")
+    run = run_cli(capsys, "graph", "--database_path", not_sqlite, "--json", "-")
+    assert_one_line_error(run)
+    assert "not an SQLite database" in run.stderr
+    assert_one_line_error(run_cli(capsys, "graph", "--database_path", not_sqlite, "--min-inliers", "0"))
+
+
+def test_help_has_examples(capsys: pytest.CaptureFixture[str]) -> None:
+    run = run_cli(capsys, "graph", "--help")
+    assert run.code == 0 and "Examples:" in run.stdout and "--min-inliers" in run.stdout
+
+
+def test_real_brighton_strong_edges_expose_cut_vertices(brighton_workspace: Path) -> None:
+    match_graph = read_match_graph(brighton_workspace / "database.db", min_inliers=400)
+    result = graph_database(brighton_workspace / "database.db", min_inliers=400)
+    s = result.summary
+    graph = match_graph.graph
+    for name in s["articulation_points"]:  # removing a cut vertex splits its component
+        reduced = graph.copy()
+        reduced.remove_node(name)
+        assert nx.number_connected_components(reduced) > nx.number_connected_components(graph)
+    for first, second in s["bridges"]:
+        reduced = graph.copy()
+        reduced.remove_edge(first, second)
+        assert nx.number_connected_components(reduced) == nx.number_connected_components(graph) + 1
+    assert s["fiedler_value"] == 0.0 and 0.0 < s["fiedler_value_largest_component"] < 2.786
+    # measured on the cached workspace: 15 strong pairs, a 12-image core and six isolated images
+    assert s["n_pairs"] == 15 and s["component_sizes"] == [12, 1, 1, 1, 1, 1, 1]
+    assert s["articulation_points"] == ["DJI_0034.JPG", "DJI_0035.JPG"]
+    assert s["bridges"] == [["DJI_0024.JPG", "DJI_0035.JPG"], ["DJI_0034.JPG", "DJI_0035.JPG"]]
