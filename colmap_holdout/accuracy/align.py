@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pycolmap
 
+from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
@@ -40,6 +41,8 @@ from colmap_holdout.io.workspace import Workspace, read_model
 COLLINEAR_RATIO = 0.02
 IN_SAMPLE = "in_sample"
 OUT_OF_SAMPLE = "out_of_sample"
+#: No fit at all: the model as delivered in its declared frame (``--model-frame``).
+DELIVERED = "delivered"
 #: Which summary numbers are in-sample (fit and measured on the same images) or not.
 SAMPLE_OF = {
     **dict.fromkeys(("rmse_m", "median_m", "p90_m", "max_m", "rmse_h_m", "rmse_v_m", "robust_rmse_m",
@@ -47,6 +50,9 @@ SAMPLE_OF = {
                      "median_centre_err", "centre_mAA", "gcp_rmse_m", "gcp_rmse_h_m", "gcp_rmse_v_m"), IN_SAMPLE),
     **dict.fromkeys(("oos_rmse_m", "oos_median_m", "oos_p90_m", "oos_max_m", "oos_rmse_h_m", "oos_rmse_v_m",
                      "ref_oos_median_centre_err", "ref_oos_median_rot_err_deg"), OUT_OF_SAMPLE),
+    **dict.fromkeys((f"{what}_{figure}" for what in ("delivered", "gcp_delivered")
+                     for figure in ("rmse_m", "rmse_h_m", "rmse_v_m", "median_m", "p90_m", "max_m", "bias_enu_m")),
+                    DELIVERED),
 }
 GCP_NOTE = ("GCP errors are independent of the fit (GCPs never enter it), but the similarity itself is the "
             "in-sample camera fit; GCP heights must be on the same vertical datum as the camera positions.")
@@ -68,6 +74,8 @@ class AlignParameters:
     ref_thresholds: tuple[float, ...] = ()
     gcps: Path | None = None
     robust_drop_fraction: float = ROBUST_DROP_FRACTION
+    model_frame: str | None = None
+    checkpoint_accuracy: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -76,6 +84,7 @@ class AlignParameters:
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
         data["ref_thresholds"] = list(self.ref_thresholds)
+        data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
 
@@ -238,10 +247,23 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         if alignment is None:
             raise BadInputError("--gcps needs GNSS positions of the cameras (the camera-based similarity)")
         gcp_summary, gcp_rows = evaluate_gcps(reconstruction, parse_gcp_list(params.gcps), alignment.similarity,
-                                              alignment.frame, params.seed)
+                                              alignment.frame, params.seed, params.checkpoint_accuracy)
         summary.update(gcp_summary)
         summary["gcp_points"] = gcp_rows
         notes.append(GCP_NOTE)
+    if params.model_frame is not None:
+        if alignment is None:
+            raise BadInputError("--model-frame needs GNSS positions of the cameras to compare the delivery with")
+        common = list(alignment.rows)
+        delivered = deliver(params.model_frame, common, PosedImages.of(reconstruction, common).centres,
+                            np.array([alignment.rows[name]["enu_m"] for name in common]), alignment.frame,
+                            summary.get("gcp_points"), params.checkpoint_accuracy)
+        summary.update(delivered.summary)
+        if delivered.gcp_points is not None:
+            summary["gcp_points"] = delivered.gcp_points
+        for name, row in delivered.rows.items():
+            rows[name].update(row)
+        notes.append(DELIVERED_NOTE)
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     inputs = {
         "workspace": str(workspace.root),

@@ -26,6 +26,7 @@ from pyproj import CRS
 
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs, to_wgs84
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity
+from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import registered_images
 
@@ -123,8 +124,14 @@ def triangulate(reconstruction: pycolmap.Reconstruction, observations: list[GcpO
 
 
 def evaluate_gcps(reconstruction: pycolmap.Reconstruction, gcp_list: GcpList, similarity: Similarity,
-                  frame: LocalFrame, seed: int) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Summary (``gcp_rmse_m`` etc.) and per-GCP rows: triangulated, mapped, compared in ENU metres."""
+                  frame: LocalFrame, seed: int, checkpoint_accuracy: tuple[float, float] | None = None,
+                  ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Summary (``gcp_rmse_m`` etc., ``survey_gcp``) and per-GCP rows: triangulated, mapped, compared in ENU metres.
+
+    ``checkpoint_accuracy`` (H, V) is the survey RMSE of the GCPs themselves (the ASPRS
+    product accuracy in ``survey_gcp``). Each row keeps the model-frame point
+    (``model_xyz``) and the survey in ENU metres (``survey_enu_m``) for the as-delivered check.
+    """
     groups: dict[str, list[GcpObservation]] = {}
     for observation in gcp_list.observations:
         groups.setdefault(observation.gcp_name, []).append(observation)
@@ -144,9 +151,11 @@ def evaluate_gcps(reconstruction: pycolmap.Reconstruction, gcp_list: GcpList, si
             error = similarity.apply(point.reshape(1, 3))[0] - survey
             errors.append(error)
             row.update({"error_m": float(np.linalg.norm(error)), "error_h_m": float(np.linalg.norm(error[:2])),
-                        "error_v_m": float(error[2]), "error_enu_m": error.tolist()})
+                        "error_v_m": float(error[2]), "error_enu_m": error.tolist(), "model_xyz": point.tolist(),
+                        "survey_enu_m": survey.tolist()})
         rows.append(row)
-    stats = ResidualStats.of(np.array(errors, dtype=np.float64).reshape(-1, 3))
+    vectors = np.array(errors, dtype=np.float64).reshape(-1, 3)
+    stats = ResidualStats.of(vectors)
     summary = {
         "n_gcps": len(groups),
         "n_gcps_triangulated": len(errors),
@@ -155,5 +164,7 @@ def evaluate_gcps(reconstruction: pycolmap.Reconstruction, gcp_list: GcpList, si
         "gcp_rmse_v_m": stats.rmse_v,
         "gcp_median_m": stats.median,
         "gcp_max_m": stats.max,
+        "survey_gcp": survey_statistics(vectors, checkpoint_accuracy, "GCP checkpoints after the fitted similarity"
+                                        ).to_dict(),
     }
     return summary, rows

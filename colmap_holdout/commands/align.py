@@ -11,7 +11,14 @@ from rich.console import Console
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, output_options, parse_thresholds, split_options, workspace_options
+from colmap_holdout.commands.options import (
+    PathType,
+    output_options,
+    parse_thresholds,
+    split_options,
+    survey_options,
+    workspace_options,
+)
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
 from colmap_holdout.io.result import Result
 
@@ -118,11 +125,13 @@ def render(console: Console, result: Result) -> None:
               help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@survey_options
 @split_options
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, fraction: float, seed: int, holdout: tuple[str, ...],
+          ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
+          checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
     """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
@@ -146,6 +155,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, fraction=fraction, seed=seed,
         holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
+        model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
+from colmap_holdout.accuracy.delivered import FORMS, parse_model_frame
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 
 PathType = click.Path(path_type=Path)
@@ -32,6 +34,35 @@ def parse_thresholds(text: str) -> tuple[float, ...]:
         raise click.BadParameter(f"thresholds must be positive numbers: {text!r}")
     return values
 
+
+def model_frame_value(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
+    """``--model-frame``, checked before any work (bad input is one line) and normalised (``ECEF`` is ``ecef``)."""
+    return parse_model_frame(text).label if text is not None else None
+
+
+def checkpoint_accuracy_value(context: click.Context, parameter: click.Parameter,
+                              text: str | None) -> tuple[float, float] | None:
+    """``--checkpoint-accuracy H,V``: two non-negative numbers of metres."""
+    if text is None:
+        return None
+    try:
+        h, v = (float(part) for part in text.split(","))
+    except ValueError:
+        raise click.BadParameter(f"expected H,V in metres (for example 0.02,0.03), got {text!r}") from None
+    if not (math.isfinite(h) and math.isfinite(v) and h >= 0 and v >= 0):
+        raise click.BadParameter(f"H and V must be non-negative numbers of metres, got {text!r}")
+    return h, v
+
+
+survey_options = compose(
+    click.option("--model-frame", "model_frame", metavar="FRAME", callback=model_frame_value,
+                 help=f"The model is georeferenced in this frame ({FORMS}; metres): also check it as "
+                      "delivered, with no fit (delivered_* figures). ecef and enu are what COLMAP's model_aligner "
+                      "writes; for enu give the origin it used (WGS84 lat, lon, ellipsoidal height)."),
+    click.option("--checkpoint-accuracy", "checkpoint_accuracy", metavar="H,V", callback=checkpoint_accuracy_value,
+                 help="Survey RMSE (m) of the GCP checkpoints themselves, horizontal and vertical: adds the ASPRS "
+                      "product accuracy (product_rmse_h/v) to the GCP survey statistics."),
+)
 
 workspace_options = compose(
     click.argument("workspace", required=False, type=PathType),

@@ -71,7 +71,8 @@ class LocalFrame:
     _topocentric: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        pipeline = f"+proj=topocentric +ellps=WGS84 +lat_0={self.lat0!r} +lon_0={self.lon0!r} +h_0={self.h0!r}"
+        lat0, lon0, h0 = float(self.lat0), float(self.lon0), float(self.h0)  # numpy 2's repr is np.float64(...)
+        pipeline = f"+proj=topocentric +ellps=WGS84 +lat_0={lat0!r} +lon_0={lon0!r} +h_0={h0!r}"
         object.__setattr__(self, "_topocentric", Transformer.from_pipeline(pipeline))
 
     @classmethod
