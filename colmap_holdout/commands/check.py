@@ -14,7 +14,7 @@ from rich.table import Table
 
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, compose, output_options, split_options
+from colmap_holdout.commands.options import PathType, compose, output_options, split_options, survey_options
 from colmap_holdout.commands.render import fmt, verdict_panel
 from colmap_holdout.delivery.batch import (
     BatchRow,
@@ -69,12 +69,14 @@ check_options = compose(
     click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
     click.option("--gcps", type=PathType,
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+    survey_options,
     split_options,
 )
 
 
 def check_parameters(min_registration: float, tolerance: float | None, gnss_source: str | None,
-                     gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float, seed: int,
+                     gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
+                     checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int,
                      holdout: tuple[str, ...], holdout_list: Path | None) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
@@ -82,7 +84,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                            tolerance_given=tolerance is not None, gnss_source=gnss_source,
                            gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
-                           holdout=common.explicit_holdout(holdout, holdout_list))
+                           holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
+                           checkpoint_accuracy=checkpoint_accuracy)
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
@@ -239,7 +242,8 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
 @output_options
 def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
-          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float,
+          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
+          model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
@@ -266,8 +270,8 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     Exit codes: 0 PASS, 1 FAIL, 2 bad input, 5 UNVERIFIED. Several workspaces: the worst
     verdict, where a workspace that could not be checked counts as FAIL (1).
     """
-    params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, fraction, seed,
-                              holdout, holdout_list)
+    params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
+                              checkpoint_accuracy, fraction, seed, holdout, holdout_list)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

@@ -11,7 +11,8 @@ accuracy are three different questions, and a perfect internal score certifies n
   fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
 - **External accuracy**: the out-of-sample GNSS RMSE (and the GCP RMSE when a GCP file is
   given or found) from :func:`colmap_holdout.accuracy.align.align_workspace`, against a tolerance in
-  metres. PASS within it, FAIL beyond it, UNVERIFIED without any external reference.
+  metres; with ``--model-frame``, the RMSE of the model as delivered (no fit) instead.
+  PASS within it, FAIL beyond it, UNVERIFIED without any external reference.
 
 Overall: FAIL if any finding fails, otherwise UNVERIFIED if any finding could not be
 verified (no external reference; no database to count registrations against), otherwise
@@ -75,6 +76,8 @@ class CheckParameters:
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
+    model_frame: str | None = None
+    checkpoint_accuracy: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -82,6 +85,7 @@ class CheckParameters:
         for key in ("gnss_file", "gcps"):
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
+        data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
     def score_parameters(self) -> ScoreParameters:
@@ -91,7 +95,8 @@ class CheckParameters:
     def align_parameters(self, gcps: Path | None) -> AlignParameters:
         """The alignment's parameters (the same split, so out-of-sample means the same images)."""
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
-                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps)
+                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
+                               model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy)
 
 
 @dataclass
@@ -198,23 +203,57 @@ def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
                    {"tolerance_m": tolerance_m, "reason": reason, "oos_rmse_m": None, "gcp_rmse_m": None})
 
 
-def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
-    """Out-of-sample GNSS RMSE and GCP RMSE against the tolerance; in-sample numbers are evidence only."""
-    s = align.summary
-    measured: list[tuple[str, float]] = []
+def judged_figure(s: dict[str, Any]) -> tuple[str, float] | None:
+    """The camera figure external accuracy is judged on: as delivered (``--model-frame``), else out-of-sample."""
+    if s.get("delivered_rmse_m") is not None:
+        return (f"GNSS RMSE as delivered ({s['delivered_frame']}, no fit) over {s['n_delivered']} images",
+                s["delivered_rmse_m"])
     if s.get("oos_rmse_m") is not None:
-        measured.append((f"GNSS out-of-sample RMSE over {s['n_oos']} held-out images", s["oos_rmse_m"]))
+        return f"GNSS out-of-sample RMSE over {s['n_oos']} held-out images", s["oos_rmse_m"]
+    return None
+
+
+def judged_gcp_figure(s: dict[str, Any]) -> tuple[str, float] | None:
+    """The GCP figure external accuracy is judged on: as delivered (``--model-frame``), else after the fit."""
+    if s.get("gcp_delivered_rmse_m") is not None:
+        return (f"GCP RMSE as delivered ({s['delivered_frame']}, no fit) over {s.get('n_gcps_triangulated')} points",
+                s["gcp_delivered_rmse_m"])
     if s.get("gcp_rmse_m") is not None:
-        measured.append((f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]))
-    evidence = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
-                "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"), "in_sample_rmse_m": s.get("rmse_m"),
-                "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
-                "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": {"oos_rmse_m": "out_of_sample",
-                                                                   "in_sample_rmse_m": "in_sample",
-                                                                   "gcp_rmse_m": "independent_points"}}
+        return f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]
+    return None
+
+
+def delivered_lines(s: dict[str, Any]) -> list[str]:
+    """The as-delivered bias, and the fitted figure beside it (shape after a fitted similarity)."""
+    if s.get("delivered_rmse_m") is None:
+        return []
+    bias = ", ".join(f"{axis} {value:+.3f}" for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    lines = [f"as delivered: bias {bias} m, max {s['delivered_max_m']:.3f} m, scale {s['delivered_scale']:.6f}"]
+    if s.get("oos_rmse_m") is not None:
+        lines.append(f"shape after a fitted similarity: out-of-sample RMSE {s['oos_rmse_m']:.3f} m over {s['n_oos']} "
+                     "held-out images (evidence only: the fit absorbs any georeferencing error)")
+    return lines
+
+
+def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
+    """Out-of-sample (or as-delivered) GNSS RMSE and GCP RMSE against the tolerance; in-sample is evidence only."""
+    s = align.summary
+    measured = [figure for figure in (judged_figure(s), judged_gcp_figure(s)) if figure is not None]
+    delivered = s.get("delivered_rmse_m") is not None
+    sample_of = {"oos_rmse_m": "out_of_sample", "in_sample_rmse_m": "in_sample", "gcp_rmse_m": "independent_points"}
+    evidence: dict[str, Any] = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given,
+                                "source": s.get("source"), "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
+                                "in_sample_rmse_m": s.get("rmse_m"), "n_common": s.get("n_common"),
+                                "gcp_rmse_m": s.get("gcp_rmse_m"), "n_rtk_fixed": s.get("n_rtk_fixed"),
+                                "sample_of": sample_of}
+    if delivered:
+        evidence.update({key: s.get(key) for key in ("delivered_frame", "delivered_rmse_m", "delivered_bias_enu_m",
+                                                      "delivered_max_m", "gcp_delivered_rmse_m")})
+        sample_of.update(delivered_rmse_m="delivered", gcp_delivered_rmse_m="delivered")
     stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
     lines = [f"tolerance: {tolerance_m:g} m{stated}"]
     lines += [f"{label}: {value:.3f} m" for label, value in measured]
+    lines += delivered_lines(s)
     if s.get("rmse_m") is not None:
         lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
                      "the fit saw these images)")
@@ -234,7 +273,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
     return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
-                   "the external reference (out-of-sample)", lines, evidence, warnings)
+                   f"the external reference ({'as delivered' if delivered else 'out-of-sample'})", lines, evidence,
+                   warnings)
 
 
 def overall_verdict(findings: Sequence[Finding]) -> str:
@@ -344,6 +384,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "n_models": score.summary["n_models"],
         "oos_rmse_m": align.summary.get("oos_rmse_m") if align else None,
         "gcp_rmse_m": align.summary.get("gcp_rmse_m") if align else None,
+        "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }
     if align is None:
