@@ -149,3 +149,56 @@ def survey_statistics(vectors: Sequence[Sequence[float]] | NDArray[np.float64],
         stats["product_rmse_v"] = math.hypot(stats["rmse_v"], checkpoint_accuracy[1])
     return SurveyStatistics(**stats, warnings=survey_warnings(stats, array, what) if n else
                             [f"{what}: no points"])
+
+
+#: How each ``survey_*`` summary block reads in a report (others fall back to their key).
+SURVEY_TITLES = {
+    "survey_gcp": "GCP checkpoints, after the fitted similarity (shape)",
+    "survey_gcp_delivered": "GCP checkpoints, as delivered (no fit)",
+    "survey_delivered": "cameras against GNSS, as delivered (no fit)",
+    "survey_consensus": "cameras against GNSS, consensus inliers (after the fitted similarity)",
+    "survey_cv": "cameras against GNSS, cross-validated (each image out of sample)",
+}
+#: The axis rows of a survey table: label, then the block's mean / sigma / RMSE keys.
+SURVEY_AXES = (("X / E error", "e"), ("Y / N error", "n"), ("Z / U error", "u"))
+
+
+def survey_blocks(summary: dict[str, Any]) -> list[tuple[str, str, dict[str, Any]]]:
+    """Every ``survey_*`` block of a summary as (key, title, block), known ones first."""
+    keys = [key for key in SURVEY_TITLES if isinstance(summary.get(key), dict)]
+    keys += sorted(key for key in summary if key.startswith("survey_") and key not in SURVEY_TITLES
+                   and isinstance(summary[key], dict))
+    return [(key, SURVEY_TITLES.get(key, key.removeprefix("survey_").replace("_", " ")), summary[key])
+            for key in keys]
+
+
+def metres(value: Any) -> str:
+    """A survey figure in metres to the tenth of a millimetre, as survey reports print them; None is a dash."""
+    return "-" if value is None else f"{value:.4f}"
+
+
+def survey_axis_rows(block: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """(axis, mean (bias), sigma, RMS) per axis, in metres, as text."""
+    return [(label, metres(block.get(f"mean_{axis}")), metres(block.get(f"std_{axis}")),
+             metres(block.get(f"rmse_{axis}"))) for label, axis in SURVEY_AXES]
+
+
+def survey_figure_rows(block: dict[str, Any]) -> list[tuple[str, Any]]:
+    """The combined figures as (label, value): ASPRS RMSEs, NSSDA 95%, CE90/LE90, product accuracy, n."""
+    def pair(*values: Any) -> str:
+        return " / ".join(metres(v) for v in values)
+
+    rows: list[tuple[str, Any]] = [
+        ("n checkpoints", block.get("n")),
+        ("RMSE_H / RMSE_V / RMSE_3D (m, ASPRS Ed. 2)",
+         pair(block.get("rmse_h"), block.get("rmse_v"), block.get("rmse_3d"))),
+        (f"NSSDA 95% horizontal / vertical (m, {block.get('nssda_h_method') or '-'})",
+         pair(block.get("nssda_h95"), block.get("nssda_v95"))),
+        ("CE90 / LE90 parametric (m)", pair(block.get("ce90"), block.get("le90"))),
+        ("CE90 / LE90 empirical (m)", pair(block.get("ce90_empirical"), block.get("le90_empirical"))),
+        ("max horizontal / vertical (m)", pair(block.get("max_h"), block.get("max_v"))),
+    ]
+    if block.get("product_rmse_h") is not None:
+        rows.append(("product RMSE_H / RMSE_V (m, with checkpoint accuracy)",
+                     pair(block.get("product_rmse_h"), block.get("product_rmse_v"))))
+    return rows

@@ -19,7 +19,7 @@ from colmap_holdout.commands.options import (
     survey_options,
     workspace_options,
 )
-from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
+from colmap_holdout.commands.render import fmt, key_value_table, print_survey_tables, rows_table, verdict_panel
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
@@ -31,6 +31,10 @@ REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "
                      ("ref_oos_centre_err", "ref OOS centre err"))
 GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), ("error_m", "error m"),
                ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"))
+DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered m"), ("delivered_residual_h_m", "deliv. horiz. m"),
+                     ("delivered_residual_v_m", "deliv. vert. m"))
+GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered m"), ("delivered_error_h_m", "deliv. horiz. m"),
+                         ("delivered_error_v_m", "deliv. vert. m"))
 #: Out-of-sample RMSE above this multiple of the in-sample RMSE is flagged.
 OOS_WARNING_RATIO = 2.0
 
@@ -40,6 +44,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     lines: list[str] = []
     style = "blue"
     headline = "EXTERNAL CHECK"
+    if summary.get("delivered_rmse_m") is not None:
+        lines += delivered_reading(summary)
     if summary.get("rmse_m") is not None:
         lines.append(f"GNSS ({summary['source']}): in-sample RMSE {fmt(summary['rmse_m'])} m over "
                      f"{summary['n_common']} images (horizontal {fmt(summary['rmse_h_m'])} m, vertical "
@@ -66,6 +72,20 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     return headline, style, lines
 
 
+def delivered_reading(s: dict[str, Any]) -> list[str]:
+    """The as-delivered lines of the reading (``--model-frame``): no fit, so a georeferencing error shows."""
+    bias = ", ".join(f"{axis} {value:+.3f}" for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    lines = [f"as delivered ({s['delivered_frame']}, no fit): RMSE {fmt(s['delivered_rmse_m'])} m over "
+             f"{s['n_delivered']} images (horizontal {fmt(s['delivered_rmse_h_m'])} m, vertical "
+             f"{fmt(s['delivered_rmse_v_m'])} m), bias {bias} m, max {fmt(s['delivered_max_m'])} m"]
+    if s.get("gcp_delivered_rmse_m") is not None:
+        lines.append(f"GCPs as delivered: RMSE {fmt(s['gcp_delivered_rmse_m'])} m (horizontal "
+                     f"{fmt(s['gcp_delivered_rmse_h_m'])} m, vertical {fmt(s['gcp_delivered_rmse_v_m'])} m)")
+    lines.append("the figures below are the shape after a fitted similarity: the fit absorbs any shift, rotation "
+                 "or scale of the georeferencing")
+    return lines
+
+
 def render(console: Console, result: Result) -> None:
     """Summary, per-image table, GCP table, notes, and the reading with the caveat."""
     s = result.summary
@@ -83,6 +103,18 @@ def render(console: Console, result: Result) -> None:
             (f"out-of-sample RMSE / median (m), {s['n_oos']} held-out",
              f"{fmt(s['oos_rmse_m'])} / {fmt(s['oos_median_m'])}"),
             ("RTK fixed / known", f"{s['n_rtk_fixed']} / {s['n_rtk_known']}"),
+        ]
+    if s.get("delivered_rmse_m") is not None:
+        fields += [
+            ("as delivered: frame (no fit)", s["delivered_frame"]),
+            ("as delivered: RMSE / median / p90 / max (m)",
+             " / ".join(fmt(s[k]) for k in ("delivered_rmse_m", "delivered_median_m", "delivered_p90_m",
+                                             "delivered_max_m"))),
+            ("as delivered: RMSE horizontal / vertical (m)",
+             f"{fmt(s['delivered_rmse_h_m'])} / {fmt(s['delivered_rmse_v_m'])}"),
+            ("as delivered: bias E / N / U (m)", " / ".join(f"{v:+.4f}" for v in s["delivered_bias_enu_m"])),
+            ("as delivered: scale to GNSS", s["delivered_scale"]),
+            ("every other figure", "shape after a fitted similarity (it absorbs georeferencing errors)"),
         ]
     if "median_centre_err" in s:
         fields += [
@@ -105,8 +137,14 @@ def render(console: Console, result: Result) -> None:
     if "median_centre_err" in s:
         title += "; ref centre err / rot: fit on all common images (in-sample), ref OOS: fit without the held-out"
     console.print(rows_table(title, result.rows, columns))
+    if "delivered_rmse_m" in s:
+        console.print(rows_table(f"images as delivered ({s['delivered_frame']}, no fit): model position minus GNSS",
+                                 [row for row in result.rows if "delivered_residual_m" in row],
+                                 (("name", "image"), *DELIVERED_COLUMNS)))
     if "gcp_points" in s:
-        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], GCP_COLUMNS))
+        gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if "gcp_delivered_rmse_m" in s else ())
+        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], gcp_columns))
+    print_survey_tables(console, s)
     for note in result.notes:
         console.print(f"[bold]note:[/bold] {note}")
     headline, style, lines = reading(s)
@@ -139,14 +177,18 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     Fits a seven-parameter similarity (Umeyama, pycolmap.estimate_sim3d) from the camera
     centres to the GNSS positions in a local east-north-up frame (pyproj), and reports the
     residuals in metres. The same fit on the retained images of the hold-out split gives
-    out-of-sample residuals for the held-out images. Writes WORKSPACE/holdout_align.json.
+    out-of-sample residuals for the held-out images. With --model-frame, a georeferenced
+    model is also compared as delivered, with no fit (a fit absorbs a georeferencing shift).
+    GCPs get survey statistics (NSSDA, ASPRS, CE90/LE90). Writes WORKSPACE/holdout_align.json.
 
     \b
     Examples:
       colmap-holdout align project/ --image_path project/images
       colmap-holdout align project/ --gnss-source exif --image_path photos/
       colmap-holdout align project/ --gnss-source file --gnss rtk.txt --crs EPSG:32615
-      colmap-holdout align project/ --gcps gcp_list.txt
+      colmap-holdout align project/ --gcps gcp_list.txt --checkpoint-accuracy 0.02,0.03
+      colmap-holdout align aligned/ --model-frame ecef
+      colmap-holdout align aligned_enu/ --model-frame enu:46.8426,-91.9946,198.3
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
 
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.

@@ -15,7 +15,7 @@ from rich.table import Table
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import PathType, compose, output_options, split_options, survey_options
-from colmap_holdout.commands.render import fmt, verdict_panel
+from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
 from colmap_holdout.delivery.batch import (
     BatchRow,
     CheckJob,
@@ -103,7 +103,8 @@ def finding_lines(document: dict[str, Any]) -> list[str]:
 
 
 def render_document(console: Console, document: dict[str, Any]) -> None:
-    """The verdict panel: the overall verdict, the three findings, and the caveat."""
+    """The survey tables of the external evidence, then the verdict panel: the verdict, the findings, the caveat."""
+    print_survey_tables(console, (document.get("align") or {}).get("summary", {}))
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s['tolerance_m']:g} m)"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
@@ -255,6 +256,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
                         fragmentation warning; a pass means internally consistent, not accurate.
     External accuracy   out-of-sample GNSS RMSE (and GCP RMSE) against --tolerance: PASS
                         within, FAIL beyond, UNVERIFIED with no external reference.
+                        With --model-frame: the RMSE as delivered (no fit) instead.
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
@@ -264,6 +266,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     Examples:
       colmap-holdout check --sample --tolerance 1.0
       colmap-holdout check project/ --gcps project/gcp_list.txt --tolerance 0.05
+      colmap-holdout check aligned/ --model-frame ecef --tolerance 0.1
       colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
       colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
 

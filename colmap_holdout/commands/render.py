@@ -6,13 +6,15 @@ from collections.abc import Sequence
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.panel import Panel
 from rich.table import Table
 
+from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
-__all__ = ["fmt", "key_value_table", "rows_table", "verdict_panel"]
+__all__ = ["fmt", "key_value_table", "print_survey_tables", "rows_table", "verdict_panel"]
 
 
 def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:
@@ -42,3 +44,23 @@ def verdict_panel(console: Console, headline: str, style: str, lines: Sequence[s
     """A verdict, its explanation, and the caveat, always together."""
     body = "\n".join([*lines, "", f"[italic]{CAVEAT}[/italic]"])
     console.print(Panel(body, title=headline, title_align="left", border_style=style))
+
+
+def survey_axis_table(title: str, block: dict[str, Any]) -> Table:
+    """Per-axis error of a set of checkpoints, as a survey report lays it out (Pix4D, Metashape)."""
+    table = Table(title=title, title_justify="left")
+    table.add_column("", style="bold")
+    for header in ("mean (bias) m", "sigma m", "RMS m"):
+        table.add_column(header, justify="right", no_wrap=True)
+    for label, mean, sigma, rms in survey_axis_rows(block):
+        table.add_row(label, mean, sigma, rms)
+    return table
+
+
+def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
+    """Every ``survey_*`` block of a summary: the axis table, the combined figures, the warnings."""
+    for _, title, block in survey_blocks(summary):
+        console.print(survey_axis_table(f"survey statistics: {title}", block))
+        console.print(key_value_table("", survey_figure_rows(block)))
+        for warning in block.get("warnings", []):
+            console.print(f"[yellow]warning:[/yellow] {escape(warning)}")

@@ -3,7 +3,9 @@
 The page shows the overall verdict beside the caveat, the three findings with their
 evidence, the per-view hold-out errors (log scale, with the mAA thresholds), the camera
 positions in plan view coloured by GNSS residual (in-sample circles, out-of-sample
-triangles), and the per-view and per-image tables. Every string from the data is escaped
+triangles), the per-view and per-image tables, and the survey statistics of every
+``survey_*`` block of the alignment (per-axis bias, sigma and RMS; RMSE_H/V/3D, NSSDA 95%,
+CE90/LE90), as a surveyor's quality report lays them out. Every string from the data is escaped
 with :func:`html.escape`; a Content-Security-Policy forbids anything but inline styles.
 """
 
@@ -14,6 +16,7 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
+from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
@@ -191,6 +194,41 @@ NUMERIC = frozenset({"n_trusted", "n_inliers", "rot_err_deg", "dir_err_deg", "er
                      "residual_m", "residual_h_m", "residual_v_m", "rtk_flag", "n_registered"})
 
 
+DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered (m)"), ("delivered_residual_h_m", "delivered horiz. (m)"),
+                     ("delivered_residual_v_m", "delivered vert. (m)"))
+GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("error_m", "error (m)"), ("error_h_m", "horizontal (m)"),
+               ("error_v_m", "vertical (m)"))
+GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered (m)"), ("delivered_error_h_m", "delivered horiz. (m)"),
+                         ("delivered_error_v_m", "delivered vert. (m)"))
+GCP_NUMERIC = frozenset({"n_usable", "error_m", "error_h_m", "error_v_m", "delivered_error_m", "delivered_error_h_m",
+                         "delivered_error_v_m", "delivered_residual_m", "delivered_residual_h_m",
+                         "delivered_residual_v_m"})
+
+
+def survey_section(summary: dict[str, Any]) -> str:
+    """Every ``survey_*`` block: per-axis error (mean, sigma, RMS), the combined figures, the warnings."""
+    blocks = survey_blocks(summary)
+    if not blocks:
+        return ""
+    out = ['<h2 id="survey">Survey statistics (external accuracy)</h2>',
+           '<p class="small">Each error is the model position minus the reference position, in east-north-up '
+           'metres. RMSE_H, RMSE_V and RMSE_3D as ASPRS Edition 2 (2023) reports them; NSSDA 95% per '
+           'FGDC-STD-007.3-1998; CE90 and LE90 parametric (from the RMSE) and empirical (90th percentile, or the '
+           'maximum below 10 points).</p>']
+    for key, title, block in blocks:
+        head = "<tr><th>axis</th><th>mean (bias) m</th><th>sigma m</th><th>RMS m</th></tr>"
+        axes = "".join(f"<tr><td>{escape(label)}</td><td class=\"num\">{escape(mean)}</td>"
+                       f"<td class=\"num\">{escape(sigma)}</td><td class=\"num\">{escape(rms)}</td></tr>"
+                       for label, mean, sigma, rms in survey_axis_rows(block))
+        figures = "".join(f"<tr><td>{escape(label)}</td><td class=\"num\">{cell(value)}</td></tr>"
+                          for label, value in survey_figure_rows(block))
+        warnings = "".join(f"<li>{escape(w)}</li>" for w in block.get("warnings", []))
+        out.append(f'<h3 id="{escape(key)}">{escape(title)}</h3><table><thead>{head}</thead><tbody>{axes}</tbody>'
+                   f'</table><table class="meta"><tbody>{figures}</tbody></table>'
+                   + (f'<ul class="small">{warnings}</ul>' if warnings else ""))
+    return "".join(out)
+
+
 def render_report(document: dict[str, Any]) -> str:
     """The whole page for one check document."""
     s = document["summary"]
@@ -232,14 +270,21 @@ def render_report(document: dict[str, Any]) -> str:
         out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')
     out.append("<h2>Held-out views</h2>" + table(views, VIEW_COLUMNS, NUMERIC))
     if align is not None:
+        a = align.get("summary", {})
+        delivered = a.get("delivered_rmse_m") is not None
         images = [{**row, "sample": "in-sample" if row.get("in_sample") else "out-of-sample"}
                   for row in align.get("images", [])]
-        out.append("<h2>Images: GNSS residuals</h2>" + table(images, IMAGE_COLUMNS, NUMERIC))
-        if align.get("summary", {}).get("gcp_points"):
+        out.append("<h2>Images: GNSS residuals</h2>" + table(
+            images, IMAGE_COLUMNS + (DELIVERED_COLUMNS if delivered else ()), NUMERIC | GCP_NUMERIC))
+        if delivered:
+            out.append(f'<p class="small">residual (m): after the similarity fitted on the retained images (shape); '
+                       f'as delivered (m): the model in its declared frame ({escape(str(a["delivered_frame"]))}) '
+                       'minus GNSS, with no fit.</p>')
+        if a.get("gcp_points"):
+            gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if a.get("gcp_delivered_rmse_m") is not None else ())
             out.append("<h2>Ground-control points (never in the fit)</h2>" + table(
-                align["summary"]["gcp_points"], (("gcp", "GCP"), ("n_usable", "views"), ("error_m", "error (m)"),
-                                                 ("error_h_m", "horizontal (m)"), ("error_v_m", "vertical (m)")),
-                NUMERIC | {"n_usable", "error_m", "error_h_m", "error_v_m"}))
+                a["gcp_points"], gcp_columns, NUMERIC | GCP_NUMERIC))
+        out.append(survey_section(a))
     models = score.get("summary", {}).get("models", [])
     out.append("<h2>Models in the delivery</h2>" + table(
         models, (("index", "sparse/N"), ("n_registered", "registered images"), ("n_points3D", "3D points")),
