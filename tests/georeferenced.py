@@ -1,0 +1,101 @@
+"""Georeferenced copies of the real bundled sample, made the way COLMAP's ``model_aligner`` makes them.
+
+A Sim3 from the model's camera centres to the GNSS positions (ECEF, ENU at a known origin,
+or UTM) is fitted with pycolmap, applied with ``Reconstruction.transform`` and written to a
+copy of the sample. The GNSS positions are the sample's pose priors, as ``align`` reads them.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pycolmap
+from pyproj import Transformer
+
+from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.gnss import LocalFrame, wgs84_to_ecef
+from colmap_holdout.accuracy.reference import PosedImages
+from colmap_holdout.accuracy.sim3 import Similarity
+from colmap_holdout.io.workspace import load_workspace
+from colmap_holdout.sample import sample_workspace
+
+#: Duluth, MN: the sample's UTM zone.
+UTM = "EPSG:32615"
+
+
+@dataclass(frozen=True)
+class Sample:
+    """The sample's GNSS positions (WGS84), camera centres by image name, and align's fit and frame."""
+
+    names: list[str]
+    lat: np.ndarray
+    lon: np.ndarray
+    h: np.ndarray
+    centres: np.ndarray
+    frame: LocalFrame
+    similarity: Similarity
+
+    @property
+    def enu_origin(self) -> tuple[float, float, float]:
+        """The first image's GNSS position: the origin the ENU copy is written in (as model_aligner takes it)."""
+        return float(self.lat[0]), float(self.lon[0]), float(self.h[0])
+
+    @property
+    def enu_frame(self) -> str:
+        """``--model-frame`` of the ENU copy."""
+        return "enu:{!r},{!r},{!r}".format(*self.enu_origin)
+
+
+def read_sample() -> Sample:
+    """The sample as ``align`` sees it."""
+    workspace = load_workspace(sample_workspace())
+    result = align_workspace(workspace, AlignParameters())
+    rows = {row["name"]: row for row in result.rows if row.get("lat") is not None}
+    names = sorted(rows)
+    s = result.summary
+    similarity = Similarity(s["similarity"]["scale"], np.array(s["similarity"]["rotation"]),
+                            np.array(s["similarity"]["translation"]))
+    origin = s["enu_origin"]
+    return Sample(names, *(np.array([rows[n][k] for n in names]) for k in ("lat", "lon", "h")),
+                  PosedImages.of(workspace.reconstruction, names).centres,
+                  LocalFrame(origin["lat"], origin["lon"], origin["h"]), similarity)
+
+
+def georeferenced_copy(destination: Path, centres: np.ndarray, target: np.ndarray,
+                       after: pycolmap.Sim3d | None = None) -> Path:
+    """A copy of the sample whose model is Sim3(centres -> target) applied (then ``after``)."""
+    shutil.copytree(sample_workspace(), destination)
+    reconstruction = pycolmap.Reconstruction(str(destination / "sparse" / "0"))
+    sim3 = pycolmap.estimate_sim3d(centres, target)
+    assert sim3 is not None
+    reconstruction.transform(sim3)
+    if after is not None:
+        reconstruction.transform(after)
+    reconstruction.write_binary(str(destination / "sparse" / "0"))
+    return destination
+
+
+def east_in_ecef(lon: float) -> np.ndarray:
+    """The unit vector pointing east at longitude ``lon``, in ECEF."""
+    radians = np.radians(lon)
+    return np.array([-np.sin(radians), np.cos(radians), 0.0])
+
+
+def make_copies(sample: Sample, root: Path) -> dict[str, Path]:
+    """ECEF, ENU (known origin), UTM, ECEF shifted 3 m east (at the scene), and ECEF scaled 1.5x."""
+    ecef = wgs84_to_ecef(sample.lat, sample.lon, sample.h)
+    east, north, _ = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(sample.lon, sample.lat,
+                                                                                      sample.h)
+    shift = pycolmap.Sim3d(1.0, pycolmap.Rotation3d(), 3.0 * east_in_ecef(sample.frame.lon0))
+    scale = pycolmap.Sim3d(1.5, pycolmap.Rotation3d(), -0.5 * ecef.mean(axis=0))  # 1.5x about the centroid
+    return {
+        "ecef": georeferenced_copy(root / "ecef", sample.centres, ecef),
+        "enu": georeferenced_copy(root / "enu", sample.centres,
+                                  LocalFrame(*sample.enu_origin).enu(sample.lat, sample.lon, sample.h)),
+        "utm": georeferenced_copy(root / "utm", sample.centres, np.column_stack([east, north, sample.h])),
+        "shifted": georeferenced_copy(root / "shifted", sample.centres, ecef, shift),
+        "scaled": georeferenced_copy(root / "scaled", sample.centres, ecef, scale),
+    }
