@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
 from georeferenced import make_copies, read_sample
 from helpers import run_cli
 
+from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.delivery.check import judged_figure
+from colmap_holdout.delivery.report import survey_section
 
 
 @pytest.fixture(scope="module")
@@ -45,3 +48,48 @@ def test_judged_figure_prefers_the_delivered_rmse() -> None:
     delivered = {**fitted, "delivered_rmse_m": 3.0, "delivered_frame": "ecef", "n_delivered": 18}
     assert judged_figure(delivered) == ("GNSS RMSE as delivered (ecef, no fit) over 18 images", 3.0)
     assert judged_figure({}) is None
+
+
+def test_skip_done_keeps_the_model_frame_apart(copies: dict[str, Path], tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    root = tmp_path / "ws"
+    shutil.copytree(copies["ecef"], root)
+    options = ("--tolerance", "1", "--model-frame", "ECEF", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
+    first = run_cli(capsys, "check", root, *options)
+    assert first.code == 0 and "wrote" in first.stdout, first.stderr
+    parameters = json.loads((root / "holdout_check.json").read_text())["parameters"]
+    assert parameters["model_frame"] == "ecef" and parameters["checkpoint_accuracy"] == [0.02, 0.03]
+    again = run_cli(capsys, "check", root, *options)
+    assert again.code == 0 and "reused" in again.stdout
+    fitted = run_cli(capsys, "check", root, "--tolerance", "1", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
+    assert fitted.code == 0 and "reused" not in fitted.stdout
+    assert json.loads((root / "holdout_check.json").read_text())["summary"]["delivered_rmse_m"] is None
+
+
+def test_report_shows_the_survey_tables(copies: dict[str, Path], tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    page_path = tmp_path / "report.html"
+    run = run_cli(capsys, "report", copies["shifted"], "--tolerance", "1", "--model-frame", "ecef", "--output",
+                  page_path)
+    assert run.code == 0, run.stderr
+    page = page_path.read_text()
+    assert '<h2 id="survey">' in page and '<h3 id="survey_delivered">cameras against GNSS, as delivered (no fit)' \
+        in page
+    assert '<tr><td>X / E error</td><td class="num">3.0000</td>' in page
+    assert "RMSE_H / RMSE_V / RMSE_3D" in page and "NSSDA 95%" in page and "systematic offset of 3 m east" in page
+    assert "<th>as delivered (m)</th>" in page
+    assert "<script" not in page.lower()
+
+
+def test_every_survey_block_is_rendered() -> None:
+    """Blocks another part adds (``survey_cv``, or one this page has never heard of) render the same way."""
+    vectors = [[0.1, -0.2, 0.3], [0.0, 0.1, -0.1], [-0.1, 0.1, -0.2]]
+    summary = {"survey_cv": survey_statistics(vectors, what="cameras (CV)").to_dict(),
+               "survey_new_kind": survey_statistics(vectors, (0.01, 0.02), what="new kind").to_dict(),
+               "survey_broken": None}
+    page = survey_section(summary)
+    assert '<h3 id="survey_cv">cameras against GNSS, cross-validated' in page
+    assert '<h3 id="survey_new_kind">new kind</h3>' in page and "product RMSE_H / RMSE_V" in page
+    assert "survey_broken" not in page
+    assert page.count("<tr><td>Z / U error</td>") == 2
+    assert survey_section({"rmse_m": 1.0}) == ""
