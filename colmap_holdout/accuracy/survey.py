@@ -174,7 +174,10 @@ def survey_blocks(summary: dict[str, Any]) -> list[tuple[str, str, dict[str, Any
 
 def metres(value: Any) -> str:
     """A survey figure in metres to the tenth of a millimetre, as survey reports print them; None is a dash."""
-    return "-" if value is None else f"{value:.4f}"
+    if value is None:
+        return "-"
+    text = f"{value:.4f}"
+    return "0.0000" if text == "-0.0000" else text
 
 
 def survey_axis_rows(block: dict[str, Any]) -> list[tuple[str, str, str, str]]:

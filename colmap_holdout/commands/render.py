@@ -46,9 +46,9 @@ def verdict_panel(console: Console, headline: str, style: str, lines: Sequence[s
     console.print(Panel(body, title=headline, title_align="left", border_style=style))
 
 
-def survey_axis_table(title: str, block: dict[str, Any]) -> Table:
+def survey_axis_table(block: dict[str, Any]) -> Table:
     """Per-axis error of a set of checkpoints, as a survey report lays it out (Pix4D, Metashape)."""
-    table = Table(title=title, title_justify="left")
+    table = Table()
     table.add_column("", style="bold")
     for header in ("mean (bias) m", "sigma m", "RMS m"):
         table.add_column(header, justify="right", no_wrap=True)
@@ -60,7 +60,8 @@ def survey_axis_table(title: str, block: dict[str, Any]) -> Table:
 def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
     """Every ``survey_*`` block of a summary: the axis table, the combined figures, the warnings."""
     for _, title, block in survey_blocks(summary):
-        console.print(survey_axis_table(f"survey statistics: {title}", block))
+        console.print(f"[bold]survey statistics: {escape(title)}[/bold]")
+        console.print(survey_axis_table(block))
         console.print(key_value_table("", survey_figure_rows(block)))
         for warning in block.get("warnings", []):
             console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
