@@ -74,7 +74,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
 
 def delivered_reading(s: dict[str, Any]) -> list[str]:
     """The as-delivered lines of the reading (``--model-frame``): no fit, so a georeferencing error shows."""
-    bias = ", ".join(f"{axis} {value:+.3f}" for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    bias = ", ".join(f"{axis} {round(value, 3) + 0.0:+.3f}"
+                     for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
     lines = [f"as delivered ({s['delivered_frame']}, no fit): RMSE {fmt(s['delivered_rmse_m'])} m over "
              f"{s['n_delivered']} images (horizontal {fmt(s['delivered_rmse_h_m'])} m, vertical "
              f"{fmt(s['delivered_rmse_v_m'])} m), bias {bias} m, max {fmt(s['delivered_max_m'])} m"]
@@ -112,7 +113,8 @@ def render(console: Console, result: Result) -> None:
                                              "delivered_max_m"))),
             ("as delivered: RMSE horizontal / vertical (m)",
              f"{fmt(s['delivered_rmse_h_m'])} / {fmt(s['delivered_rmse_v_m'])}"),
-            ("as delivered: bias E / N / U (m)", " / ".join(f"{v:+.4f}" for v in s["delivered_bias_enu_m"])),
+            ("as delivered: bias E / N / U (m)",
+             " / ".join(f"{round(v, 4) + 0.0:+.4f}" for v in s["delivered_bias_enu_m"])),
             ("as delivered: scale to GNSS", s["delivered_scale"]),
             ("every other figure", "shape after a fitted similarity (it absorbs georeferencing errors)"),
         ]

@@ -227,7 +227,8 @@ def delivered_lines(s: dict[str, Any]) -> list[str]:
     """The as-delivered bias, and the fitted figure beside it (shape after a fitted similarity)."""
     if s.get("delivered_rmse_m") is None:
         return []
-    bias = ", ".join(f"{axis} {value:+.3f}" for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    bias = ", ".join(f"{axis} {round(value, 3) + 0.0:+.3f}"
+                     for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
     lines = [f"as delivered: bias {bias} m, max {s['delivered_max_m']:.3f} m, scale {s['delivered_scale']:.6f}"]
     if s.get("oos_rmse_m") is not None:
         lines.append(f"shape after a fitted similarity: out-of-sample RMSE {s['oos_rmse_m']:.3f} m over {s['n_oos']} "
