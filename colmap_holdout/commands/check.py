@@ -61,8 +61,9 @@ check_options = compose(
                  default=DEFAULT_MIN_REGISTRATION, show_default=True,
                  help="Completeness fails below this registration rate (scored model / database images)."),
     click.option("--tolerance", "tolerance", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
-                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE) are within "
-                      f"this many metres [default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
+                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE; both as "
+                      f"delivered with --model-frame) are within this many metres [default: "
+                      f"{DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
     click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
                  help="Use only this GNSS source (default: pose_priors, then EXIF/XMP, then --gnss FILE)."),
     click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),

@@ -9,7 +9,6 @@ from typing import Any
 
 import click
 
-from colmap_holdout.accuracy.delivered import FORMS, parse_model_frame
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 
 PathType = click.Path(path_type=Path)
@@ -37,7 +36,11 @@ def parse_thresholds(text: str) -> tuple[float, ...]:
 
 def model_frame_value(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
     """``--model-frame``, checked before any work (bad input is one line) and normalised (``ECEF`` is ``ecef``)."""
-    return parse_model_frame(text).label if text is not None else None
+    if text is None:
+        return None
+    from colmap_holdout.accuracy.delivered import parse_model_frame  # pyproj: only when the option is given
+
+    return parse_model_frame(text).label
 
 
 def checkpoint_accuracy_value(context: click.Context, parameter: click.Parameter,
@@ -56,7 +59,8 @@ def checkpoint_accuracy_value(context: click.Context, parameter: click.Parameter
 
 survey_options = compose(
     click.option("--model-frame", "model_frame", metavar="FRAME", callback=model_frame_value,
-                 help=f"The model is georeferenced in this frame ({FORMS}; metres): also check it as "
+                 help="The model is georeferenced in this frame (ecef, enu:LAT,LON,H or EPSG:CODE; metres): "
+                      "also check it as "
                       "delivered, with no fit (delivered_* figures). ecef and enu are what COLMAP's model_aligner "
                       "writes; for enu give the origin it used (WGS84 lat, lon, ellipsoidal height)."),
     click.option("--checkpoint-accuracy", "checkpoint_accuracy", metavar="H,V", callback=checkpoint_accuracy_value,
