@@ -1,8 +1,13 @@
-"""Georeferenced copies of the real bundled sample, made the way COLMAP's ``model_aligner`` makes them.
+"""Georeferenced copies of the real bundled sample, and synthetic GCP checkpoints on it.
 
-A Sim3 from the model's camera centres to the GNSS positions (ECEF, ENU at a known origin,
-or UTM) is fitted with pycolmap, applied with ``Reconstruction.transform`` and written to a
-copy of the sample. The GNSS positions are the sample's pose priors, as ``align`` reads them.
+Copies are made the way COLMAP's ``model_aligner`` makes them: a Sim3 from the model's
+camera centres to the GNSS positions (ECEF, ENU at a known origin, or UTM) is fitted with
+pycolmap, applied with ``Reconstruction.transform`` and written to a copy of the sample. The
+GNSS positions are the sample's pose priors, as ``align`` reads them.
+
+Checkpoints are 3D points of the sample's model, projected into the images that see them
+(exact pixel observations), surveyed at the point mapped through align's GNSS similarity
+into WGS84 and then UTM, plus seeded Gaussian noise of known sigma.
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ from colmap_holdout.sample import sample_workspace
 
 #: Duluth, MN: the sample's UTM zone.
 UTM = "EPSG:32615"
+#: Per-axis survey noise of the synthetic checkpoints (E, N, U metres): a good RTK survey.
+SIGMA = np.array([0.03, 0.03, 0.05])
 
 
 @dataclass(frozen=True)
@@ -99,3 +106,37 @@ def make_copies(sample: Sample, root: Path) -> dict[str, Path]:
         "shifted": georeferenced_copy(root / "shifted", sample.centres, ecef, shift),
         "scaled": georeferenced_copy(root / "scaled", sample.centres, ecef, scale),
     }
+
+
+def checkpoints(count: int) -> list[tuple[np.ndarray, list[tuple[str, float, float]]]]:
+    """``count`` model points seen by at least 3 images, spread over the model, with exact projections."""
+    reconstruction = pycolmap.Reconstruction(str(sample_workspace() / "sparse" / "0"))
+    candidates = [reconstruction.point3D(i) for i in sorted(reconstruction.point3D_ids())]
+    candidates = [p for p in candidates if p.track.length() >= 3]
+    chosen = []
+    for point in candidates[:: len(candidates) // count][:count]:
+        xyz = np.asarray(point.xyz, dtype=np.float64)
+        observations = []
+        for element in point.track.elements[:6]:
+            image = reconstruction.image(element.image_id)
+            xy = image.project_point(xyz)
+            assert xy is not None
+            observations.append((image.name, float(xy[0]), float(xy[1])))
+        chosen.append((xyz, observations))
+    assert len(chosen) == count
+    return chosen
+
+
+def write_checkpoints(path: Path, sample: Sample, count: int, seed: int) -> np.ndarray:
+    """An OpenDroneMap gcp_list.txt in UTM 15N; returns the added noise (ENU metres), one row per GCP."""
+    points = checkpoints(count)
+    noise = np.random.default_rng(seed).normal(0.0, SIGMA, size=(count, 3))
+    survey = sample.similarity.apply(np.array([xyz for xyz, _ in points])) + noise
+    lat, lon, h = sample.frame.geodetic(survey)
+    east, north, up = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(lon, lat, h)
+    lines = ["WGS84 UTM 15N"]
+    for k, (_, observations) in enumerate(points):
+        xyz = f"{float(east[k])!r} {float(north[k])!r} {float(up[k])!r}"
+        lines += [f"{xyz} {px!r} {py!r} {name} cp{k:02d}" for name, px, py in observations]
+    path.write_text("\n".join(lines) + "\n")
+    return noise

@@ -14,56 +14,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pycolmap
 import pytest
-from georeferenced import UTM, Sample, make_copies, read_sample
+from georeferenced import SIGMA, Sample, make_copies, read_sample, write_checkpoints
 from helpers import run_cli
-from pyproj import Transformer
 
 from colmap_holdout.sample import sample_workspace
 
-#: Per-axis survey noise (E, N, U metres): a good RTK checkpoint survey.
-SIGMA = np.array([0.03, 0.03, 0.05])
 CHECKPOINT_ACCURACY = (0.02, 0.03)
 
 
 @pytest.fixture(scope="module")
 def sample() -> Sample:
     return read_sample()
-
-
-def checkpoints(count: int) -> list[tuple[np.ndarray, list[tuple[str, float, float]]]]:
-    """``count`` model points seen by at least 3 images, spread over the model, with exact projections."""
-    reconstruction = pycolmap.Reconstruction(str(sample_workspace() / "sparse" / "0"))
-    candidates = [reconstruction.point3D(i) for i in sorted(reconstruction.point3D_ids())]
-    candidates = [p for p in candidates if p.track.length() >= 3]
-    chosen = []
-    for point in candidates[:: len(candidates) // count][:count]:
-        xyz = np.asarray(point.xyz, dtype=np.float64)
-        observations = []
-        for element in point.track.elements[:6]:
-            image = reconstruction.image(element.image_id)
-            xy = image.project_point(xyz)
-            assert xy is not None
-            observations.append((image.name, float(xy[0]), float(xy[1])))
-        chosen.append((xyz, observations))
-    assert len(chosen) == count
-    return chosen
-
-
-def write_checkpoints(path: Path, sample: Sample, count: int, seed: int) -> np.ndarray:
-    """An OpenDroneMap gcp_list.txt in UTM 15N; returns the added noise (ENU metres), one row per GCP."""
-    points = checkpoints(count)
-    noise = np.random.default_rng(seed).normal(0.0, SIGMA, size=(count, 3))
-    survey = sample.similarity.apply(np.array([xyz for xyz, _ in points])) + noise
-    lat, lon, h = sample.frame.geodetic(survey)
-    east, north, up = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(lon, lat, h)
-    lines = ["WGS84 UTM 15N"]
-    for k, (_, observations) in enumerate(points):
-        xyz = f"{float(east[k])!r} {float(north[k])!r} {float(up[k])!r}"
-        lines += [f"{xyz} {px!r} {py!r} {name} cp{k:02d}" for name, px, py in observations]
-    path.write_text("\n".join(lines) + "\n")
-    return noise
 
 
 def align_summary(capsys: pytest.CaptureFixture[str], workspace: Path, *args: str | Path) -> dict[str, Any]:

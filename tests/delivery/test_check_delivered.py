@@ -7,7 +7,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from georeferenced import make_copies, read_sample
+from georeferenced import make_copies, read_sample, write_checkpoints
 from helpers import run_cli
 
 from colmap_holdout.accuracy.survey import survey_statistics
@@ -93,3 +93,19 @@ def test_every_survey_block_is_rendered() -> None:
     assert "survey_broken" not in page
     assert page.count("<tr><td>Z / U error</td>") == 2
     assert survey_section({"rmse_m": 1.0}) == ""
+
+
+def test_check_judges_gcps_as_delivered(copies: dict[str, Path], tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    gcps = tmp_path / "gcp_list.txt"
+    write_checkpoints(gcps, read_sample(), 25, 5)
+    run = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--model-frame", "ecef", "--gcps", gcps,
+                  "--json", "-")
+    assert run.code == 1, run.stderr
+    document = run.json()
+    external = next(f for f in document["findings"] if f["finding"] == "external_accuracy")
+    gcp_line = next(line for line in external["lines"] if line.startswith("GCP RMSE as delivered (ecef, no fit)"))
+    assert float(gcp_line.split(": ")[-1].removesuffix(" m")) == pytest.approx(3.0, abs=0.05)
+    assert external["evidence"]["gcp_delivered_rmse_m"] == pytest.approx(3.0, abs=0.05)
+    survey = document["align"]["summary"]
+    assert {"survey_gcp", "survey_gcp_delivered", "survey_delivered"} <= set(survey)
