@@ -14,8 +14,8 @@ from rich.table import Table
 
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, compose, output_options, split_options
-from colmap_holdout.commands.render import fmt, verdict_panel
+from colmap_holdout.commands.options import PathType, compose, output_options, split_options, survey_options
+from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
 from colmap_holdout.delivery.batch import (
     BatchRow,
     CheckJob,
@@ -61,20 +61,23 @@ check_options = compose(
                  default=DEFAULT_MIN_REGISTRATION, show_default=True,
                  help="Completeness fails below this registration rate (scored model / database images)."),
     click.option("--tolerance", "tolerance", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
-                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE) are within "
-                      f"this many metres [default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
+                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE; both as "
+                      f"delivered with --model-frame) are within this many metres [default: "
+                      f"{DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
     click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
                  help="Use only this GNSS source (default: pose_priors, then EXIF/XMP, then --gnss FILE)."),
     click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),
     click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
     click.option("--gcps", type=PathType,
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+    survey_options,
     split_options,
 )
 
 
 def check_parameters(min_registration: float, tolerance: float | None, gnss_source: str | None,
-                     gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float, seed: int,
+                     gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
+                     checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int,
                      holdout: tuple[str, ...], holdout_list: Path | None) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
@@ -82,7 +85,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                            tolerance_given=tolerance is not None, gnss_source=gnss_source,
                            gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
-                           holdout=common.explicit_holdout(holdout, holdout_list))
+                           holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
+                           checkpoint_accuracy=checkpoint_accuracy)
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
@@ -100,7 +104,8 @@ def finding_lines(document: dict[str, Any]) -> list[str]:
 
 
 def render_document(console: Console, document: dict[str, Any]) -> None:
-    """The verdict panel: the overall verdict, the three findings, and the caveat."""
+    """The survey tables of the external evidence, then the verdict panel: the verdict, the findings, the caveat."""
+    print_survey_tables(console, (document.get("align") or {}).get("summary", {}))
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s['tolerance_m']:g} m)"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
@@ -239,7 +244,8 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
 @output_options
 def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
-          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float,
+          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
+          model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
@@ -251,6 +257,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
                         fragmentation warning; a pass means internally consistent, not accurate.
     External accuracy   out-of-sample GNSS RMSE (and GCP RMSE) against --tolerance: PASS
                         within, FAIL beyond, UNVERIFIED with no external reference.
+                        With --model-frame: the RMSE as delivered (no fit) instead.
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
@@ -260,14 +267,15 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     Examples:
       colmap-holdout check --sample --tolerance 1.0
       colmap-holdout check project/ --gcps project/gcp_list.txt --tolerance 0.05
+      colmap-holdout check aligned/ --model-frame ecef --tolerance 0.1
       colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
       colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
 
     Exit codes: 0 PASS, 1 FAIL, 2 bad input, 5 UNVERIFIED. Several workspaces: the worst
     verdict, where a workspace that could not be checked counts as FAIL (1).
     """
-    params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, fraction, seed,
-                              holdout, holdout_list)
+    params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
+                              checkpoint_accuracy, fraction, seed, holdout, holdout_list)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None
