@@ -17,6 +17,15 @@ from typing import Any
 import numpy as np
 import pycolmap
 
+from colmap_holdout.accuracy.consensus import (
+    ConsensusOptions,
+    choose_sigma,
+    consensus_fit,
+    consensus_rows,
+    consensus_summary,
+    outlier_note,
+)
+from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
@@ -27,9 +36,11 @@ from colmap_holdout.accuracy.sim3 import (
     ResidualStats,
     Similarity,
     fit_similarity,
+    residual_fields,
     residual_vectors,
     robust_refit,
 )
+from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import bounding_box_diagonal
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
@@ -47,6 +58,10 @@ SAMPLE_OF = {
                      "median_centre_err", "centre_mAA", "gcp_rmse_m", "gcp_rmse_h_m", "gcp_rmse_v_m"), IN_SAMPLE),
     **dict.fromkeys(("oos_rmse_m", "oos_median_m", "oos_p90_m", "oos_max_m", "oos_rmse_h_m", "oos_rmse_v_m",
                      "ref_oos_median_centre_err", "ref_oos_median_rot_err_deg"), OUT_OF_SAMPLE),
+    **dict.fromkeys(("consensus_rmse_m", "consensus_rmse_h_m", "consensus_rmse_v_m", "consensus_median_m",
+                     "consensus_max_m", "consensus_scale", "survey_consensus"), IN_SAMPLE),
+    **dict.fromkeys(("cv_rmse_m", "cv_median_m", "cv_p90_m", "cv_max_m", "cv_rmse_h_m", "cv_rmse_v_m",
+                     "cv_rmse_all_m", "survey_cv"), OUT_OF_SAMPLE),
 }
 GCP_NOTE = ("GCP errors are independent of the fit (GCPs never enter it), but the similarity itself is the "
             "in-sample camera fit; GCP heights must be on the same vertical datum as the camera positions.")
@@ -68,6 +83,12 @@ class AlignParameters:
     ref_thresholds: tuple[float, ...] = ()
     gcps: Path | None = None
     robust_drop_fraction: float = ROBUST_DROP_FRACTION
+    gnss_accuracy_m: float | None = None
+    inlier_threshold_m: float | None = None
+
+    def consensus_options(self) -> ConsensusOptions:
+        """sigma, T and the RANSAC seed of the consensus fit."""
+        return ConsensusOptions(self.gnss_accuracy_m, self.inlier_threshold_m, self.seed)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -98,8 +119,7 @@ def stats_fields(stats: ResidualStats, prefix: str = "") -> dict[str, Any]:
 
 def residual_row(vector: np.ndarray) -> dict[str, Any]:
     """3D, horizontal and vertical parts of one residual (ENU metres)."""
-    return {"residual_m": float(np.linalg.norm(vector)), "residual_h_m": float(np.linalg.norm(vector[:2])),
-            "residual_v_m": float(vector[2])}
+    return residual_fields(vector)
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -109,8 +129,34 @@ def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
             "lat": fix.lat, "lon": fix.lon, "h": fix.h, "enu_m": enu.tolist()}
 
 
+def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str], fixes: Sequence[GnssFix],
+                     options: ConsensusOptions) -> tuple[dict[str, Any], list[dict[str, Any]], list[str]]:
+    """The consensus fit, its K-fold CV and their survey statistics: summary fields, per-image rows, notes."""
+    sigma = choose_sigma(fixes, options)
+    consensus = consensus_fit(centres, enu, sigma.threshold_m, options.seed)
+    cv = cross_validate(centres, enu, names, sigma.threshold_m, options.seed)
+    summary = {**consensus_summary(consensus, names, sigma), **cv_summary(cv, consensus.inliers)}
+    found = consensus.vectors is not None
+    summary["survey_consensus"] = survey_statistics(
+        consensus.vectors[consensus.inliers], what="cameras, consensus inliers (in-sample)").to_dict() \
+        if found and consensus.vectors is not None else None
+    summary["survey_cv"] = survey_statistics(
+        cv.vectors[consensus.inliers], what="cameras, CV residuals of the inliers (out-of-sample)").to_dict() \
+        if found and cv.vectors is not None else None
+    rows = [{**c, **v} for c, v in zip(consensus_rows(consensus), cv_rows(cv), strict=True)]
+    notes = [note for note in (outlier_note(summary),) if note]
+    if consensus.reason:
+        notes.append(f"no consensus fit: {consensus.reason}; there is no consensus or CV figure (never a pass)")
+    elif not consensus.stable:
+        notes.append("the consensus inlier set had not settled after the last refit round")
+    if cv.reason and not consensus.reason:
+        notes.append(f"no cross-validation figure: {cv.reason}")
+    return summary, rows, notes
+
+
 def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], held_out: Sequence[str],
-               collection: GnssCollection, drop_fraction: float = ROBUST_DROP_FRACTION) -> GnssAlignment:
+               collection: GnssCollection, drop_fraction: float = ROBUST_DROP_FRACTION,
+               consensus: ConsensusOptions | None = None) -> GnssAlignment:
     """In-sample fit on every image with a position, split fit on the retained ones."""
     fixes = collection.fixes
     common = [name for name in names if name in fixes]
@@ -129,6 +175,8 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
     stats = ResidualStats.of(full_vectors)
     robust = robust_refit(centres, enu, full, drop_fraction)
     extent = bounding_box_diagonal(enu)
+    camera_summary, camera_rows, camera_notes = consensus_and_cv(centres, enu, common, [fixes[n] for n in common],
+                                                                 consensus or ConsensusOptions())
 
     held = set(held_out)
     test = np.array([name in held for name in common])
@@ -159,6 +207,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         row["in_sample"] = bool(split_vectors is None or train[index])
         row["residual_full_fit_m"] = float(np.linalg.norm(full_vectors[index]))
         row["robust_kept"] = bool(robust.kept[index])
+        row.update(camera_rows[index])
         rows[name] = row
 
     missing = [name for name in names if name not in fixes]
@@ -183,12 +232,13 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         "n_rtk_fixed": sum(bool(f.rtk_fixed) for f in rtk_known),
         "enu_origin": {"lat": frame.lat0, "lon": frame.lon0, "h": frame.h0},
         **split_summary,
+        **camera_summary,
     }
     if missing:
         shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
         notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
                         f"position and are not in the fit ({shown})")
-    return GnssAlignment(frame, full, summary, rows, notes)
+    return GnssAlignment(frame, full, summary, rows, camera_notes + notes)
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -212,7 +262,8 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     if collection.fixes or params.reference is None or params.gnss_source is not None:
         if not available_sources(request):
             raise BadInputError("no GNSS source: no database, no images folder and no --gnss FILE")
-        alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction)
+        alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction,
+                               params.consensus_options())
         summary = alignment.summary
         notes += collection.notes + alignment.notes + [HEIGHT_NOTE]
     else:

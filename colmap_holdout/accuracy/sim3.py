@@ -75,6 +75,14 @@ def residual_vectors(similarity: Similarity, source: Array, target: Array) -> Ar
     return residuals
 
 
+def residual_fields(vector: Array | None, prefix: str = "") -> dict[str, float | None]:
+    """3D, horizontal and vertical parts of one ENU residual (metres), keyed ``{prefix}residual_m`` etc."""
+    if vector is None:
+        return dict.fromkeys((f"{prefix}residual_m", f"{prefix}residual_h_m", f"{prefix}residual_v_m"))
+    return {f"{prefix}residual_m": float(np.linalg.norm(vector)),
+            f"{prefix}residual_h_m": float(np.linalg.norm(vector[:2])), f"{prefix}residual_v_m": float(vector[2])}
+
+
 def rms(values: Array) -> float | None:
     """Root mean square of a 1-D array; None when empty."""
     values = np.asarray(values, dtype=np.float64)

@@ -7,18 +7,27 @@ from typing import Any
 
 import click
 from rich.console import Console
+from rich.markup import escape
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, output_options, parse_thresholds, split_options, workspace_options
+from colmap_holdout.commands.options import (
+    PathType,
+    consensus_options,
+    output_options,
+    parse_thresholds,
+    split_options,
+    workspace_options,
+)
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
 IMAGE_COLUMNS = (
-    ("name", "image"), ("in_sample", "in-sample"), ("residual_m", "resid m"),
-    ("residual_h_m", "horiz m"), ("residual_v_m", "vert m"), ("source", "source"), ("rtk_flag", "RTK"),
+    ("name", "image"), ("in_sample", "in-sample"), ("residual_m", "resid m"), ("consensus_residual_m", "cons. m"),
+    ("outlier", "outlier"), ("cv_residual_m", "CV m"), ("source", "source"), ("rtk_flag", "RTK"),
 )
 REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "ref rot°"),
                      ("ref_oos_centre_err", "ref OOS centre err"))
@@ -28,11 +37,41 @@ GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), 
 OOS_WARNING_RATIO = 2.0
 
 
+def outlier_lines(summary: dict[str, Any]) -> list[str]:
+    """The outliers by name with their residuals, worst first, and what an outlier means (rich markup)."""
+    if not summary.get("outliers"):
+        return []
+    named = ", ".join(f"{escape(name)} ({value:.2f} m)" for name, value in
+                      zip(summary["outliers"], summary["outlier_residuals_m"], strict=True))
+    return [f"[bold red]{summary['n_outliers']} outlier(s)[/bold red] beyond {fmt(summary['inlier_threshold_m'])} m "
+            f"under the consensus fit: {named}",
+            f"for each outlier, {OUTLIER_MEANING}"]
+
+
+def consensus_lines(summary: dict[str, Any]) -> list[str]:
+    """The consensus fit and the cross-validation, each labelled in-sample or out-of-sample."""
+    if summary.get("consensus_reason"):
+        return [f"consensus fit: none ({escape(summary['consensus_reason'])}); no consensus or CV figure"]
+    lines = [f"consensus fit (LO-RANSAC, T = {fmt(summary['inlier_threshold_m'])} m, sigma "
+             f"{fmt(summary['gnss_sigma_m'])} m): in-sample RMSE {fmt(summary['consensus_rmse_m'])} m over "
+             f"{summary['n_inliers']} inliers (horizontal {fmt(summary['consensus_rmse_h_m'])} m, vertical "
+             f"{fmt(summary['consensus_rmse_v_m'])} m), {summary['n_outliers']} outlier(s)"]
+    if summary.get("cv_rmse_m") is not None:
+        lines.append(f"cross-validation ({summary['cv_folds']} folds): out-of-sample RMSE "
+                     f"{fmt(summary['cv_rmse_m'])} m over {summary['n_cv']} images (every image out of sample "
+                     f"once; outliers excluded; all {summary['n_cv_all']}: {fmt(summary['cv_rmse_all_m'])} m)")
+    else:
+        lines.append(f"no cross-validation figure ({escape(str(summary.get('cv_reason')))})")
+    return lines
+
+
 def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     """The headline: measured numbers, labelled in-sample or out-of-sample, never a certificate."""
     lines: list[str] = []
     style = "blue"
     headline = "EXTERNAL CHECK"
+    if "consensus_rmse_m" in summary:
+        lines += outlier_lines(summary) + consensus_lines(summary)
     if summary.get("rmse_m") is not None:
         lines.append(f"GNSS ({summary['source']}): in-sample RMSE {fmt(summary['rmse_m'])} m over "
                      f"{summary['n_common']} images (horizontal {fmt(summary['rmse_h_m'])} m, vertical "
@@ -44,6 +83,7 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
                 lines.append("held-out images fit much worse than the fitted ones: the fit is absorbing error")
         else:
             lines.append("no out-of-sample residual (no held-out image has GNSS)")
+        lines.append("the paper's figures above: least squares on every image (in-sample) and the hold-out split")
         if summary["n_without_gnss"]:
             style = "yellow"
             lines.append(f"partial coverage: {summary['n_without_gnss']} of {summary['n_registered']} "
@@ -56,6 +96,10 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     if summary.get("gcp_rmse_m") is not None:
         lines.append(f"GCPs: RMSE {fmt(summary['gcp_rmse_m'])} m (horizontal {fmt(summary['gcp_rmse_h_m'])} m, "
                      f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
+    if summary.get("outliers"):
+        style, headline = "red", f"EXTERNAL CHECK: {summary['n_outliers']} image(s) disagree with their GNSS"
+    elif summary.get("consensus_reason"):
+        style, headline = "red", "EXTERNAL CHECK: no consensus between the cameras and GNSS"
     return headline, style, lines
 
 
@@ -76,6 +120,15 @@ def render(console: Console, result: Result) -> None:
             (f"out-of-sample RMSE / median (m), {s['n_oos']} held-out",
              f"{fmt(s['oos_rmse_m'])} / {fmt(s['oos_median_m'])}"),
             ("RTK fixed / known", f"{s['n_rtk_fixed']} / {s['n_rtk_known']}"),
+            ("GNSS sigma (m)", f"{fmt(s['gnss_sigma_m'])} ({s['gnss_sigma_from']})"),
+            ("consensus inlier threshold T (m)", f"{fmt(s['inlier_threshold_m'])} ({s['inlier_threshold_from']})"),
+            ("consensus inliers / outliers", f"{fmt(s['n_inliers'])} / {fmt(s['n_outliers'])}"),
+            ("consensus in-sample RMSE / horizontal / vertical (m)",
+             " / ".join(fmt(s[k]) for k in ("consensus_rmse_m", "consensus_rmse_h_m", "consensus_rmse_v_m"))),
+            (f"CV out-of-sample RMSE / median / p90 / max (m), {s['n_cv']} inliers",
+             " / ".join(fmt(s[k]) for k in ("cv_rmse_m", "cv_median_m", "cv_p90_m", "cv_max_m"))),
+            ("CV out-of-sample RMSE horizontal / vertical (m)", f"{fmt(s['cv_rmse_h_m'])} / {fmt(s['cv_rmse_v_m'])}"),
+            (f"CV out-of-sample RMSE over all {s['n_cv_all']} images (m)", s["cv_rmse_all_m"]),
         ]
     if "median_centre_err" in s:
         fields += [
@@ -90,11 +143,14 @@ def render(console: Console, result: Result) -> None:
         ]
     console.print(key_value_table("absolute accuracy (align)", fields))
     has_gnss = s.get("rmse_m") is not None
-    columns = (IMAGE_COLUMNS if has_gnss else IMAGE_COLUMNS[:2]) + (
+    image_columns = IMAGE_COLUMNS if len(s.get("sources") or {}) > 1 else tuple(
+        column for column in IMAGE_COLUMNS if column[0] != "source")  # one source: it is in the summary
+    columns = (image_columns if has_gnss else IMAGE_COLUMNS[:2]) + (
         REFERENCE_COLUMNS if "median_centre_err" in s else ())
     title = "images: in-sample = retained by the split, out-of-sample = held out"
     if has_gnss:
-        title += "; resid = residual of the fit on the retained images"
+        title += ("; resid = residual of the fit on the retained images; cons. = consensus fit residual "
+                  "(in-sample); CV = cross-validation residual (out-of-sample)")
     if "median_centre_err" in s:
         title += "; ref centre err / rot: fit on all common images (in-sample), ref OOS: fit without the held-out"
     console.print(rows_table(title, result.rows, columns))
@@ -118,11 +174,13 @@ def render(console: Console, result: Result) -> None:
               help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@consensus_options
 @split_options
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, fraction: float, seed: int, holdout: tuple[str, ...],
+          ref_thresholds: str | None, gcps: Path | None, gnss_accuracy: float | None,
+          inlier_threshold: float | None, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
     """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
@@ -130,7 +188,13 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     Fits a seven-parameter similarity (Umeyama, pycolmap.estimate_sim3d) from the camera
     centres to the GNSS positions in a local east-north-up frame (pyproj), and reports the
     residuals in metres. The same fit on the retained images of the hold-out split gives
-    out-of-sample residuals for the held-out images. Writes WORKSPACE/holdout_align.json.
+    out-of-sample residuals for the held-out images.
+
+    The consensus fit (LO-RANSAC, pycolmap.estimate_sim3d_robust, seeded) finds the
+    cameras that disagree with their GNSS position by more than T = 5 x sigma: each such
+    outlier means the camera or its GNSS tag is wrong. K-fold cross-validation of the
+    consensus fit (K = min(10, n)) puts every image out of sample once.
+    Writes WORKSPACE/holdout_align.json.
 
     \b
     Examples:
@@ -138,6 +202,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align project/ --gnss-source exif --image_path photos/
       colmap-holdout align project/ --gnss-source file --gnss rtk.txt --crs EPSG:32615
       colmap-holdout align project/ --gcps gcp_list.txt
+      colmap-holdout align project/ --gnss-accuracy 0.02 --inlier-threshold 0.15
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
 
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
@@ -146,6 +211,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, fraction=fraction, seed=seed,
         holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
+        gnss_accuracy_m=gnss_accuracy, inlier_threshold_m=inlier_threshold,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,35 @@ def parse_thresholds(text: str) -> tuple[float, ...]:
         raise click.BadParameter(f"thresholds must be positive numbers: {text!r}")
     return values
 
+
+class PositiveMetres(click.ParamType):
+    """A finite, positive number of metres."""
+
+    name = "METRES"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
+        """The value as a float, or a one-line usage error."""
+        if isinstance(value, float):
+            number = value
+        else:
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                self.fail(f"not a number of metres: {value!r}", param, ctx)
+        if not (math.isfinite(number) and number > 0):
+            self.fail(f"must be a positive, finite number of metres, got {value!r}", param, ctx)
+        return number
+
+
+#: The consensus fit's sigma and inlier threshold (``align``, ``check``, ``report``).
+consensus_options = compose(
+    click.option("--gnss-accuracy", "gnss_accuracy", type=PositiveMetres(),
+                 help="Per-axis GNSS accuracy sigma in metres [default: the median over the images of the RTK "
+                      "std from DJI XMP, else 0.05 RTK fixed, 0.5 RTK float, 5 consumer or unknown]."),
+    click.option("--inlier-threshold", "inlier_threshold", type=PositiveMetres(),
+                 help="Consensus inlier threshold T in metres: a camera farther than T from its GNSS position "
+                      "under the consensus fit is an outlier [default: 5 x sigma]."),
+)
 
 workspace_options = compose(
     click.argument("workspace", required=False, type=PathType),
