@@ -14,7 +14,7 @@ from rich.table import Table
 
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
-from colmap_holdout.commands.options import PathType, compose, output_options, split_options
+from colmap_holdout.commands.options import PathType, compose, consensus_options, output_options, split_options
 from colmap_holdout.commands.render import fmt, verdict_panel
 from colmap_holdout.delivery.batch import (
     BatchRow,
@@ -52,7 +52,7 @@ STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow",
 SUMMARY_COLUMNS = (
     ("workspace", "workspace"), ("verdict", "verdict"), ("completeness", "complete"),
     ("internal_consistency", "internal"), ("external_accuracy", "external"), ("registration_rate", "reg."),
-    ("confidence", "conf."), ("oos_rmse_m", "OOS m"),
+    ("confidence", "conf."), ("cv_rmse_m", "CV m"), ("n_outliers", "outliers"),
 )
 
 #: The options that decide a check's verdicts; ``report`` takes them too.
@@ -61,28 +61,32 @@ check_options = compose(
                  default=DEFAULT_MIN_REGISTRATION, show_default=True,
                  help="Completeness fails below this registration rate (scored model / database images)."),
     click.option("--tolerance", "tolerance", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
-                 help=f"External accuracy passes when the out-of-sample GNSS RMSE (and the GCP RMSE) are within "
-                      f"this many metres [default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
+                 help=f"External accuracy passes when the cross-validation GNSS RMSE (as delivered with "
+                      f"--model-frame; and the GCP RMSE) is within this many metres and no image is an outlier "
+                      f"[default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
     click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
                  help="Use only this GNSS source (default: pose_priors, then EXIF/XMP, then --gnss FILE)."),
     click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),
     click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
     click.option("--gcps", type=PathType,
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+    consensus_options,
     split_options,
 )
 
 
 def check_parameters(min_registration: float, tolerance: float | None, gnss_source: str | None,
                      gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float, seed: int,
-                     holdout: tuple[str, ...], holdout_list: Path | None) -> CheckParameters:
+                     holdout: tuple[str, ...], holdout_list: Path | None, gnss_accuracy: float | None = None,
+                     inlier_threshold: float | None = None) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
                            tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
                            tolerance_given=tolerance is not None, gnss_source=gnss_source,
                            gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
-                           holdout=common.explicit_holdout(holdout, holdout_list))
+                           holdout=common.explicit_holdout(holdout, holdout_list), gnss_accuracy_m=gnss_accuracy,
+                           inlier_threshold_m=inlier_threshold)
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
@@ -111,7 +115,7 @@ def render_batch(console: Console, rows: list[BatchRow]) -> None:
     """The summary table (worst first), the counts, and the caveat."""
     table = Table(title="check: one row per workspace, worst verdict first", title_justify="left")
     for key, header in SUMMARY_COLUMNS:
-        numeric = key in ("registration_rate", "confidence", "oos_rmse_m")
+        numeric = key in ("registration_rate", "confidence", "cv_rmse_m", "n_outliers")
         table.add_column(header, justify="right" if numeric else "left", overflow="fold",
                          no_wrap=key != "workspace")
     for row in rows:
@@ -239,7 +243,8 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
 @output_options
 def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
-          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float,
+          gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
+          gnss_accuracy: float | None, inlier_threshold: float | None, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
@@ -249,8 +254,11 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     Completeness        FAIL below --min-registration or when sparse/ holds several models.
     Internal            the hold-out score: no score FAILs; below 1.0 or a failed view is a
                         fragmentation warning; a pass means internally consistent, not accurate.
-    External accuracy   out-of-sample GNSS RMSE (and GCP RMSE) against --tolerance: PASS
-                        within, FAIL beyond, UNVERIFIED with no external reference.
+    External accuracy   FAIL when any camera is a consensus outlier (named, with its
+                        residual: the camera or its GNSS tag is wrong); otherwise the
+                        cross-validation GNSS RMSE over every inlier (and the GCP RMSE)
+                        against --tolerance: PASS within, FAIL beyond, UNVERIFIED with no
+                        external reference.
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
@@ -267,7 +275,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     verdict, where a workspace that could not be checked counts as FAIL (1).
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, fraction, seed,
-                              holdout, holdout_list)
+                              holdout, holdout_list, gnss_accuracy, inlier_threshold)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

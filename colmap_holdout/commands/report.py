@@ -26,7 +26,8 @@ from colmap_holdout.io.output import resolve_output, write_text_atomic
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
 def report(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
            sample: bool, min_registration: float, tolerance: float | None, gnss_source: str | None,
-           gnss_file: Path | None, crs: str | None, gcps: Path | None, fraction: float, seed: int,
+           gnss_file: Path | None, crs: str | None, gcps: Path | None, gnss_accuracy: float | None,
+           inlier_threshold: float | None, fraction: float, seed: int,
            holdout: tuple[str, ...], holdout_list: Path | None, output: Path | None, force: bool,
            quiet: bool) -> None:
     """Write the check of a workspace as one self-contained HTML page.
@@ -46,7 +47,7 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     Exit codes: 0 written (whatever the verdict: it is on the page), 2 bad input.
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, fraction, seed,
-                              holdout, holdout_list)
+                              holdout, holdout_list, gnss_accuracy, inlier_threshold)
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)

@@ -35,9 +35,11 @@ from colmap_holdout.io.result import STATUS_ERROR, Result
 from colmap_holdout.io.workspace import discover_models, load_workspace
 from colmap_holdout.meta import __version__
 
+#: Joins the outlier names in one CSV cell.
+OUTLIER_SEPARATOR = ";"
 CSV_COLUMNS = ("workspace", "verdict", "completeness", "internal_consistency", "external_accuracy",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
-               "tolerance_m", "reused", "error", "output")
+               "cv_rmse_m", "n_outliers", "outliers", "tolerance_m", "reused", "error", "output")
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,9 @@ class BatchRow:
     loc_rate: float | None = None
     oos_rmse_m: float | None = None
     gcp_rmse_m: float | None = None
+    cv_rmse_m: float | None = None
+    n_outliers: int | None = None
+    outliers: tuple[str, ...] = ()
     tolerance_m: float | None = None
     reused: bool = False
     error: str | None = None
@@ -161,7 +166,9 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
                     internal_consistency=findings.get("internal_consistency"),
                     external_accuracy=findings.get("external_accuracy"), registration_rate=s["registration_rate"],
                     n_models=s["n_models"], confidence=s["confidence"], loc_rate=s["loc_rate"],
-                    oos_rmse_m=s["oos_rmse_m"], gcp_rmse_m=s["gcp_rmse_m"], tolerance_m=s["tolerance_m"],
+                    oos_rmse_m=s["oos_rmse_m"], gcp_rmse_m=s["gcp_rmse_m"], cv_rmse_m=s.get("cv_rmse_m"),
+                    n_outliers=s.get("n_outliers"), outliers=tuple(s.get("outliers") or ()),
+                    tolerance_m=s["tolerance_m"],
                     reused=reused, output=str(output) if output is not None else None)
 
 
@@ -251,13 +258,22 @@ def verdict_counts(rows: Sequence[BatchRow]) -> dict[str, int]:
     return {v: n for v in VERDICT_ORDER if (n := sum(row.verdict == v for row in rows))}
 
 
+def csv_cell(value: Any) -> Any:
+    """A CSV cell: None empty, a list of names joined by ``;`` (worst first, as in the JSON)."""
+    if value is None:
+        return ""
+    if isinstance(value, (list, tuple)):
+        return OUTLIER_SEPARATOR.join(str(item) for item in value)
+    return value
+
+
 def summary_csv(rows: Sequence[BatchRow]) -> str:
     """The summary table as CSV text."""
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS, lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({key: "" if value is None else value for key, value in row.to_dict().items()})
+        writer.writerow({key: csv_cell(value) for key, value in row.to_dict().items()})
     return buffer.getvalue()
 
 

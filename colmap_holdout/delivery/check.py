@@ -9,9 +9,14 @@ accuracy are three different questions, and a perfect internal score certifies n
 - **Internal consistency**: the hold-out score (:func:`colmap_holdout.holdout.score.score_workspace`).
   No evaluable score is a FAIL; a confidence below 1.0 or a held-out view that failed is a
   fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
-- **External accuracy**: the out-of-sample GNSS RMSE (and the GCP RMSE when a GCP file is
-  given or found) from :func:`colmap_holdout.accuracy.align.align_workspace`, against a tolerance in
-  metres. PASS within it, FAIL beyond it, UNVERIFIED without any external reference.
+- **External accuracy**: from :func:`colmap_holdout.accuracy.align.align_workspace`. FAIL
+  whenever the consensus fit finds an outlier (a camera or its GNSS tag is wrong; each is
+  named with its residual) or finds no consensus at all. Otherwise the as-delivered GNSS
+  RMSE (when the align summary has ``delivered_rmse_m``, from ``--model-frame``) or else
+  the cross-validation RMSE over every consensus inlier (``cv_rmse_m``), and the GCP RMSE
+  when a GCP file is given or found, against a tolerance in metres. PASS within it, FAIL
+  beyond it, UNVERIFIED without any external reference. The hold-out split's 2-4 image
+  ``oos_rmse_m`` is evidence only.
 
 Overall: FAIL if any finding fails, otherwise UNVERIFIED if any finding could not be
 verified (no external reference; no database to count registrations against), otherwise
@@ -28,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
@@ -58,6 +64,8 @@ OUTPUT_NAME = "holdout_check.json"
 COMPLETENESS = "completeness"
 INTERNAL = "internal_consistency"
 EXTERNAL = "external_accuracy"
+#: Align summary fields the check summary carries (batch rows read them).
+CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers")
 FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy"}
 
 
@@ -75,6 +83,8 @@ class CheckParameters:
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
+    gnss_accuracy_m: float | None = None
+    inlier_threshold_m: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -91,7 +101,8 @@ class CheckParameters:
     def align_parameters(self, gcps: Path | None) -> AlignParameters:
         """The alignment's parameters (the same split, so out-of-sample means the same images)."""
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
-                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps)
+                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
+                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m)
 
 
 @dataclass
@@ -198,43 +209,89 @@ def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
                    {"tolerance_m": tolerance_m, "reason": reason, "oos_rmse_m": None, "gcp_rmse_m": None})
 
 
+def judged_gnss_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
+    """The GNSS figure the tolerance judges: as delivered when given, else the CV RMSE; its key, label and value."""
+    if s.get("delivered_rmse_m") is not None:
+        return ("delivered_rmse_m", f"GNSS as-delivered RMSE over {s['n_common']} images (no fit)",
+                s["delivered_rmse_m"])
+    if s.get("cv_rmse_m") is not None:
+        return ("cv_rmse_m", f"GNSS cross-validation RMSE over {s['n_cv']} images (every consensus inlier, "
+                "out-of-sample)", s["cv_rmse_m"])
+    return None
+
+
+def outlier_headline(s: dict[str, Any]) -> str:
+    """Every outlier with its residual, worst first, and what it means."""
+    named = ", ".join(f"{name} ({value:.2f} m)" for name, value in
+                      zip(s["outliers"], s["outlier_residuals_m"], strict=True))
+    return (f"{s['n_outliers']} image(s) more than {s['inlier_threshold_m']:.3g} m from their GNSS position under "
+            f"the consensus fit: {named}; for each, {OUTLIER_MEANING}")
+
+
 def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
-    """Out-of-sample GNSS RMSE and GCP RMSE against the tolerance; in-sample numbers are evidence only."""
+    """Outliers fail; otherwise the as-delivered or CV GNSS RMSE and the GCP RMSE against the tolerance.
+
+    In-sample numbers and the hold-out split's few out-of-sample images are evidence only.
+    """
     s = align.summary
     measured: list[tuple[str, float]] = []
-    if s.get("oos_rmse_m") is not None:
-        measured.append((f"GNSS out-of-sample RMSE over {s['n_oos']} held-out images", s["oos_rmse_m"]))
+    judged = judged_gnss_figure(s)
+    if judged is not None:
+        measured.append((judged[1], judged[2]))
     if s.get("gcp_rmse_m") is not None:
         measured.append((f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]))
     evidence = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
+                "judged": judged[0] if judged else None,
+                "delivered_rmse_m": s.get("delivered_rmse_m"), "cv_rmse_m": s.get("cv_rmse_m"),
+                "n_cv": s.get("n_cv"), "consensus_rmse_m": s.get("consensus_rmse_m"),
+                "n_inliers": s.get("n_inliers"), "n_outliers": s.get("n_outliers"),
+                "outliers": s.get("outliers", []), "outlier_residuals_m": s.get("outlier_residuals_m", []),
+                "inlier_threshold_m": s.get("inlier_threshold_m"), "consensus_reason": s.get("consensus_reason"),
                 "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"), "in_sample_rmse_m": s.get("rmse_m"),
                 "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
-                "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": {"oos_rmse_m": "out_of_sample",
+                "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": {"delivered_rmse_m": "as_delivered",
+                                                                   "cv_rmse_m": "out_of_sample",
+                                                                   "consensus_rmse_m": "in_sample",
+                                                                   "oos_rmse_m": "out_of_sample",
                                                                    "in_sample_rmse_m": "in_sample",
                                                                    "gcp_rmse_m": "independent_points"}}
     stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
     lines = [f"tolerance: {tolerance_m:g} m{stated}"]
     lines += [f"{label}: {value:.3f} m" for label, value in measured]
+    if s.get("consensus_rmse_m") is not None:
+        lines.append(f"consensus GNSS RMSE over {s['n_inliers']} inliers: {s['consensus_rmse_m']:.3f} m (evidence "
+                     f"only: in-sample), {s['n_outliers']} outlier(s) beyond {s['inlier_threshold_m']:.3g} m")
+    if s.get("oos_rmse_m") is not None:
+        lines.append(f"hold-out split GNSS RMSE over {s['n_oos']} held-out images: {s['oos_rmse_m']:.3f} m "
+                     "(evidence only: out-of-sample, a small sample)")
     if s.get("rmse_m") is not None:
         lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
                      "the fit saw these images)")
     warnings = []
-    if s.get("n_oos") and s["n_oos"] < FEW_OOS and s.get("oos_rmse_m") is not None:
-        warnings.append(f"only {s['n_oos']} out-of-sample GNSS image(s): a small sample")
+    if judged is not None and judged[0] == "cv_rmse_m" and s["n_cv"] < FEW_OOS:
+        warnings.append(f"only {s['n_cv']} GNSS image(s) in the cross-validation: a small sample")
     if s.get("rmse_m") is not None:
         warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
                         "RTK to centimetres")
+    if s.get("outliers"):
+        return Finding(EXTERNAL, FAIL, outlier_headline(s), lines, evidence, warnings)
+    if s.get("consensus_reason"):
+        return Finding(EXTERNAL, FAIL, f"no consensus between the cameras and their GNSS positions: "
+                       f"{s['consensus_reason']} (never a pass)", lines, evidence, warnings)
     if not measured:
-        return Finding(EXTERNAL, UNVERIFIED, "no out-of-sample residual (no held-out image has GNSS, "
-                       "and no GCP was evaluated)", lines, evidence, warnings)
+        reason = s.get("cv_reason") or "no GNSS figure"
+        return Finding(EXTERNAL, UNVERIFIED, f"no out-of-sample GNSS figure ({reason}), and no GCP was evaluated",
+                       lines, evidence, warnings)
     beyond = [(label, value) for label, value in measured if value > tolerance_m]
     if beyond:
         worst = max(value for _, value in beyond)
         return Finding(EXTERNAL, FAIL, f"beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
+    what = "as delivered" if judged is not None and judged[0] == "delivered_rmse_m" else "out-of-sample"
     return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
-                   "the external reference (out-of-sample)", lines, evidence, warnings)
+                   f"the external reference ({what}; {'; '.join(label for label, _ in measured)})",
+                   lines, evidence, warnings)
 
 
 def overall_verdict(findings: Sequence[Finding]) -> str:
@@ -343,6 +400,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "registration_rate": score.summary["registration_rate"],
         "n_models": score.summary["n_models"],
         "oos_rmse_m": align.summary.get("oos_rmse_m") if align else None,
+        **{key: align.summary.get(key) if align else None for key in CHECK_ALIGN_FIELDS},
+        "outliers": align.summary.get("outliers", []) if align else [],
+        "outlier_residuals_m": align.summary.get("outlier_residuals_m", []) if align else [],
         "gcp_rmse_m": align.summary.get("gcp_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }

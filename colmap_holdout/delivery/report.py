@@ -3,7 +3,8 @@
 The page shows the overall verdict beside the caveat, the three findings with their
 evidence, the per-view hold-out errors (log scale, with the mAA thresholds), the camera
 positions in plan view coloured by GNSS residual (in-sample circles, out-of-sample
-triangles), and the per-view and per-image tables. Every string from the data is escaped
+triangles, consensus outliers as red crosses), the outliers listed first, and the
+per-view and per-image tables. Every string from the data is escaped
 with :func:`html.escape`; a Content-Security-Policy forbids anything but inline styles.
 """
 
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
+from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
@@ -59,7 +61,8 @@ def ramp_colour(t: float) -> str:
     return "#" + "".join(f"{c:02x}" for c in mix)
 
 
-def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], numeric: frozenset[str]) -> str:
+def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], numeric: frozenset[str],
+          digits: int = 4) -> str:
     """An HTML table of rows: ``columns`` pairs each row key with its header."""
     head = "".join(f"<th>{escape(header)}</th>" for _, header in columns)
     body = []
@@ -67,7 +70,7 @@ def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], nu
         cells = []
         for key, _ in columns:
             css = ' class="num"' if key in numeric else ""
-            cells.append(f"<td{css}>{cell(row.get(key))}</td>")
+            cells.append(f"<td{css}>{cell(row.get(key), digits)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
@@ -133,11 +136,29 @@ def error_plot(views: Sequence[dict[str, Any]], thresholds: Sequence[float]) -> 
     return "".join(parts)
 
 
+def outlier_marker(x: float, y: float, row: dict[str, Any], inside: bool) -> str:
+    """A consensus outlier: a red cross at its GNSS position (at the map's edge when that is off the map)."""
+    residual = row.get("consensus_residual_m")
+    where = "" if inside else ", GNSS position off the map"
+    shown = f"{residual:.2f}" if isinstance(residual, float) else "?"
+    label = (f'{escape(str(row["name"]))}: outlier, {shown} m from its GNSS position under the '
+             f'consensus fit{where}; the camera or its GNSS tag is wrong')
+    return (f'<text x="{x:.1f}" y="{y + 6:.1f}" font-size="18" font-weight="700" text-anchor="middle" '
+            f'fill="#cf222e" class="outlier">&#x2716;<title>{label}</title></text>')
+
+
 def plan_plot(images: Sequence[dict[str, Any]]) -> str:
-    """Camera positions (east, north; GNSS metres) coloured by residual; held-out images as triangles."""
+    """Camera positions (east, north; GNSS metres) coloured by residual; held-out images as triangles.
+
+    Consensus outliers are red crosses; the map's extent and colour range come from the
+    other images, so that one camera kilometres off does not flatten the rest.
+    """
     placed = [row for row in images if row.get("enu_m") is not None and row.get("residual_m") is not None]
     if not placed:
         return '<p class="small">No GNSS positions: no plan view.</p>'
+    outliers = [row for row in placed if row.get("outlier")]
+    placed = [row for row in placed if not row.get("outlier")] or outliers
+    outliers = [row for row in outliers if row not in placed]
     size, margin, bar_w = 520, 40, 190
     east = [row["enu_m"][0] for row in placed]
     north = [row["enu_m"][1] for row in placed]
@@ -162,6 +183,12 @@ def plan_plot(images: Sequence[dict[str, Any]]) -> str:
             points = f"{x:.1f},{yy - 9:.1f} {x - 8:.1f},{yy + 6:.1f} {x + 8:.1f},{yy + 6:.1f}"
             parts.append(f'<polygon points="{points}" fill="{colour}" stroke="#000" stroke-width="1.5">'
                          f'<title>{label}</title></polygon>')
+    low, high = margin / 2, size - margin / 2
+    for row in outliers:
+        x = size / 2 + (row["enu_m"][0] - cx) * scale
+        yy = size / 2 - (row["enu_m"][1] - cy) * scale
+        inside = low <= x <= high and low <= yy <= high
+        parts.append(outlier_marker(min(max(x, low), high), min(max(yy, low), high), row, inside))
     length = 10 ** math.floor(math.log10(extent / 4)) if extent > 0 else 1
     parts.append(f'<line x1="{margin}" x2="{margin + length * scale:.1f}" y1="{size - 14}" y2="{size - 14}" '
                  f'stroke="#1f2328" stroke-width="2"/><text x="{margin}" y="{size - 20}" font-size="11">'
@@ -177,7 +204,10 @@ def plan_plot(images: Sequence[dict[str, Any]]) -> str:
                  f'<circle cx="{x0 + 8}" cy="400" r="6" fill="#888"/>'
                  f'<text x="{x0 + 20}" y="404" font-size="11">in-sample (in the fit)</text>'
                  f'<polygon points="{x0 + 8},{411} {x0},{426} {x0 + 16},{426}" fill="#888" stroke="#000"/>'
-                 f'<text x="{x0 + 20}" y="424" font-size="11">out-of-sample</text></svg>')
+                 f'<text x="{x0 + 20}" y="424" font-size="11">out-of-sample</text>'
+                 f'<text x="{x0 + 8}" y="450" font-size="18" font-weight="700" text-anchor="middle" '
+                 f'fill="#cf222e">&#x2716;</text>'
+                 f'<text x="{x0 + 20}" y="448" font-size="11">consensus outlier</text></svg>')
     return "".join(parts)
 
 
@@ -185,10 +215,35 @@ VIEW_COLUMNS = (("name", "view"), ("n_trusted", "trusted"), ("n_inliers", "inlie
                 ("rot_err_deg", "rot (deg)"), ("dir_err_deg", "dir (deg)"), ("err_deg", "err (deg)"),
                 ("centre_offset", "centre offset"), ("reason", "reason"))
 IMAGE_COLUMNS = (("name", "image"), ("sample", "sample"), ("residual_m", "residual (m)"),
-                 ("residual_h_m", "horizontal (m)"), ("residual_v_m", "vertical (m)"), ("source", "source"),
-                 ("rtk_flag", "RTK flag"))
+                 ("residual_h_m", "horizontal (m)"), ("residual_v_m", "vertical (m)"),
+                 ("outlier", "outlier"), ("consensus_residual_m", "consensus (m, in-sample)"),
+                 ("cv_residual_m", "CV (m, out-of-sample)"), ("source", "source"), ("rtk_flag", "RTK flag"))
+OUTLIER_COLUMNS = (("name", "image"), ("consensus_residual_m", "consensus residual (m)"),
+                   ("consensus_residual_h_m", "horizontal (m)"), ("consensus_residual_v_m", "vertical (m)"),
+                   ("cv_residual_m", "CV residual (m)"), ("source", "source"))
 NUMERIC = frozenset({"n_trusted", "n_inliers", "rot_err_deg", "dir_err_deg", "err_deg", "centre_offset",
-                     "residual_m", "residual_h_m", "residual_v_m", "rtk_flag", "n_registered"})
+                     "residual_m", "residual_h_m", "residual_v_m", "rtk_flag", "n_registered",
+                     "consensus_residual_m", "consensus_residual_h_m", "consensus_residual_v_m", "cv_residual_m"})
+
+
+def outlier_section(align: dict[str, Any]) -> str:
+    """The consensus outliers, worst first, with what they mean; empty when there are none."""
+    s = align.get("summary", {})
+    if not s.get("outliers"):
+        return ""
+    by_name = {row["name"]: row for row in align.get("images", [])}
+    rows = [by_name[name] for name in s["outliers"] if name in by_name]
+    return (f'<h2 id="outliers" class="fail">Outliers: {len(rows)} image(s) disagree with their GNSS position</h2>'
+            f'<p>Each is more than {escape(fmt(s.get("inlier_threshold_m")))} m from its GNSS position under the '
+            f'consensus fit (LO-RANSAC and least-squares refit on the inliers, in-sample); its CV residual is '
+            f'out-of-sample. For each, {escape(OUTLIER_MEANING)}.</p>'
+            + table(rows, OUTLIER_COLUMNS, NUMERIC, digits=7))
+
+
+def outliers_first(images: Sequence[dict[str, Any]], outliers: Sequence[str]) -> list[dict[str, Any]]:
+    """The image rows with the outliers first, worst first, then the rest in their order."""
+    rank = {name: index for index, name in enumerate(outliers)}
+    return sorted(images, key=lambda row: rank.get(row["name"], len(rank)))
 
 
 def render_report(document: dict[str, Any]) -> str:
@@ -223,17 +278,21 @@ def render_report(document: dict[str, Any]) -> str:
                'triangulate; the dashed lines are the mAA thresholds. A red cross is a view that could not be '
                're-localised: it counts as a failure at every threshold.</p>')
     out.append(error_plot(views, thresholds))
+    if align is not None:
+        out.append(outlier_section(align))
     out.append("<h2>Camera positions, coloured by GNSS residual (external accuracy)</h2>")
     if align is not None:
         out.append('<p class="small">Residuals of the similarity fitted on the retained (in-sample) images; the '
-                   'held-out images (triangles) never entered that fit, so their residuals are out-of-sample.</p>')
+                   'held-out images (triangles) never entered that fit, so their residuals are out-of-sample. '
+                   'A red cross is a consensus outlier, drawn at the map\'s edge when its GNSS position is off '
+                   'the map; the map and its colours are scaled to the other images.</p>')
         out.append(plan_plot(align.get("images", [])))
     else:
         out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')
     out.append("<h2>Held-out views</h2>" + table(views, VIEW_COLUMNS, NUMERIC))
     if align is not None:
         images = [{**row, "sample": "in-sample" if row.get("in_sample") else "out-of-sample"}
-                  for row in align.get("images", [])]
+                  for row in outliers_first(align.get("images", []), align.get("summary", {}).get("outliers", []))]
         out.append("<h2>Images: GNSS residuals</h2>" + table(images, IMAGE_COLUMNS, NUMERIC))
         if align.get("summary", {}).get("gcp_points"):
             out.append("<h2>Ground-control points (never in the fit)</h2>" + table(

@@ -94,7 +94,9 @@ ROW_COLUMNS = (
     "error_source", "error_m", "robust_error_m", "oos_error_m", "n_oos", "error_rel_extent",
     "true_median_rot_err_deg",
     "reproj_error_px", "ba_cov_median_pos_std", "ba_cov_median_pos_std_rel", "mean_track_length", "n_points3D",
-    "ba_cov_reason", "n_corrupted_pairs", "workspace", "runtime_s",
+    "ba_cov_reason", "n_corrupted_pairs",
+    "consensus_rmse_m", "cv_rmse_m", "n_outliers",
+    "workspace", "runtime_s",
 )
 #: Columns that describe the run rather than the result (left out when comparing tables).
 RUN_COLUMNS = ("runtime_s",)
@@ -387,19 +389,24 @@ def reference_robust_rmse(workspace: Workspace, reference: Path) -> float | None
 
 
 def error_fields(align: Result, workspace: Workspace, reference: Path | None) -> dict[str, Any]:
-    """The row's true-error columns: against the reference model if given, else against GNSS."""
+    """The row's true-error columns: against the reference model if given, else against GNSS.
+
+    The GNSS consensus columns (``consensus_rmse_m`` in-sample, ``cv_rmse_m`` out-of-sample,
+    ``n_outliers``) come with every row that has a GNSS fit, beside either.
+    """
     s = align.summary
+    gnss_consensus = {key: s.get(key) for key in ("consensus_rmse_m", "cv_rmse_m", "n_outliers")}
     if reference is None:
         return {"error_source": "gnss", "error_m": s.get("rmse_m"), "robust_error_m": s.get("robust_rmse_m"),
                 "oos_error_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
-                "error_rel_extent": s.get("rmse_rel_extent"), "true_median_rot_err_deg": None}
+                "error_rel_extent": s.get("rmse_rel_extent"), "true_median_rot_err_deg": None, **gnss_consensus}
     error = rmse([row.get("ref_centre_err") for row in align.rows])
     extent = s.get("ref_extent")
     oos = [row.get("ref_oos_centre_err") for row in align.rows if row.get("ref_oos_centre_err") is not None]
     return {"error_source": "reference", "error_m": error,
             "robust_error_m": reference_robust_rmse(workspace, reference), "oos_error_m": rmse(oos),
             "n_oos": len(oos), "error_rel_extent": error / extent if error is not None and extent else None,
-            "true_median_rot_err_deg": s.get("median_rot_err_deg")}
+            "true_median_rot_err_deg": s.get("median_rot_err_deg"), **gnss_consensus}
 
 
 def evaluate_level(workspace: Workspace, job: LevelJob, row: dict[str, Any]) -> None:

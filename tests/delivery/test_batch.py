@@ -45,6 +45,8 @@ def test_twenty_workspaces_one_broken(capsys: pytest.CaptureFixture[str], tmp_pa
     assert [r["workspace"] for r in rows[1:]] == sorted(r["workspace"] for r in rows[1:])
     for row in rows[1:]:
         assert float(row["oos_rmse_m"]) == pytest.approx(0.5480519940529013, abs=1e-6)
+        assert float(row["cv_rmse_m"]) == pytest.approx(0.49265475249482116, abs=1e-6)
+        assert row["n_outliers"] == "0" and row["outliers"] == ""
         assert float(row["confidence"]) == 1.0 and row["error"] == ""
         assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "PASS"
     assert not (folders[7] / "holdout_check.json").exists()

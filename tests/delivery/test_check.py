@@ -30,6 +30,8 @@ from colmap_holdout.io.workspace import load_workspace, registered_names
 from colmap_holdout.sample import sample_workspace
 
 SAMPLE_OOS_RMSE_M = 0.5480519940529013
+#: The sample's cross-validation RMSE over its 18 images (10 folds, seed 42): the figure check judges.
+SAMPLE_CV_RMSE_M = 0.49265475249482116
 
 
 def copy_sample(destination: Path) -> Path:
@@ -100,11 +102,18 @@ def test_sample_passes_with_tolerance_stated_and_caveat(capsys: pytest.CaptureFi
 
 
 def test_sample_beyond_a_tight_tolerance_fails(capsys: pytest.CaptureFixture[str]) -> None:
-    run = run_cli(capsys, "check", "--sample", "--tolerance", "0.5", "--json", "-")
+    """The judged figure is the CV RMSE over all 18 images (0.493 m), not the split's 2 images (0.548 m)."""
+    run = run_cli(capsys, "check", "--sample", "--tolerance", "0.45", "--json", "-")
     assert run.code == 1
     s = run.json()["summary"]
     assert s["findings"]["external_accuracy"] == FAIL and s["findings"]["internal_consistency"] == PASS
-    assert s["verdict"] == FAIL and "0.548 m > 0.5 m" in run.json()["findings"][2]["headline"]
+    assert s["cv_rmse_m"] == pytest.approx(SAMPLE_CV_RMSE_M, abs=1e-6) and s["n_cv"] == 18
+    external = run.json()["findings"][2]
+    assert s["verdict"] == FAIL and "0.493 m > 0.45 m" in external["headline"]
+    assert "cross-validation RMSE over 18 images" in external["headline"]
+    assert external["evidence"]["judged"] == "cv_rmse_m"
+    between = run_cli(capsys, "check", "--sample", "--tolerance", "0.5", "--json", "-")  # the split alone failed it
+    assert between.code == 0 and between.json()["summary"]["oos_rmse_m"] > 0.5
     assert "colmap-holdout: error: check: FAIL" in run.stderr
 
 
@@ -198,7 +207,7 @@ def test_skip_done_reuses_until_an_input_changes(capsys: pytest.CaptureFixture[s
     again = run_cli(capsys, "check", root, "--skip-done")
     assert again.code == 0 and "reused" in again.stdout
     assert (root / "holdout_check.json").stat().st_mtime_ns == written
-    other = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "0.5")  # other parameters: rerun
+    other = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "0.45")  # other parameters: rerun
     assert other.code == 1 and "reused" not in other.stdout
     run_cli(capsys, "check", root)
     edit_model(root, lambda r: rotate_stored_pose(r, "DJI_0020.JPG", [0.0, 0.0, 0.0]))  # rewritten: new bytes

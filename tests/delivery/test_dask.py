@@ -28,7 +28,7 @@ def test_dask_results_identical_to_local(scheduler: str, tmp_path: Path) -> None
     folders = sample_copies(tmp_path / "local", 4) + sample_copies(tmp_path / "dask", 4)
     for group in (folders[:4], folders[4:]):
         (group[2] / "sparse" / "0" / "points3D.bin").write_bytes(b"")
-    params = CheckParameters(tolerance_m=0.5, tolerance_given=True)
+    params = CheckParameters(tolerance_m=0.45, tolerance_given=True)  # the sample's CV RMSE is 0.493 m
 
     def jobs(group: list[Path]) -> list[CheckJob]:
         return [CheckJob(Target(folder, folder / OUTPUT_NAME), params) for folder in group]

@@ -33,14 +33,14 @@ def chromium(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_page_is_self_contained_and_escaped(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     root = copy_sample(tmp_path / 'odd <b>&"name')
-    run = run_cli(capsys, "report", root, "--tolerance", "0.5")
+    run = run_cli(capsys, "report", root, "--tolerance", "0.45")
     assert run.code == 0, run.stderr
     page = (root / OUTPUT_NAME).read_text()
     assert "<script" not in page.lower() and "http://" not in page.replace('xmlns="http://www.w3.org/2000/svg"', "")
     assert "https://" not in page and "<link" not in page and "@import" not in page
     assert 'odd &lt;b&gt;&amp;&quot;name' in page and 'odd <b>&"name' not in page
     assert '<div id="verdict" class="verdict" style="background:#cf222e">FAIL</div>' in page
-    assert "0.548 m &gt; 0.5 m" in page and page.count("<svg") == 2
+    assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 2
     assert page.count("<polygon") == 2 + 1  # two held-out images, one legend symbol
     again = run_cli(capsys, "report", root, "--output", root / OUTPUT_NAME)
     assert again.code == 2 and "--force" in again.stderr
