@@ -91,7 +91,7 @@ def choose_sigma(fixes: Sequence[GnssFix], options: ConsensusOptions) -> GnssSig
         sigma = float(np.median([value for _, value in per_image])) if per_image else CLASS_SIGMA_M[
             "consumer_or_unknown"]
         counts = ", ".join(f"{n} {name.replace('_', ' ')}" for name, n in classes.items() if n)
-        sigma_from = f"median over {len(per_image)} images of the GNSS class ({counts})"
+        sigma_from = f"median over {len(per_image)} images by GNSS class: {counts}"
     if options.inlier_threshold_m is not None:
         threshold, threshold_from = options.inlier_threshold_m, "--inlier-threshold"
     else:

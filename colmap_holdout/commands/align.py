@@ -73,6 +73,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     if "consensus_rmse_m" in summary:
         lines += outlier_lines(summary) + consensus_lines(summary)
     if summary.get("rmse_m") is not None:
+        if "consensus_rmse_m" in summary:
+            lines.append("the paper's least-squares figures (they bend toward a far-off camera):")
         lines.append(f"GNSS ({summary['source']}): in-sample RMSE {fmt(summary['rmse_m'])} m over "
                      f"{summary['n_common']} images (horizontal {fmt(summary['rmse_h_m'])} m, vertical "
                      f"{fmt(summary['rmse_v_m'])} m; robust {fmt(summary['robust_rmse_m'])} m)")
@@ -83,7 +85,6 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
                 lines.append("held-out images fit much worse than the fitted ones: the fit is absorbing error")
         else:
             lines.append("no out-of-sample residual (no held-out image has GNSS)")
-        lines.append("the paper's figures above: least squares on every image (in-sample) and the hold-out split")
         if summary["n_without_gnss"]:
             style = "yellow"
             lines.append(f"partial coverage: {summary['n_without_gnss']} of {summary['n_registered']} "

@@ -212,11 +212,11 @@ def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
 def judged_gnss_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
     """The GNSS figure the tolerance judges: as delivered when given, else the CV RMSE; its key, label and value."""
     if s.get("delivered_rmse_m") is not None:
-        return ("delivered_rmse_m", f"GNSS as-delivered RMSE over {s['n_common']} images (no fit)",
+        return ("delivered_rmse_m", f"GNSS as-delivered RMSE over {s['n_common']} images, no fit",
                 s["delivered_rmse_m"])
     if s.get("cv_rmse_m") is not None:
-        return ("cv_rmse_m", f"GNSS cross-validation RMSE over {s['n_cv']} images (every consensus inlier, "
-                "out-of-sample)", s["cv_rmse_m"])
+        return ("cv_rmse_m", f"GNSS cross-validation RMSE over {s['n_cv']} images, each out of sample",
+                s["cv_rmse_m"])
     return None
 
 
@@ -274,6 +274,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
         warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
                         "RTK to centimetres")
     if s.get("outliers"):
+        lines.append("the tolerance is not judged while an image is an outlier (the cross-validation and "
+                     "consensus figures above leave the outliers out)")
         return Finding(EXTERNAL, FAIL, outlier_headline(s), lines, evidence, warnings)
     if s.get("consensus_reason"):
         return Finding(EXTERNAL, FAIL, f"no consensus between the cameras and their GNSS positions: "
@@ -288,9 +290,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
         return Finding(EXTERNAL, FAIL, f"beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
-    what = "as delivered" if judged is not None and judged[0] == "delivered_rmse_m" else "out-of-sample"
     return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
-                   f"the external reference ({what}; {'; '.join(label for label, _ in measured)})",
+                   f"the external reference (judged: {'; '.join(label for label, _ in measured)})",
                    lines, evidence, warnings)
 
 
