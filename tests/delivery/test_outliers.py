@@ -5,32 +5,22 @@ from __future__ import annotations
 import csv
 import io
 import json
-import shutil
 import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import run_cli
+from test_check import copy_sample
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.delivery.report import OUTPUT_NAME as REPORT_NAME
 from colmap_holdout.io.workspace import load_workspace
-from colmap_holdout.sample import sample_workspace
 
 #: Degrees of latitude: 0.09 deg is about 10.0 km north.
 PLANTED_DLAT = 0.09
 #: The sample's nominal consensus RMSE (no outlier: the least-squares fit on all 18 images).
 NOMINAL_CONSENSUS_RMSE_M = 0.43537489543844893
-
-
-def copy_sample(destination: Path) -> Path:
-    """A writable copy of the bundled sample (database and model)."""
-    destination.mkdir(parents=True)
-    source = sample_workspace()
-    shutil.copy2(source / "database.db", destination / "database.db")
-    shutil.copytree(source / "sparse", destination / "sparse")
-    return destination
 
 
 def plant_prior_error(database: Path, name: str, dlat: float = PLANTED_DLAT) -> None:
