@@ -129,6 +129,13 @@ def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
             "lat": fix.lat, "lon": fix.lon, "h": fix.h, "enu_m": enu.tolist()}
 
 
+def camera_survey(vectors: np.ndarray | None, inliers: np.ndarray, what: str) -> dict[str, Any] | None:
+    """Survey statistics of the inliers' residual vectors; None without a fit or without inliers."""
+    if vectors is None or not inliers.any():
+        return None
+    return survey_statistics(vectors[inliers], what=what).to_dict()
+
+
 def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str], fixes: Sequence[GnssFix],
                      options: ConsensusOptions) -> tuple[dict[str, Any], list[dict[str, Any]], list[str]]:
     """The consensus fit, its K-fold CV and their survey statistics: summary fields, per-image rows, notes."""
@@ -136,13 +143,10 @@ def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str],
     consensus = consensus_fit(centres, enu, sigma.threshold_m, options.seed)
     cv = cross_validate(centres, enu, names, sigma.threshold_m, options.seed)
     summary = {**consensus_summary(consensus, names, sigma), **cv_summary(cv, consensus.inliers)}
-    found = consensus.vectors is not None
-    summary["survey_consensus"] = survey_statistics(
-        consensus.vectors[consensus.inliers], what="cameras, consensus inliers (in-sample)").to_dict() \
-        if found and consensus.vectors is not None else None
-    summary["survey_cv"] = survey_statistics(
-        cv.vectors[consensus.inliers], what="cameras, CV residuals of the inliers (out-of-sample)").to_dict() \
-        if found and cv.vectors is not None else None
+    summary["survey_consensus"] = camera_survey(consensus.vectors, consensus.inliers,
+                                                "cameras, consensus inliers (in-sample)")
+    summary["survey_cv"] = camera_survey(cv.vectors, consensus.inliers,
+                                         "cameras, CV residuals of the inliers (out-of-sample)")
     rows = [{**c, **v} for c, v in zip(consensus_rows(consensus), cv_rows(cv), strict=True)]
     notes = [note for note in (outlier_note(summary),) if note]
     if consensus.reason:
