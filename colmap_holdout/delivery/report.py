@@ -147,13 +147,16 @@ def outlier_marker(x: float, y: float, row: dict[str, Any], inside: bool) -> str
             f'fill="#cf222e" class="outlier">&#x2716;<title>{label}</title></text>')
 
 
-def plan_plot(images: Sequence[dict[str, Any]]) -> str:
+def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False) -> str:
     """Camera positions (east, north; GNSS metres) coloured by residual; held-out images as triangles.
 
     Consensus outliers are red crosses; the map's extent and colour range come from the
-    other images, so that one camera kilometres off does not flatten the rest.
+    other images, so that one camera kilometres off does not flatten the rest. With
+    ``consensus`` the colours are the consensus fit's residuals (every other image is in
+    that fit: all circles) instead of the split fit's, which an outlier drags.
     """
-    placed = [row for row in images if row.get("enu_m") is not None and row.get("residual_m") is not None]
+    key = "consensus_residual_m" if consensus else "residual_m"
+    placed = [row for row in images if row.get("enu_m") is not None and row.get(key) is not None]
     if not placed:
         return '<p class="small">No GNSS positions: no plan view.</p>'
     outliers = [row for row in placed if row.get("outlier")]
@@ -162,7 +165,7 @@ def plan_plot(images: Sequence[dict[str, Any]]) -> str:
     size, margin, bar_w = 520, 40, 190
     east = [row["enu_m"][0] for row in placed]
     north = [row["enu_m"][1] for row in placed]
-    residuals = [row["residual_m"] for row in placed]
+    residuals = [row[key] for row in placed]
     extent = max(max(east) - min(east), max(north) - min(north), 1e-9)
     scale = (size - 2 * margin) / extent
     cx, cy = (max(east) + min(east)) / 2, (max(north) + min(north)) / 2
@@ -174,9 +177,10 @@ def plan_plot(images: Sequence[dict[str, Any]]) -> str:
         x = size / 2 + (e - cx) * scale
         yy = size / 2 - (n - cy) * scale
         colour = ramp_colour((r - r_low) / r_span)
+        in_fit = consensus or row.get("in_sample")
         label = (f'{escape(str(row["name"]))}: {escape(f"{r:.3g}")} m '
-                 f'({"in-sample" if row.get("in_sample") else "out-of-sample"})')
-        if row.get("in_sample"):
+                 f'({"in-sample" if in_fit else "out-of-sample"})')
+        if in_fit:
             parts.append(f'<circle cx="{x:.1f}" cy="{yy:.1f}" r="6" fill="{colour}" stroke="#fff">'
                          f'<title>{label}</title></circle>')
         else:
@@ -198,13 +202,16 @@ def plan_plot(images: Sequence[dict[str, Any]]) -> str:
     for step in range(50):
         parts.append(f'<rect x="{x0}" y="{60 + (49 - step) * 6}" width="18" height="6" '
                      f'fill="{ramp_colour(step / 49)}"/>')
+    if consensus:
+        shapes = f'<text x="{x0 + 20}" y="404" font-size="11">inlier (in the consensus fit)</text>'
+    else:
+        shapes = (f'<text x="{x0 + 20}" y="404" font-size="11">in-sample (in the fit)</text>'
+                  f'<polygon points="{x0 + 8},{411} {x0},{426} {x0 + 16},{426}" fill="#888" stroke="#000"/>'
+                  f'<text x="{x0 + 20}" y="424" font-size="11">out-of-sample</text>')
     parts.append(f'<text x="{x0 + 24}" y="68" font-size="11">{escape(f"{r_high:.3g}")} m</text>'
                  f'<text x="{x0 + 24}" y="358" font-size="11">{escape(f"{r_low:.3g}")} m</text>'
-                 f'<text x="{x0}" y="48" font-size="11">GNSS residual</text>'
-                 f'<circle cx="{x0 + 8}" cy="400" r="6" fill="#888"/>'
-                 f'<text x="{x0 + 20}" y="404" font-size="11">in-sample (in the fit)</text>'
-                 f'<polygon points="{x0 + 8},{411} {x0},{426} {x0 + 16},{426}" fill="#888" stroke="#000"/>'
-                 f'<text x="{x0 + 20}" y="424" font-size="11">out-of-sample</text>'
+                 f'<text x="{x0}" y="48" font-size="11">{"consensus" if consensus else "GNSS"} residual</text>'
+                 f'<circle cx="{x0 + 8}" cy="400" r="6" fill="#888"/>{shapes}'
                  f'<text x="{x0 + 8}" y="450" font-size="18" font-weight="700" text-anchor="middle" '
                  f'fill="#cf222e">&#x2716;</text>'
                  f'<text x="{x0 + 20}" y="448" font-size="11">consensus outlier</text></svg>')
@@ -273,19 +280,23 @@ def render_report(document: dict[str, Any]) -> str:
     ]
     if s["warnings"]:
         out.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{escape(w)}</li>" for w in s["warnings"]) + "</ul>")
+    if align is not None:
+        out.append(outlier_section(align))
     out.append("<h2>Hold-out errors per held-out view (internal consistency)</h2>")
     out.append('<p class="small">Each held-out view is re-localised against the 3D points only retained images '
                'triangulate; the dashed lines are the mAA thresholds. A red cross is a view that could not be '
                're-localised: it counts as a failure at every threshold.</p>')
     out.append(error_plot(views, thresholds))
-    if align is not None:
-        out.append(outlier_section(align))
     out.append("<h2>Camera positions, coloured by GNSS residual (external accuracy)</h2>")
-    if align is not None:
-        out.append('<p class="small">Residuals of the similarity fitted on the retained (in-sample) images; the '
-                   'held-out images (triangles) never entered that fit, so their residuals are out-of-sample. '
+    if align is not None and align.get("summary", {}).get("outliers"):
+        out.append('<p class="small">Residuals of the consensus fit (in-sample: every image but the outliers is '
+                   'in it); the split fit of the paper is dragged by the outliers, so it does not colour this map. '
                    'A red cross is a consensus outlier, drawn at the map\'s edge when its GNSS position is off '
                    'the map; the map and its colours are scaled to the other images.</p>')
+        out.append(plan_plot(align.get("images", []), consensus=True))
+    elif align is not None:
+        out.append('<p class="small">Residuals of the similarity fitted on the retained (in-sample) images; the '
+                   'held-out images (triangles) never entered that fit, so their residuals are out-of-sample.</p>')
         out.append(plan_plot(align.get("images", [])))
     else:
         out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')

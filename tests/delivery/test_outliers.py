@@ -89,9 +89,11 @@ def test_batch_csv_and_report_show_the_outlier(capsys: pytest.CaptureFixture[str
     assert run_cli(capsys, "report", bad, "--tolerance", "10", "-q").code == 0
     page = (bad / REPORT_NAME).read_text()
     assert page.count('class="outlier"') == 1 and "DJI_0030.JPG: outlier" in page
-    assert page.index('id="outliers"') < page.index("<h2>Camera positions")
+    assert page.index('id="outliers"') < page.index("<h2>Hold-out errors")  # listed first
+    assert ">consensus residual</text>" in page  # the map is not coloured by the dragged split fit
     images_table = page[page.index("<h2>Images: GNSS residuals</h2>"):]
     assert images_table.index("DJI_0030.JPG") < images_table.index("DJI_0018.JPG")  # listed first
     assert run_cli(capsys, "report", clean, "--tolerance", "10", "-q").code == 0
     clean_page = (clean / REPORT_NAME).read_text()
     assert 'class="outlier"' not in clean_page and 'id="outliers"' not in clean_page
+    assert ">GNSS residual</text>" in clean_page
