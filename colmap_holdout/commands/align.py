@@ -19,9 +19,10 @@ from colmap_holdout.commands.options import (
     output_options,
     parse_thresholds,
     split_options,
+    survey_options,
     workspace_options,
 )
-from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
+from colmap_holdout.commands.render import fmt, key_value_table, print_survey_tables, rows_table, verdict_panel
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
@@ -33,6 +34,10 @@ REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "
                      ("ref_oos_centre_err", "ref OOS centre err"))
 GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), ("error_m", "error m"),
                ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"))
+DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered m"), ("delivered_residual_h_m", "deliv. horiz. m"),
+                     ("delivered_residual_v_m", "deliv. vert. m"))
+GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered m"), ("delivered_error_h_m", "deliv. horiz. m"),
+                         ("delivered_error_v_m", "deliv. vert. m"))
 #: Out-of-sample RMSE above this multiple of the in-sample RMSE is flagged.
 OOS_WARNING_RATIO = 2.0
 
@@ -70,8 +75,11 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     lines: list[str] = []
     style = "blue"
     headline = "EXTERNAL CHECK"
+    lines += outlier_lines(summary)
+    if summary.get("delivered_rmse_m") is not None:
+        lines += delivered_reading(summary)
     if "consensus_rmse_m" in summary:
-        lines += outlier_lines(summary) + consensus_lines(summary)
+        lines += consensus_lines(summary)
     if summary.get("rmse_m") is not None:
         if "consensus_rmse_m" in summary:
             lines.append("the paper's least-squares figures (they bend toward a far-off camera):")
@@ -104,6 +112,21 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     return headline, style, lines
 
 
+def delivered_reading(s: dict[str, Any]) -> list[str]:
+    """The as-delivered lines of the reading (``--model-frame``): no fit, so a georeferencing error shows."""
+    bias = ", ".join(f"{axis} {round(value, 3) + 0.0:+.3f}"
+                     for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    lines = [f"as delivered ({s['delivered_frame']}, no fit): RMSE {fmt(s['delivered_rmse_m'])} m over "
+             f"{s['n_delivered']} images (horizontal {fmt(s['delivered_rmse_h_m'])} m, vertical "
+             f"{fmt(s['delivered_rmse_v_m'])} m), bias {bias} m, max {fmt(s['delivered_max_m'])} m"]
+    if s.get("gcp_delivered_rmse_m") is not None:
+        lines.append(f"GCPs as delivered: RMSE {fmt(s['gcp_delivered_rmse_m'])} m (horizontal "
+                     f"{fmt(s['gcp_delivered_rmse_h_m'])} m, vertical {fmt(s['gcp_delivered_rmse_v_m'])} m)")
+    lines.append("the figures below are the shape after a fitted similarity: the fit absorbs any shift, rotation "
+                 "or scale of the georeferencing")
+    return lines
+
+
 def render(console: Console, result: Result) -> None:
     """Summary, per-image table, GCP table, notes, and the reading with the caveat."""
     s = result.summary
@@ -131,6 +154,19 @@ def render(console: Console, result: Result) -> None:
             ("CV out-of-sample RMSE horizontal / vertical (m)", f"{fmt(s['cv_rmse_h_m'])} / {fmt(s['cv_rmse_v_m'])}"),
             (f"CV out-of-sample RMSE over all {s['n_cv_all']} images (m)", s["cv_rmse_all_m"]),
         ]
+    if s.get("delivered_rmse_m") is not None:
+        fields += [
+            ("as delivered: frame (no fit)", s["delivered_frame"]),
+            ("as delivered: RMSE / median / p90 / max (m)",
+             " / ".join(fmt(s[k]) for k in ("delivered_rmse_m", "delivered_median_m", "delivered_p90_m",
+                                             "delivered_max_m"))),
+            ("as delivered: RMSE horizontal / vertical (m)",
+             f"{fmt(s['delivered_rmse_h_m'])} / {fmt(s['delivered_rmse_v_m'])}"),
+            ("as delivered: bias E / N / U (m)",
+             " / ".join(f"{round(v, 4) + 0.0:+.4f}" for v in s["delivered_bias_enu_m"])),
+            ("as delivered: scale to GNSS", s["delivered_scale"]),
+            ("every other figure", "shape after a fitted similarity (it absorbs georeferencing errors)"),
+        ]
     if "median_centre_err" in s:
         fields += [
             ("reference: common images", s["n_ref_common"]),
@@ -155,8 +191,14 @@ def render(console: Console, result: Result) -> None:
     if "median_centre_err" in s:
         title += "; ref centre err / rot: fit on all common images (in-sample), ref OOS: fit without the held-out"
     console.print(rows_table(title, result.rows, columns))
+    if "delivered_rmse_m" in s:
+        console.print(rows_table(f"images as delivered ({s['delivered_frame']}, no fit): model position minus GNSS",
+                                 [row for row in result.rows if "delivered_residual_m" in row],
+                                 (("name", "image"), *DELIVERED_COLUMNS)))
     if "gcp_points" in s:
-        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], GCP_COLUMNS))
+        gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if "gcp_delivered_rmse_m" in s else ())
+        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], gcp_columns))
+    print_survey_tables(console, s)
     for note in result.notes:
         console.print(f"[bold]note:[/bold] {note}")
     headline, style, lines = reading(s)
@@ -176,11 +218,13 @@ def render(console: Console, result: Result) -> None:
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
 @consensus_options
+@survey_options
 @split_options
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, gnss_accuracy: float | None,
+          ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
+          checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
@@ -194,8 +238,10 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     The consensus fit (LO-RANSAC, pycolmap.estimate_sim3d_robust, seeded) finds the
     cameras that disagree with their GNSS position by more than T = 5 x sigma: each such
     outlier means the camera or its GNSS tag is wrong. K-fold cross-validation of the
-    consensus fit (K = min(10, n)) puts every image out of sample once.
-    Writes WORKSPACE/holdout_align.json.
+    consensus fit (K = min(10, n)) puts every image out of sample once. With
+    --model-frame, a georeferenced model is also compared as delivered, with no fit (a fit
+    absorbs a georeferencing shift). Cameras and GCPs get survey statistics (NSSDA, ASPRS,
+    CE90/LE90). Writes WORKSPACE/holdout_align.json.
 
     \b
     Examples:
@@ -204,6 +250,9 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align project/ --gnss-source file --gnss rtk.txt --crs EPSG:32615
       colmap-holdout align project/ --gcps gcp_list.txt
       colmap-holdout align project/ --gnss-accuracy 0.02 --inlier-threshold 0.15
+      colmap-holdout align project/ --gcps gcp_list.txt --checkpoint-accuracy 0.02,0.03
+      colmap-holdout align aligned/ --model-frame ecef
+      colmap-holdout align aligned_enu/ --model-frame enu:46.8426,-91.9946,198.3
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
 
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
@@ -213,6 +262,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
         gnss_accuracy_m=gnss_accuracy, inlier_threshold_m=inlier_threshold,
+        model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

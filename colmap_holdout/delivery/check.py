@@ -11,9 +11,9 @@ accuracy are three different questions, and a perfect internal score certifies n
   fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
 - **External accuracy**: from :func:`colmap_holdout.accuracy.align.align_workspace`. FAIL
   whenever the consensus fit finds an outlier (a camera or its GNSS tag is wrong; each is
-  named with its residual) or finds no consensus at all. Otherwise the as-delivered GNSS
-  RMSE (when the align summary has ``delivered_rmse_m``, from ``--model-frame``) or else
-  the cross-validation RMSE over every consensus inlier (``cv_rmse_m``), and the GCP RMSE
+  named with its residual) or finds no consensus at all. Otherwise the cross-validation
+  RMSE over every consensus inlier (``cv_rmse_m``), or with ``--model-frame`` the RMSE of
+  the model as delivered (no fit), and the GCP RMSE (as delivered with ``--model-frame``)
   when a GCP file is given or found, against a tolerance in metres. PASS within it, FAIL
   beyond it, UNVERIFIED without any external reference. The hold-out split's 2-4 image
   ``oos_rmse_m`` is evidence only.
@@ -83,6 +83,8 @@ class CheckParameters:
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
+    model_frame: str | None = None
+    checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
     inlier_threshold_m: float | None = None
 
@@ -92,6 +94,7 @@ class CheckParameters:
         for key in ("gnss_file", "gcps"):
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
+        data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
     def score_parameters(self) -> ScoreParameters:
@@ -102,6 +105,7 @@ class CheckParameters:
         """The alignment's parameters (the same split, so out-of-sample means the same images)."""
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
                                fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
+                               model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy,
                                gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m)
 
 
@@ -209,15 +213,57 @@ def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
                    {"tolerance_m": tolerance_m, "reason": reason, "oos_rmse_m": None, "gcp_rmse_m": None})
 
 
-def judged_gnss_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
-    """The GNSS figure the tolerance judges: as delivered when given, else the CV RMSE; its key, label and value."""
+def judged_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
+    """The camera figure external accuracy is judged on: as delivered (``--model-frame``), else the CV RMSE.
+
+    Its summary key, its label and its value.
+    """
     if s.get("delivered_rmse_m") is not None:
-        return ("delivered_rmse_m", f"GNSS as-delivered RMSE over {s['n_common']} images, no fit",
+        return ("delivered_rmse_m",
+                f"GNSS RMSE as delivered ({s['delivered_frame']}, no fit) over {s['n_delivered']} images",
                 s["delivered_rmse_m"])
     if s.get("cv_rmse_m") is not None:
         return ("cv_rmse_m", f"GNSS cross-validation RMSE over {s['n_cv']} images, each out of sample",
                 s["cv_rmse_m"])
     return None
+
+
+def judged_gcp_figure(s: dict[str, Any]) -> tuple[str, float] | None:
+    """The GCP figure external accuracy is judged on: as delivered (``--model-frame``), else after the fit."""
+    if s.get("gcp_delivered_rmse_m") is not None:
+        return (f"GCP RMSE as delivered ({s['delivered_frame']}, no fit) over {s.get('n_gcps_triangulated')} points",
+                s["gcp_delivered_rmse_m"])
+    if s.get("gcp_rmse_m") is not None:
+        return f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]
+    return None
+
+
+def delivered_lines(s: dict[str, Any]) -> list[str]:
+    """The as-delivered bias, and the fitted figure beside it (shape after a fitted similarity)."""
+    if s.get("delivered_rmse_m") is None:
+        return []
+    bias = ", ".join(f"{axis} {round(value, 3) + 0.0:+.3f}"
+                     for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
+    lines = [f"as delivered: bias {bias} m, max {s['delivered_max_m']:.3f} m, scale {s['delivered_scale']:.6f}"]
+    if s.get("cv_rmse_m") is not None:
+        lines.append(f"shape after a fitted similarity: cross-validation RMSE {s['cv_rmse_m']:.3f} m over "
+                     f"{s['n_cv']} images (evidence only: the fit absorbs any georeferencing error)")
+    return lines
+
+
+def evidence_lines(s: dict[str, Any]) -> list[str]:
+    """The figures that never decide: the consensus fit (in-sample), the split, the least-squares fit."""
+    lines = []
+    if s.get("consensus_rmse_m") is not None:
+        lines.append(f"consensus GNSS RMSE over {s['n_inliers']} inliers: {s['consensus_rmse_m']:.3f} m (evidence "
+                     f"only: in-sample), {s['n_outliers']} outlier(s) beyond {s['inlier_threshold_m']:.3g} m")
+    if s.get("oos_rmse_m") is not None:
+        lines.append(f"hold-out split GNSS RMSE over {s['n_oos']} held-out images: {s['oos_rmse_m']:.3f} m "
+                     "(evidence only: out-of-sample, a small sample)")
+    if s.get("rmse_m") is not None:
+        lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
+                     "the fit saw these images)")
+    return lines
 
 
 def outlier_headline(s: dict[str, Any]) -> str:
@@ -229,44 +275,34 @@ def outlier_headline(s: dict[str, Any]) -> str:
 
 
 def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
-    """Outliers fail; otherwise the as-delivered or CV GNSS RMSE and the GCP RMSE against the tolerance.
+    """Outliers fail; otherwise the CV (or as-delivered) GNSS RMSE and the GCP RMSE against the tolerance.
 
     In-sample numbers and the hold-out split's few out-of-sample images are evidence only.
     """
     s = align.summary
-    measured: list[tuple[str, float]] = []
-    judged = judged_gnss_figure(s)
-    if judged is not None:
-        measured.append((judged[1], judged[2]))
-    if s.get("gcp_rmse_m") is not None:
-        measured.append((f"GCP RMSE over {s.get('n_gcps_triangulated')} points", s["gcp_rmse_m"]))
-    evidence = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
-                "judged": judged[0] if judged else None,
-                "delivered_rmse_m": s.get("delivered_rmse_m"), "cv_rmse_m": s.get("cv_rmse_m"),
-                "n_cv": s.get("n_cv"), "consensus_rmse_m": s.get("consensus_rmse_m"),
-                "n_inliers": s.get("n_inliers"), "n_outliers": s.get("n_outliers"),
-                "outliers": s.get("outliers", []), "outlier_residuals_m": s.get("outlier_residuals_m", []),
-                "inlier_threshold_m": s.get("inlier_threshold_m"), "consensus_reason": s.get("consensus_reason"),
-                "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"), "in_sample_rmse_m": s.get("rmse_m"),
-                "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
-                "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": {"delivered_rmse_m": "as_delivered",
-                                                                   "cv_rmse_m": "out_of_sample",
-                                                                   "consensus_rmse_m": "in_sample",
-                                                                   "oos_rmse_m": "out_of_sample",
-                                                                   "in_sample_rmse_m": "in_sample",
-                                                                   "gcp_rmse_m": "independent_points"}}
+    judged = judged_figure(s)
+    measured = [figure for figure in ((judged[1], judged[2]) if judged else None, judged_gcp_figure(s))
+                if figure is not None]
+    delivered = s.get("delivered_rmse_m") is not None
+    sample_of = {"cv_rmse_m": "out_of_sample", "consensus_rmse_m": "in_sample", "oos_rmse_m": "out_of_sample",
+                 "in_sample_rmse_m": "in_sample", "gcp_rmse_m": "independent_points"}
+    evidence: dict[str, Any] = {
+        "tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
+        "judged": judged[0] if judged else None, "cv_rmse_m": s.get("cv_rmse_m"), "n_cv": s.get("n_cv"),
+        "consensus_rmse_m": s.get("consensus_rmse_m"), "n_inliers": s.get("n_inliers"),
+        "n_outliers": s.get("n_outliers"), "outliers": s.get("outliers", []),
+        "outlier_residuals_m": s.get("outlier_residuals_m", []), "inlier_threshold_m": s.get("inlier_threshold_m"),
+        "consensus_reason": s.get("consensus_reason"), "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
+        "in_sample_rmse_m": s.get("rmse_m"), "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
+        "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": sample_of}
+    if delivered:
+        evidence.update({key: s.get(key) for key in ("delivered_frame", "delivered_rmse_m", "delivered_bias_enu_m",
+                                                      "delivered_max_m", "gcp_delivered_rmse_m")})
+        sample_of.update(delivered_rmse_m="delivered", gcp_delivered_rmse_m="delivered")
     stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
     lines = [f"tolerance: {tolerance_m:g} m{stated}"]
     lines += [f"{label}: {value:.3f} m" for label, value in measured]
-    if s.get("consensus_rmse_m") is not None:
-        lines.append(f"consensus GNSS RMSE over {s['n_inliers']} inliers: {s['consensus_rmse_m']:.3f} m (evidence "
-                     f"only: in-sample), {s['n_outliers']} outlier(s) beyond {s['inlier_threshold_m']:.3g} m")
-    if s.get("oos_rmse_m") is not None:
-        lines.append(f"hold-out split GNSS RMSE over {s['n_oos']} held-out images: {s['oos_rmse_m']:.3f} m "
-                     "(evidence only: out-of-sample, a small sample)")
-    if s.get("rmse_m") is not None:
-        lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
-                     "the fit saw these images)")
+    lines += delivered_lines(s) + evidence_lines(s)
     warnings = []
     if judged is not None and judged[0] == "cv_rmse_m" and s["n_cv"] < FEW_OOS:
         warnings.append(f"only {s['n_cv']} GNSS image(s) in the cross-validation: a small sample")
@@ -291,8 +327,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
     return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
-                   f"the external reference (judged: {'; '.join(label for label, _ in measured)})",
-                   lines, evidence, warnings)
+                   f"the external reference ({'as delivered' if delivered else 'out-of-sample'}; judged: "
+                   f"{'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
 
 
 def overall_verdict(findings: Sequence[Finding]) -> str:
@@ -405,6 +441,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "outliers": align.summary.get("outliers", []) if align else [],
         "outlier_residuals_m": align.summary.get("outlier_residuals_m", []) if align else [],
         "gcp_rmse_m": align.summary.get("gcp_rmse_m") if align else None,
+        "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }
     if align is None:
