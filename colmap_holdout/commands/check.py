@@ -12,6 +12,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import PathType, compose, consensus_options, output_options, split_options
@@ -52,7 +53,7 @@ STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow",
 SUMMARY_COLUMNS = (
     ("workspace", "workspace"), ("verdict", "verdict"), ("completeness", "complete"),
     ("internal_consistency", "internal"), ("external_accuracy", "external"), ("registration_rate", "reg."),
-    ("confidence", "conf."), ("cv_rmse_m", "CV m"), ("n_outliers", "outliers"),
+    ("confidence", "conf."), ("cv_rmse_m", "CV m"), ("n_outliers", "outl."),
 )
 
 #: The options that decide a check's verdicts; ``report`` takes them too.
@@ -127,6 +128,9 @@ def render_batch(console: Console, rows: list[BatchRow]) -> None:
     for row in rows:
         if row.error:
             console.print(f"[red]{escape(row.workspace)}: {escape(row.error)}[/red]")
+        if row.outliers:
+            console.print(f"[red]{escape(row.workspace)}: outlier(s) {escape(', '.join(row.outliers))}: "
+                          f"{OUTLIER_MEANING}[/red]")
     counts = ", ".join(f"{n} {verdict}" for verdict, n in verdict_counts(rows).items())
     console.print(f"[bold]batch verdict: {worst_verdict(rows)}[/bold] ({counts})")
     console.print(f"[italic]{CAVEAT}[/italic]")

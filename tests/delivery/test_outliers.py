@@ -79,6 +79,7 @@ def test_batch_csv_and_report_show_the_outlier(capsys: pytest.CaptureFixture[str
     assert rows["ws_bad"]["outliers"] == "DJI_0030.JPG"
     assert rows["ws_clean"]["verdict"] == "PASS" and rows["ws_clean"]["n_outliers"] == "0"
     assert rows["ws_clean"]["outliers"] == "" and float(rows["ws_clean"]["cv_rmse_m"]) < 1.0
+    assert "ws_bad: outlier(s) DJI_0030.JPG: the camera or its GNSS tag is wrong" in " ".join(run.stdout.split())
 
     reused = run_cli(capsys, "check", bad, "--tolerance", "10", "--skip-done")
     assert reused.code == 1 and "reused" in reused.stdout
