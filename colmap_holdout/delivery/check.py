@@ -9,10 +9,14 @@ accuracy are three different questions, and a perfect internal score certifies n
 - **Internal consistency**: the hold-out score (:func:`colmap_holdout.holdout.score.score_workspace`).
   No evaluable score is a FAIL; a confidence below 1.0 or a held-out view that failed is a
   fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
-- **External accuracy**: the out-of-sample GNSS RMSE (and the GCP RMSE when a GCP file is
-  given or found) from :func:`colmap_holdout.accuracy.align.align_workspace`, against a tolerance in
-  metres; with ``--model-frame``, the RMSE of the model as delivered (no fit) instead.
-  PASS within it, FAIL beyond it, UNVERIFIED without any external reference.
+- **External accuracy**: from :func:`colmap_holdout.accuracy.align.align_workspace`. FAIL
+  whenever the consensus fit finds an outlier (a camera or its GNSS tag is wrong; each is
+  named with its residual) or finds no consensus at all. Otherwise the cross-validation
+  RMSE over every consensus inlier (``cv_rmse_m``), or with ``--model-frame`` the RMSE of
+  the model as delivered (no fit), and the GCP RMSE (as delivered with ``--model-frame``)
+  when a GCP file is given or found, against a tolerance in metres. PASS within it, FAIL
+  beyond it, UNVERIFIED without any external reference. The hold-out split's 2-4 image
+  ``oos_rmse_m`` is evidence only.
 
 Overall: FAIL if any finding fails, otherwise UNVERIFIED if any finding could not be
 verified (no external reference; no database to count registrations against), otherwise
@@ -29,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
@@ -59,6 +64,8 @@ OUTPUT_NAME = "holdout_check.json"
 COMPLETENESS = "completeness"
 INTERNAL = "internal_consistency"
 EXTERNAL = "external_accuracy"
+#: Align summary fields the check summary carries (batch rows read them).
+CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers")
 FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy"}
 
 
@@ -78,6 +85,8 @@ class CheckParameters:
     holdout: tuple[str, ...] = ()
     model_frame: str | None = None
     checkpoint_accuracy: tuple[float, float] | None = None
+    gnss_accuracy_m: float | None = None
+    inlier_threshold_m: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -96,7 +105,8 @@ class CheckParameters:
         """The alignment's parameters (the same split, so out-of-sample means the same images)."""
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
                                fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
-                               model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy)
+                               model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy,
+                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m)
 
 
 @dataclass
@@ -203,13 +213,18 @@ def no_reference_finding(reason: str, tolerance_m: float) -> Finding:
                    {"tolerance_m": tolerance_m, "reason": reason, "oos_rmse_m": None, "gcp_rmse_m": None})
 
 
-def judged_figure(s: dict[str, Any]) -> tuple[str, float] | None:
-    """The camera figure external accuracy is judged on: as delivered (``--model-frame``), else out-of-sample."""
+def judged_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
+    """The camera figure external accuracy is judged on: as delivered (``--model-frame``), else the CV RMSE.
+
+    Its summary key, its label and its value.
+    """
     if s.get("delivered_rmse_m") is not None:
-        return (f"GNSS RMSE as delivered ({s['delivered_frame']}, no fit) over {s['n_delivered']} images",
+        return ("delivered_rmse_m",
+                f"GNSS RMSE as delivered ({s['delivered_frame']}, no fit) over {s['n_delivered']} images",
                 s["delivered_rmse_m"])
-    if s.get("oos_rmse_m") is not None:
-        return f"GNSS out-of-sample RMSE over {s['n_oos']} held-out images", s["oos_rmse_m"]
+    if s.get("cv_rmse_m") is not None:
+        return ("cv_rmse_m", f"GNSS cross-validation RMSE over {s['n_cv']} images, each out of sample",
+                s["cv_rmse_m"])
     return None
 
 
@@ -230,23 +245,56 @@ def delivered_lines(s: dict[str, Any]) -> list[str]:
     bias = ", ".join(f"{axis} {round(value, 3) + 0.0:+.3f}"
                      for axis, value in zip("ENU", s["delivered_bias_enu_m"], strict=True))
     lines = [f"as delivered: bias {bias} m, max {s['delivered_max_m']:.3f} m, scale {s['delivered_scale']:.6f}"]
-    if s.get("oos_rmse_m") is not None:
-        lines.append(f"shape after a fitted similarity: out-of-sample RMSE {s['oos_rmse_m']:.3f} m over {s['n_oos']} "
-                     "held-out images (evidence only: the fit absorbs any georeferencing error)")
+    if s.get("cv_rmse_m") is not None:
+        lines.append(f"shape after a fitted similarity: cross-validation RMSE {s['cv_rmse_m']:.3f} m over "
+                     f"{s['n_cv']} images (evidence only: the fit absorbs any georeferencing error)")
     return lines
 
 
+def evidence_lines(s: dict[str, Any]) -> list[str]:
+    """The figures that never decide: the consensus fit (in-sample), the split, the least-squares fit."""
+    lines = []
+    if s.get("consensus_rmse_m") is not None:
+        lines.append(f"consensus GNSS RMSE over {s['n_inliers']} inliers: {s['consensus_rmse_m']:.3f} m (evidence "
+                     f"only: in-sample), {s['n_outliers']} outlier(s) beyond {s['inlier_threshold_m']:.3g} m")
+    if s.get("oos_rmse_m") is not None:
+        lines.append(f"hold-out split GNSS RMSE over {s['n_oos']} held-out images: {s['oos_rmse_m']:.3f} m "
+                     "(evidence only: out-of-sample, a small sample)")
+    if s.get("rmse_m") is not None:
+        lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
+                     "the fit saw these images)")
+    return lines
+
+
+def outlier_headline(s: dict[str, Any]) -> str:
+    """Every outlier with its residual, worst first, and what it means."""
+    named = ", ".join(f"{name} ({value:.2f} m)" for name, value in
+                      zip(s["outliers"], s["outlier_residuals_m"], strict=True))
+    return (f"{s['n_outliers']} image(s) more than {s['inlier_threshold_m']:.3g} m from their GNSS position under "
+            f"the consensus fit: {named}; for each, {OUTLIER_MEANING}")
+
+
 def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
-    """Out-of-sample (or as-delivered) GNSS RMSE and GCP RMSE against the tolerance; in-sample is evidence only."""
+    """Outliers fail; otherwise the CV (or as-delivered) GNSS RMSE and the GCP RMSE against the tolerance.
+
+    In-sample numbers and the hold-out split's few out-of-sample images are evidence only.
+    """
     s = align.summary
-    measured = [figure for figure in (judged_figure(s), judged_gcp_figure(s)) if figure is not None]
+    judged = judged_figure(s)
+    measured = [figure for figure in ((judged[1], judged[2]) if judged else None, judged_gcp_figure(s))
+                if figure is not None]
     delivered = s.get("delivered_rmse_m") is not None
-    sample_of = {"oos_rmse_m": "out_of_sample", "in_sample_rmse_m": "in_sample", "gcp_rmse_m": "independent_points"}
-    evidence: dict[str, Any] = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given,
-                                "source": s.get("source"), "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
-                                "in_sample_rmse_m": s.get("rmse_m"), "n_common": s.get("n_common"),
-                                "gcp_rmse_m": s.get("gcp_rmse_m"), "n_rtk_fixed": s.get("n_rtk_fixed"),
-                                "sample_of": sample_of}
+    sample_of = {"cv_rmse_m": "out_of_sample", "consensus_rmse_m": "in_sample", "oos_rmse_m": "out_of_sample",
+                 "in_sample_rmse_m": "in_sample", "gcp_rmse_m": "independent_points"}
+    evidence: dict[str, Any] = {
+        "tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "source": s.get("source"),
+        "judged": judged[0] if judged else None, "cv_rmse_m": s.get("cv_rmse_m"), "n_cv": s.get("n_cv"),
+        "consensus_rmse_m": s.get("consensus_rmse_m"), "n_inliers": s.get("n_inliers"),
+        "n_outliers": s.get("n_outliers"), "outliers": s.get("outliers", []),
+        "outlier_residuals_m": s.get("outlier_residuals_m", []), "inlier_threshold_m": s.get("inlier_threshold_m"),
+        "consensus_reason": s.get("consensus_reason"), "oos_rmse_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
+        "in_sample_rmse_m": s.get("rmse_m"), "n_common": s.get("n_common"), "gcp_rmse_m": s.get("gcp_rmse_m"),
+        "n_rtk_fixed": s.get("n_rtk_fixed"), "sample_of": sample_of}
     if delivered:
         evidence.update({key: s.get(key) for key in ("delivered_frame", "delivered_rmse_m", "delivered_bias_enu_m",
                                                       "delivered_max_m", "gcp_delivered_rmse_m")})
@@ -254,19 +302,24 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
     stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
     lines = [f"tolerance: {tolerance_m:g} m{stated}"]
     lines += [f"{label}: {value:.3f} m" for label, value in measured]
-    lines += delivered_lines(s)
-    if s.get("rmse_m") is not None:
-        lines.append(f"in-sample GNSS RMSE over {s['n_common']} images: {s['rmse_m']:.3f} m (evidence only: "
-                     "the fit saw these images)")
+    lines += delivered_lines(s) + evidence_lines(s)
     warnings = []
-    if s.get("n_oos") and s["n_oos"] < FEW_OOS and s.get("oos_rmse_m") is not None:
-        warnings.append(f"only {s['n_oos']} out-of-sample GNSS image(s): a small sample")
+    if judged is not None and judged[0] == "cv_rmse_m" and s["n_cv"] < FEW_OOS:
+        warnings.append(f"only {s['n_cv']} GNSS image(s) in the cross-validation: a small sample")
     if s.get("rmse_m") is not None:
         warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
                         "RTK to centimetres")
+    if s.get("outliers"):
+        lines.append("the tolerance is not judged while an image is an outlier (the cross-validation and "
+                     "consensus figures above leave the outliers out)")
+        return Finding(EXTERNAL, FAIL, outlier_headline(s), lines, evidence, warnings)
+    if s.get("consensus_reason"):
+        return Finding(EXTERNAL, FAIL, f"no consensus between the cameras and their GNSS positions: "
+                       f"{s['consensus_reason']} (never a pass)", lines, evidence, warnings)
     if not measured:
-        return Finding(EXTERNAL, UNVERIFIED, "no out-of-sample residual (no held-out image has GNSS, "
-                       "and no GCP was evaluated)", lines, evidence, warnings)
+        reason = s.get("cv_reason") or "no GNSS figure"
+        return Finding(EXTERNAL, UNVERIFIED, f"no out-of-sample GNSS figure ({reason}), and no GCP was evaluated",
+                       lines, evidence, warnings)
     beyond = [(label, value) for label, value in measured if value > tolerance_m]
     if beyond:
         worst = max(value for _, value in beyond)
@@ -274,8 +327,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
     return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
-                   f"the external reference ({'as delivered' if delivered else 'out-of-sample'})", lines, evidence,
-                   warnings)
+                   f"the external reference ({'as delivered' if delivered else 'out-of-sample'}; judged: "
+                   f"{'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
 
 
 def overall_verdict(findings: Sequence[Finding]) -> str:
@@ -384,6 +437,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "registration_rate": score.summary["registration_rate"],
         "n_models": score.summary["n_models"],
         "oos_rmse_m": align.summary.get("oos_rmse_m") if align else None,
+        **{key: align.summary.get(key) if align else None for key in CHECK_ALIGN_FIELDS},
+        "outliers": align.summary.get("outliers", []) if align else [],
+        "outlier_residuals_m": align.summary.get("outlier_residuals_m", []) if align else [],
         "gcp_rmse_m": align.summary.get("gcp_rmse_m") if align else None,
         "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),

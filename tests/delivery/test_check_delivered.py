@@ -43,10 +43,12 @@ def test_check_fails_the_shifted_delivery_only_as_delivered(copies: dict[str, Pa
 
 
 def test_judged_figure_prefers_the_delivered_rmse() -> None:
-    fitted = {"oos_rmse_m": 0.5, "n_oos": 2, "delivered_rmse_m": None}
-    assert judged_figure(fitted) == ("GNSS out-of-sample RMSE over 2 held-out images", 0.5)
+    fitted = {"cv_rmse_m": 0.5, "n_cv": 18, "oos_rmse_m": 0.6, "n_oos": 2, "delivered_rmse_m": None}
+    assert judged_figure(fitted) == ("cv_rmse_m", "GNSS cross-validation RMSE over 18 images, each out of sample",
+                                     0.5)  # every image out of sample, not the split's two
     delivered = {**fitted, "delivered_rmse_m": 3.0, "delivered_frame": "ecef", "n_delivered": 18}
-    assert judged_figure(delivered) == ("GNSS RMSE as delivered (ecef, no fit) over 18 images", 3.0)
+    assert judged_figure(delivered) == ("delivered_rmse_m", "GNSS RMSE as delivered (ecef, no fit) over 18 images",
+                                        3.0)
     assert judged_figure({}) is None
 
 
