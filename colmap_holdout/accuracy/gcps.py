@@ -18,16 +18,18 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pycolmap
-from pyproj import CRS
 
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs, to_wgs84
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import registered_images
+
+if TYPE_CHECKING:
+    from pyproj import CRS
 
 UTM_HEADER = re.compile(r"^WGS84\s+UTM\s+(\d{1,2})\s*([NS])$", re.IGNORECASE)
 
@@ -56,6 +58,8 @@ class GcpList:
 
 def header_crs(line: str, path: Path) -> CRS:
     """The CRS of an OpenDroneMap header line."""
+    from pyproj import CRS
+
     match = UTM_HEADER.match(line.strip())
     if match:
         zone = int(match.group(1))

@@ -1,6 +1,12 @@
 """The ``colmap-holdout`` command line: one thin click command per module.
 
 Exit codes are assigned here and nowhere else (SPEC "Outputs").
+
+The group is lazy (click's documented ``LazyGroup`` pattern): a command's module is
+imported only when that command runs, so ``colmap-holdout score`` never pays for the
+modules of ``stats`` (scipy) or ``graph`` (networkx). ``--help`` lists the commands from
+:data:`COMMANDS`, a static table of their one-line help, without importing any of them
+(``tests/test_imports.py`` checks the table against each command's docstring).
 """
 
 from __future__ import annotations
@@ -31,7 +37,47 @@ EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+#: Every command: its module ``colmap_holdout.commands.<name>`` defines a click command of the same
+#: name, and this is the first paragraph of its docstring (what ``--help`` shortens to one line).
+COMMANDS = {
+    "score": "Score a reconstruction by the track-leakage-free hold-out (v1).",
+    "align": "Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.",
+    "subsample": "D1 sparsity: copy the database keeping every k-th image (sorted names).",
+    "corrupt": "D2 match corruption: copy the database and shuffle the inliers of some verified pairs.",
+    "remap": "Map the database again into the new workspace OUTPUT (OUTPUT/sparse/N).",
+    "stats": "Statistics over sweep tables: does a signal track the true error?",
+    "plot": "Draw the paper's figures from sweep tables: signal against true error.",
+    "graph": "Profile the match graph: density, Fiedler value, articulation points, bridges.",
+    "check": "Three findings per delivery: completeness, internal consistency, external accuracy.",
+    "report": "Write the check of a workspace as one self-contained HTML page.",
+    "sweep": "Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.",
+}
+
+
+class LazyGroup(click.Group):
+    """A group whose commands are imported on first use; its help comes from :data:`COMMANDS`."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        """Every command name, sorted, without importing any."""
+        return sorted(set(COMMANDS) | set(super().list_commands(ctx)))
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        """Import ``colmap_holdout.commands.<cmd_name>`` and return its command (None: no such command)."""
+        if cmd_name in COMMANDS and cmd_name not in self.commands:
+            module = importlib.import_module(f"colmap_holdout.commands.{cmd_name}")
+            self.add_command(getattr(module, cmd_name))
+        return super().get_command(ctx, cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list of ``--help``, as click would write it, from the static table."""
+        names = self.list_commands(ctx)
+        limit = formatter.width - 6 - max(len(name) for name in names)
+        rows = [(name, click.Command(name, help=COMMANDS[name]).get_short_help_str(limit)) for name in names]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="colmap-holdout")
 def cli() -> None:
     """Trust checks for COLMAP structure-from-motion deliveries.
@@ -47,17 +93,6 @@ def cli() -> None:
     """
 
 
-#: Every command module defines a click command of the same name.
-COMMAND_MODULES = ("score", "align", "subsample", "corrupt", "remap", "stats", "plot", "graph", "check", "report",
-                   "sweep")
-
-
-def register_commands() -> None:
-    """Attach every command module's command to the group."""
-    for name in COMMAND_MODULES:
-        module = importlib.import_module(f"colmap_holdout.commands.{name}")
-        cli.add_command(getattr(module, name))
-
 
 def fail(message: str, code: int) -> None:
     """One line on stderr, then exit."""
@@ -67,7 +102,6 @@ def fail(message: str, code: int) -> None:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point: run the group and map every error to its exit code."""
-    register_commands()
     try:
         cli.main(args=list(argv) if argv is not None else None, prog_name="colmap-holdout",
                  standalone_mode=False)

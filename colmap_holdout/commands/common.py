@@ -6,10 +6,9 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
-from rich.console import Console
 
 from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError, internal_error_message
 from colmap_holdout.holdout.split import read_holdout_list
@@ -17,6 +16,9 @@ from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
 from colmap_holdout.io.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
 from colmap_holdout.io.workspace import Workspace, load_workspace
 from colmap_holdout.sample import sample_workspace
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 def load_from_options(workspace: Path | None, input_path: Path | None, database_path: Path | None,
@@ -53,6 +55,8 @@ def planned_output(default: Path, output: Path | None, json_target: str | None, 
 
 def console_for(json_target: str | None) -> Console:
     """Human output goes to stderr when stdout carries the JSON."""
+    from rich.console import Console
+
     return Console(stderr=json_target == "-", highlight=False)
 
 

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
-from rich.console import Console
-from rich.progress import Progress
 
 from colmap_holdout.commands.common import (
     console_for,
@@ -26,6 +24,10 @@ from colmap_holdout.errors import GateNotMetError, NoEvaluableViewsError
 from colmap_holdout.holdout.relocalize import DEFAULT_MAX_ERROR_PX
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.io.result import STATUS_OK, Result
+from colmap_holdout.io.workspace import Workspace
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 OUTPUT_NAME = "holdout_score.json"
 FEW_VIEWS = 5
@@ -87,6 +89,18 @@ def render(console: Console, result: Result) -> None:
     verdict_panel(console, headline, style, lines)
 
 
+def score_with_progress(loaded: Workspace, params: ScoreParameters, threads: int, console: Console | None) -> Result:
+    """``score_workspace``, with a transient progress bar on ``console`` (None: quietly, without rich)."""
+    if console is None:
+        return score_workspace(loaded, params, threads=threads)
+    from rich.progress import Progress
+
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("re-localising held-out views", total=None)
+        return score_workspace(loaded, params, lambda done, total: progress.update(task, completed=done, total=total),
+                               threads=threads)
+
+
 @click.command()
 @workspace_options
 @split_options
@@ -129,15 +143,11 @@ def score(workspace: Path | None, input_path: Path | None, database_path: Path |
     )
     loaded = load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = planned_output(output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)
-    console = console_for(json_target)
-    with recording_errors(destination, "score", loaded, params.to_dict()), \
-            Progress(console=console, transient=True, disable=quiet) as progress:
-        task = progress.add_task("re-localising held-out views", total=None)
-        result = score_workspace(loaded, params,
-                                 lambda done, total: progress.update(task, completed=done, total=total),
-                                 threads=(os.cpu_count() or 1) if threads == -1 else threads)
+    console = None if quiet else console_for(json_target)
+    with recording_errors(destination, "score", loaded, params.to_dict()):
+        result = score_with_progress(loaded, params, (os.cpu_count() or 1) if threads == -1 else threads, console)
     emit(result, destination)
-    if not quiet:
+    if console is not None:
         render(console, result)
         echo_written(console, destination, quiet)
     if result.status != STATUS_OK:

@@ -2,7 +2,9 @@
 
 A command builds its output workspace in a hidden temporary folder beside the
 destination and renames it into place at the end, so an interrupted run (Ctrl-C, kill)
-never leaves a half-written folder under the destination's name.
+never leaves a half-written folder under the destination's name. Before the rename the
+whole folder is fsynced (every file, then every folder, bottom up), and the parent after
+it, so a power cut leaves either no workspace or a complete one (``io/output.py``).
 """
 
 from __future__ import annotations
@@ -12,14 +14,13 @@ import shutil
 import sqlite3
 import tempfile
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TypeVar
 
 from colmap_holdout.db.connection import database_error, open_readonly, pending_wal
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.io.output import current_umask
+from colmap_holdout.io.output import current_umask, fsync_folder, fsync_tree
 
 T = TypeVar("T")
 
@@ -32,8 +33,8 @@ def open_output(path: Path) -> sqlite3.Connection:
 
     The staging folder is the unit of atomicity (it is discarded on any failure, and
     renamed into place only when complete), so SQLite keeps no rollback journal and
-    need not sync: a transaction is never rolled back into a database that is kept.
-    Like ``cp``, this is safe against a killed process, not against a power cut.
+    need not sync: a transaction is never rolled back into a database that is kept, and
+    :func:`staged_folder` fsyncs the finished folder, database included, before the rename.
     """
     connection = sqlite3.connect(path.resolve().as_uri(), uri=True, isolation_level=None)
     connection.execute("PRAGMA journal_mode = OFF")
@@ -41,21 +42,17 @@ def open_output(path: Path) -> sqlite3.Connection:
     return connection
 
 
-def finish_output(connection: sqlite3.Connection, path: Path, sync: bool = False) -> None:
-    """Close a staging database (and fsync it with ``sync``; the rename alone is kill-safe)."""
+def finish_output(connection: sqlite3.Connection) -> None:
+    """Close a staging database (its folder is fsynced as a whole by :func:`staged_folder`)."""
     connection.close()
-    if sync:
-        with path.open("rb") as handle:
-            os.fsync(handle.fileno())
 
 
-def copy_database(source: Path, destination: Path, sync: bool = False) -> None:
+def copy_database(source: Path, destination: Path) -> None:
     """Copy a database without ever opening it for writing (see :func:`copy_database_reading`)."""
-    copy_database_reading(source, destination, lambda _: None, sync)
+    copy_database_reading(source, destination, lambda _: None)
 
 
-def copy_database_reading(source: Path, destination: Path, read: Callable[[sqlite3.Connection], T],
-                          sync: bool = False) -> T:
+def copy_database_reading(source: Path, destination: Path, read: Callable[[sqlite3.Connection], T]) -> T:
     """Copy a database without ever opening it for writing, and ``read`` it meanwhile.
 
     With no pending WAL the file is the whole database: it is copied as a file (at
@@ -63,8 +60,11 @@ def copy_database_reading(source: Path, destination: Path, read: Callable[[sqlit
     shared lock (rollback journal), and the file is checked to be unchanged afterwards.
     ``read`` runs on that connection during the copy, so what it reads is what was
     copied, at no extra wall time. A pending WAL is carried over through SQLite's backup
-    API instead, and ``read`` then reads the copy. ``sync=True`` also fsyncs the copy.
+    API instead, and ``read`` then reads the copy. The copy is made inside a staging folder,
+    which :func:`staged_folder` fsyncs as a whole.
     """
+    from concurrent.futures import ThreadPoolExecutor  # 4 ms of imports that only a copy needs
+
     reader = open_readonly(source)
     try:
         if pending_wal(source):
@@ -92,9 +92,6 @@ def copy_database_reading(source: Path, destination: Path, read: Callable[[sqlit
         raise BadInputError(f"cannot copy {source} to {destination}: {exc.strerror or exc}") from exc
     finally:
         reader.close()
-    if sync:
-        with destination.open("rb") as handle:
-            os.fsync(handle.fileno())
     return value
 
 
@@ -120,7 +117,8 @@ def staged_folder(destination: Path, force: bool = False) -> Iterator[Path]:
 
     On any exception (including KeyboardInterrupt) the folder is removed and the
     destination is left as it was. With ``force`` an existing destination is replaced
-    only once the new folder is complete.
+    only once the new folder is complete. The finished folder is fsynced as a whole
+    before the rename, and the parent folder after it (:func:`replace_folder`).
     """
     check_destination(destination, force)
     try:
@@ -130,6 +128,7 @@ def staged_folder(destination: Path, force: bool = False) -> Iterator[Path]:
     os.chmod(staging, 0o777 & ~current_umask())  # mkdtemp makes it private; the result is an ordinary folder
     try:
         yield staging
+        fsync_tree(staging)
         replace_folder(staging, destination, force)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -137,7 +136,10 @@ def staged_folder(destination: Path, force: bool = False) -> Iterator[Path]:
 
 
 def replace_folder(staging: Path, destination: Path, force: bool) -> None:
-    """Move a finished staging folder to ``destination`` (set aside an old one with ``force``)."""
+    """Move a finished staging folder to ``destination`` (set aside an old one with ``force``).
+
+    The parent folder is fsynced once the new folder has its name, before the old one is removed.
+    """
     check_destination(destination, force)
     old: Path | None = None
     if destination.exists() or destination.is_symlink():
@@ -149,6 +151,7 @@ def replace_folder(staging: Path, destination: Path, force: bool) -> None:
         if old is not None:
             os.replace(old, destination)
         raise BadInputError(f"cannot move the output into place at {destination}: {exc.strerror or exc}") from exc
+    fsync_folder(destination.parent)
     if old is not None:
         if old.is_dir() and not old.is_symlink():
             shutil.rmtree(old, ignore_errors=True)

@@ -103,5 +103,5 @@ def prune_copy(source: Path, destination: Path, kept_image_ids: Iterable[int]) -
     except sqlite3.Error as exc:
         writer.close()
         raise database_error(source, exc, "copy") from exc
-    finish_output(writer, destination)
+    finish_output(writer)
     return {table: (before[table], after[table]) for table in sorted(before)}

@@ -13,9 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 
 from colmap_holdout.db.graph_queries import pair_inlier_counts
@@ -23,6 +22,9 @@ from colmap_holdout.db.schema import read_colmap_database
 from colmap_holdout.db.tables import image_ids_by_name
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.result import STATUS_OK, Result
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 DEFAULT_MIN_INLIERS = 1
 #: Tolerance of networkx's eigen-solver for the Fiedler value.
@@ -40,6 +42,8 @@ class MatchGraph:
 
 def read_match_graph(database: Path, min_inliers: int = DEFAULT_MIN_INLIERS) -> MatchGraph:
     """Build the match graph of a database (opened read-only)."""
+    import networkx as nx  # imported here: 0.1 s that no other command pays
+
     if min_inliers < 1:
         raise BadInputError(f"--min-inliers must be at least 1 (got {min_inliers})")
     with read_colmap_database(database) as connection:
@@ -62,6 +66,8 @@ def read_match_graph(database: Path, min_inliers: int = DEFAULT_MIN_INLIERS) -> 
 
 def fiedler_value(graph: nx.Graph) -> float | None:
     """Algebraic connectivity of the unweighted graph (0 when disconnected; None below 2 nodes)."""
+    import networkx as nx
+
     if graph.number_of_nodes() < 2:
         return None
     if not nx.is_connected(graph):
@@ -71,11 +77,15 @@ def fiedler_value(graph: nx.Graph) -> float | None:
 
 def components(graph: nx.Graph) -> list[list[str]]:
     """Connected components, largest first (ties: by first name), names sorted in each."""
+    import networkx as nx
+
     return sorted((sorted(c) for c in nx.connected_components(graph)), key=lambda c: (-len(c), c[0]))
 
 
 def profile(match_graph: MatchGraph) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The summary and the per-image rows of a match graph."""
+    import networkx as nx
+
     graph = match_graph.graph
     parts = components(graph)
     component_of = {name: index for index, part in enumerate(parts) for name in part}

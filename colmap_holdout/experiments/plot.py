@@ -9,8 +9,6 @@ Agg canvas directly (no pyplot, no global backend switch) and written atomically
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +20,7 @@ from numpy.typing import NDArray
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
 from colmap_holdout.experiments.stats.table import Capture, require_columns
+from colmap_holdout.io.output import write_atomic
 
 PLOT_EXTRA = "install colmap-holdout[plot] (matplotlib)"
 DPI = 150
@@ -63,19 +62,8 @@ def series(capture: Capture, figure: Figure, error: str) -> tuple[NDArray[np.flo
 
 
 def save_atomic(fig: Any, path: Path) -> None:
-    """Render a figure to a temporary PNG beside ``path``, then rename it into place."""
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(descriptor)
-    umask = os.umask(0o022)
-    os.umask(umask)
-    try:
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes it private; a figure is an ordinary file
-        fig.savefig(temporary, format="png", dpi=DPI)
-        os.replace(temporary, path)
-    except OSError as exc:
-        raise BadInputError(f"cannot write {path}: {exc.strerror or exc}") from exc
-    finally:
-        Path(temporary).unlink(missing_ok=True)  # gone already after a successful rename
+    """Render a figure to a PNG at ``path``, atomically and durably (``io/output.py``)."""
+    write_atomic(path, lambda handle: fig.savefig(handle, format="png", dpi=DPI))
 
 
 def draw(captures: Sequence[Capture], figure: Figure, folder: Path, error: str = DEFAULT_ERROR) -> Drawn:

@@ -50,7 +50,7 @@ from colmap_holdout.harness.degrade import (
 )
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
-from colmap_holdout.io.output import write_json_atomic, write_text_atomic
+from colmap_holdout.io.output import fsync_folder, fsync_tree, write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace, load_workspace, read_model, registered_names
@@ -472,7 +472,9 @@ def run_level(job: LevelJob) -> dict[str, Any]:
     clear_partials(job.folder)
     with colmap_log_level(0 if job.verbose else GLOG_ERROR):
         row = compute_level(job)
+    fsync_tree(job.folder)  # the level is durable as a whole before its row.json says it is done
     write_json_atomic(job.folder / ROW_NAME, row_document(job, row))
+    fsync_folder(job.folder.parent)
     return row
 
 
@@ -544,6 +546,7 @@ def prepare_output(output: Path, source: SweepInput, params: SweepParameters, fo
         output.mkdir()
     (output / LEVELS_FOLDER).mkdir(exist_ok=True)
     write_json_atomic(plan, plan_document(source, params))
+    fsync_folder(output.parent)
 
 
 def plan_sweep(source: SweepInput, params: SweepParameters, output: Path, force: bool = False,

@@ -1,12 +1,20 @@
-"""Atomic, overwrite-safe writing of result files (SPEC "Outputs")."""
+"""Atomic, durable, overwrite-safe writing of result files (SPEC "Outputs").
+
+Every output goes to a temporary file beside its destination, is fsynced, renamed into
+place, and its folder is fsynced after the rename: after a power cut the destination holds
+either the previous file or the complete new one, and the new one is there once the call
+has returned. Folders (new workspaces) are fsynced as a whole by :func:`fsync_tree` before
+they are renamed into place (``db/copy.py``).
+"""
 
 from __future__ import annotations
 
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from colmap_holdout.errors import BadInputError
 
@@ -70,8 +78,40 @@ def current_umask() -> int:
     return mask
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write through a temporary file in the same folder, then rename over ``path``.
+def fsync_folder(folder: Path) -> None:
+    """fsync a folder, so that the names created, renamed or removed in it survive a power cut."""
+    descriptor = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def fsync_file(path: Path) -> None:
+    """fsync a file's content (written by someone else: SQLite, pycolmap, shutil)."""
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def fsync_tree(root: Path) -> None:
+    """fsync every regular file under ``root``, then every folder, bottom up, ``root`` last.
+
+    Symlinks are not followed (a link's own name is covered by its folder's fsync). Call it
+    on a finished staging folder before renaming it into place, then fsync the parent.
+    """
+    for folder, _subfolders, files in os.walk(root, topdown=False):
+        for name in files:
+            path = Path(folder) / name
+            if not path.is_symlink():
+                fsync_file(path)
+        fsync_folder(Path(folder))
+
+
+def write_atomic(path: Path, write: Callable[[IO[bytes]], object]) -> None:
+    """``write`` a temporary file in the same folder; fsync it, rename it over ``path``, fsync the folder.
 
     A symlink at ``path`` is replaced, never followed, so nothing is written outside
     the chosen folder.
@@ -82,17 +122,24 @@ def write_text_atomic(path: Path, text: str) -> None:
     descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:
         os.fchmod(descriptor, 0o666 & ~current_umask())  # mkstemp's 0600 would hide results from the team
-        with os.fdopen(descriptor, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(descriptor, "wb") as handle:
+            write(handle)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(temporary, path)
+        fsync_folder(folder)
     except OSError as exc:
         Path(temporary).unlink(missing_ok=True)
         raise BadInputError(f"cannot write {path}: {exc.strerror or exc}") from exc
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write UTF-8 text atomically and durably (see :func:`write_atomic`)."""
+    data = text.encode("utf-8")
+    write_atomic(path, lambda handle: handle.write(data))
 
 
 def write_json_atomic(path: Path, document: dict[str, Any]) -> None:

@@ -1,20 +1,22 @@
 """Coordinate transformations, all through pyproj: any CRS to WGS84 (EPSG:4979), ECEF, local ENU.
 
-No geodesy is written here by hand: every conversion is a pyproj transformer.
+No geodesy is written here by hand: every conversion is a pyproj transformer. pyproj is
+imported by the functions that use it (0.05 s that a command without GNSS does not pay).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from pyproj import CRS, Transformer
-from pyproj.enums import TransformDirection
-from pyproj.exceptions import CRSError, ProjError
 
 from colmap_holdout.errors import BadInputError
+
+if TYPE_CHECKING:
+    from pyproj import CRS, Transformer
 
 Array = NDArray[np.float64]
 
@@ -25,6 +27,9 @@ ECEF = "EPSG:4978"
 @lru_cache(maxsize=256)
 def known_crs(text: str) -> CRS | None:
     """pyproj's CRS for a string, or None; cached, as a batch meets the same few many times."""
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
     try:
         return CRS.from_user_input(text)
     except CRSError:
@@ -45,6 +50,9 @@ def to_wgs84(crs: CRS, x: Array, y: Array, z: Array) -> tuple[Array, Array, Arra
     A 2D source CRS passes the height through unchanged: it must then be ellipsoidal
     (or at least on the same vertical datum as the other positions).
     """
+    from pyproj import Transformer
+    from pyproj.exceptions import ProjError
+
     try:
         transformer = Transformer.from_crs(crs, WGS84_3D, always_xy=True)
         lon, lat, h = transformer.transform(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float),
@@ -56,6 +64,8 @@ def to_wgs84(crs: CRS, x: Array, y: Array, z: Array) -> tuple[Array, Array, Arra
 
 def wgs84_to_ecef(lat: Array, lon: Array, h: Array) -> Array:
     """(lat, lon, h) in EPSG:4979 to (n, 3) ECEF metres (EPSG:4978)."""
+    from pyproj import Transformer
+
     transformer = Transformer.from_crs(WGS84_3D, ECEF, always_xy=True)
     x, y, z = transformer.transform(np.asarray(lon, float), np.asarray(lat, float), np.asarray(h, float))
     return np.column_stack([np.atleast_1d(x), np.atleast_1d(y), np.atleast_1d(z)]).astype(np.float64)
@@ -71,6 +81,8 @@ class LocalFrame:
     _topocentric: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        from pyproj import Transformer
+
         pipeline = f"+proj=topocentric +ellps=WGS84 +lat_0={self.lat0!r} +lon_0={self.lon0!r} +h_0={self.h0!r}"
         object.__setattr__(self, "_topocentric", Transformer.from_pipeline(pipeline))
 
@@ -87,6 +99,9 @@ class LocalFrame:
 
     def geodetic(self, enu: Array) -> tuple[Array, Array, Array]:
         """The inverse of :meth:`enu`: (lat, lon, h) of (n, 3) ENU metres."""
+        from pyproj import Transformer
+        from pyproj.enums import TransformDirection
+
         enu = np.asarray(enu, dtype=np.float64).reshape(-1, 3)
         x, y, z = self._topocentric.transform(enu[:, 0], enu[:, 1], enu[:, 2], direction=TransformDirection.INVERSE)
         back = Transformer.from_crs(ECEF, WGS84_3D, always_xy=True)

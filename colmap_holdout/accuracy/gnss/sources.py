@@ -6,14 +6,16 @@ from collections import Counter
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-
-from pyproj import CRS
+from typing import TYPE_CHECKING
 
 from colmap_holdout.accuracy.gnss.exif import read_exif_fixes, with_image_rtk
 from colmap_holdout.accuracy.gnss.positions import SOURCE_EXIF, SOURCE_FILE, SOURCE_POSE_PRIORS, SOURCES, GnssFix
 from colmap_holdout.accuracy.gnss.priors import read_prior_fixes
 from colmap_holdout.accuracy.gnss.textfile import read_file_fixes
 from colmap_holdout.errors import BadInputError
+
+if TYPE_CHECKING:
+    from pyproj import CRS
 
 
 @dataclass(frozen=True)

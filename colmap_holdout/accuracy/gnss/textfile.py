@@ -10,13 +10,16 @@ import math
 from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pyproj import CRS
 
 from colmap_holdout.accuracy.gnss.frames import to_wgs84
 from colmap_holdout.accuracy.gnss.positions import SOURCE_FILE, GnssFix, check_geodetic
 from colmap_holdout.errors import BadInputError
+
+if TYPE_CHECKING:
+    from pyproj import CRS
 
 
 @dataclass(frozen=True)

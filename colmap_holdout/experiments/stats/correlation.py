@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 #: Fewest points with a Pearson r that is not forced to +-1.
 MIN_N_R = 3
@@ -49,6 +48,8 @@ def fisher_variance(n: int) -> float:
 
 def fisher_ci(r: float, n: int, confidence: float = 0.95) -> Interval | None:
     """The Fisher-z interval tanh(atanh(r) +- z_crit / sqrt(n - 3)); None when undefined."""
+    from scipy import stats  # imported here: scipy.stats costs 0.4 s to import
+
     if n < MIN_N_CI or not abs(r) < 1.0:
         return None
     crit = float(stats.norm.ppf(0.5 + confidence / 2))
@@ -73,6 +74,8 @@ def constant_reason(values: NDArray[np.float64], label: str) -> str | None:
 def correlate(x: NDArray[np.float64], y: NDArray[np.float64], x_label: str = "x",
               y_label: str = "y") -> Correlation:
     """Pearson r, its Fisher-z 95% CI, and Spearman's rho, with the reason for any None."""
+    from scipy import stats
+
     xs, ys = complete_pairs(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
     n, dropped = int(xs.size), int(np.asarray(x).size - xs.size)
     if n < MIN_N_R:

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 from colmap_holdout.experiments.stats.correlation import Interval
 
@@ -38,6 +37,8 @@ class Discrimination:
 
 def auroc(positive: NDArray[np.float64], negative: NDArray[np.float64]) -> float:
     """P(positive > negative) + P(tie) / 2: the Mann-Whitney U of the positives over n1 * n2."""
+    from scipy import stats  # imported here: scipy.stats costs 0.4 s to import
+
     u = stats.mannwhitneyu(positive, negative, alternative="two-sided").statistic
     return float(u) / (positive.size * negative.size)
 
@@ -47,6 +48,8 @@ def auroc_batched(positive: NDArray[np.float64], negative: NDArray[np.float64], 
 
     The rank-sum form of U keeps each resample O(n log n), so large tables stay fast.
     """
+    from scipy import stats
+
     p = np.moveaxis(positive, axis, -1)
     n = np.moveaxis(negative, axis, -1)
     n1, n0 = p.shape[-1], n.shape[-1]
@@ -57,6 +60,8 @@ def auroc_batched(positive: NDArray[np.float64], negative: NDArray[np.float64], 
 def auroc_with_ci(scores: NDArray[np.float64], catastrophic: NDArray[np.bool_], seed: int = 0,
                   n_resamples: int = N_BOOTSTRAP, confidence: float = 0.95) -> Discrimination:
     """AUROC of oriented ``scores`` (higher = worse) with a seeded bootstrap interval."""
+    from scipy import stats
+
     positive = scores[catastrophic]
     negative = scores[~catastrophic]
     n1, n0 = int(positive.size), int(negative.size)
