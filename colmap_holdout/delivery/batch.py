@@ -3,7 +3,9 @@
 A workspace that cannot be checked gives one row with verdict ``ERROR`` and its reason; it
 never stops the others. ``skip_done`` reuses a workspace's ``holdout_check.json`` when its
 parameters and tool version are the same and its recorded input hashes (sha256 of every
-model file, the database and the GNSS/GCP files) still match the files on disk.
+model file, the database and the GNSS/GCP files) still match the files on disk. With a
+local executor those reruns are found in this process before any worker starts (hashing
+is the whole cost of a reused workspace, and hashlib hashes in parallel threads).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import glob
 import io
 import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -223,12 +225,58 @@ def row_of(job: CheckJob, outcome: TaskOutcome[BatchRow]) -> BatchRow:
     return error_row(job.target.label, outcome.error or "the job returned nothing")
 
 
+def screen_done(jobs: Sequence[CheckJob], threads: int) -> dict[int, BatchRow | None]:
+    """For each ``skip_done`` job, by index: its reused row, or None when its previous check is stale.
+
+    A job whose reuse check raises is left out: its worker then reports the error as its
+    row, exactly as without screening. The inputs are hashed by ``threads`` threads at once
+    (hashlib releases the GIL), so a rerun needs no process pool at all.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    def screen(index: int) -> tuple[int, BatchRow | None] | None:
+        target = jobs[index].target
+        try:
+            previous = reusable_document(target, jobs[index].params)
+        except Exception:  # noqa: BLE001 - the worker reports it
+            return None
+        if previous is None:
+            return index, None
+        return index, row_from_document(target.label, previous, target.destination, reused=True)
+
+    candidates = [index for index, job in enumerate(jobs) if job.skip_done]
+    if not candidates:
+        return {}
+    with ThreadPoolExecutor(max_workers=max(1, threads), thread_name_prefix="skip-done") as pool:
+        return dict(answer for answer in pool.map(screen, candidates) if answer is not None)
+
+
 def run_batch(jobs: Sequence[CheckJob], executor: Executor | None = None,
               on_done: OnDone | None = None) -> list[BatchRow]:
-    """Run every job (in-process by default) and return the rows sorted by verdict (worst first)."""
+    """Run every job (in-process by default) and return the rows sorted by verdict (worst first).
+
+    With a local executor the ``skip_done`` jobs are screened here first (:func:`screen_done`);
+    only the workspaces to check go to the executor. A remote (Dask) executor screens on its workers.
+    """
     executor = executor if executor is not None else make_executor()
-    outcomes = executor.run(run_check_job, list(jobs), on_done)
-    return sort_rows([row_of(job, outcome) for job, outcome in zip(jobs, outcomes, strict=True)])
+    screened = screen_done(jobs, executor.local_cores) if executor.local_cores else {}
+    rows: dict[int, BatchRow] = {}
+    for index, reused in screened.items():
+        if reused is not None:
+            rows[index] = reused
+            if on_done is not None:
+                on_done(index, TaskOutcome(index, reused))
+    pending = [index for index in range(len(jobs)) if index not in rows]
+    remaining = [replace(jobs[index], skip_done=False) if index in screened else jobs[index] for index in pending]
+
+    def forward(position: int, outcome: TaskOutcome[Any]) -> None:
+        if on_done is not None:
+            on_done(pending[position], outcome)
+
+    outcomes = executor.run(run_check_job, remaining, forward) if remaining else []
+    for index, job, outcome in zip(pending, remaining, outcomes, strict=True):
+        rows[index] = row_of(job, outcome)
+    return sort_rows([rows[index] for index in range(len(jobs))])
 
 
 def sort_rows(rows: Sequence[BatchRow]) -> list[BatchRow]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -123,6 +122,8 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
         return evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params)
 
     views = []
+    if threads > 1:
+        from concurrent.futures import ThreadPoolExecutor  # only a threaded run needs it
     with ThreadPoolExecutor(max_workers=threads) if threads > 1 else nullcontext() as pool:
         results = pool.map(evaluate, held_out) if pool is not None else map(evaluate, held_out)
         for done, view in enumerate(results, start=1):

@@ -48,6 +48,8 @@ class Executor(Protocol):
     """Applies a function to items, one outcome per item, in item order."""
 
     description: str
+    #: Cores this executor uses on this machine (0: the jobs run on a remote cluster).
+    local_cores: int
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run ``fn`` on every item; ``on_done(index, outcome)`` is called as each finishes."""
@@ -70,6 +72,7 @@ class InlineExecutor:
     """Every job in this process, one after the other (``--workers 1``)."""
 
     description = "in-process"
+    local_cores = 1
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run the jobs in order."""
@@ -98,6 +101,7 @@ class ProcessExecutor:
             raise BadInputError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
         self.description = f"{workers} local worker processes"
+        self.local_cores = workers
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run the jobs in the pool; jobs lost to a dead worker are retried alone, each in its own process."""
@@ -137,6 +141,7 @@ class DaskExecutor:
     def __init__(self, address: str) -> None:
         self.address = address
         self.description = f"Dask scheduler {address}"
+        self.local_cores = 0
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Submit every job to the cluster and gather the outcomes as they finish."""
