@@ -14,8 +14,14 @@ Measured side by side in one run, every command in a fresh process:
 
 Each round runs every command once, in turn, so a slow spell of the shared machine hits
 them alike; figures are medians over the rounds with their range, and each ratio is the
-median of the per-round ratios. The targets (issue 14) are printed beside the figures; the
-script exits 1 when one is missed.
+median of the per-round ratios. Beside the wall time, the CPU time of the single calls
+(user + system of the child) is shown: on a machine whose cores are busy with other work,
+wall time includes waiting for a core, CPU time does not. The targets (issue 14) are on
+wall time and printed beside the figures; the script exits 1 when one is missed.
+
+The package's bytecode is compiled first (``compileall``, as ``pip install`` does), because
+with ``PYTHONDONTWRITEBYTECODE=1`` an editable install would recompile every module on every
+call; ``--no-compile`` measures the tree as it is.
 
     python benchmarks/bench_cli.py [--rounds 9] [--batch-rounds 3] [--workspaces 200] [--workers 2]
 """
@@ -23,8 +29,10 @@ script exits 1 when one is missed.
 from __future__ import annotations
 
 import argparse
+import compileall
 import csv
 import os
+import resource
 import shlex
 import shutil
 import statistics
@@ -35,6 +43,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import colmap_holdout
 from colmap_holdout.sample import sample_workspace
 
 PYTHON = sys.executable
@@ -58,14 +67,22 @@ TARGET_SPEEDUP = 1.8
 TARGET_SKIP_DONE_S = 2.0
 
 
-def wall(command: Sequence[str], cwd: Path, expect: Callable[[int], bool] = lambda code: code == 0) -> float:
-    """Wall time of one fresh process, output discarded."""
+def timed(command: Sequence[str], cwd: Path, expect: Callable[[int], bool] = lambda code: code == 0) \
+        -> tuple[float, float]:
+    """Wall time and CPU time (user + system, its children included) of one fresh process, output discarded."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     code = subprocess.run(list(command), cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
     elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if not expect(code):
         raise SystemExit(f"{shlex.join(command)} exited {code}")
-    return elapsed
+    return elapsed, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+
+
+def wall(command: Sequence[str], cwd: Path) -> float:
+    """Wall time of one fresh process."""
+    return timed(command, cwd)[0]
 
 
 def library_time(which: str, cwd: Path) -> float:
@@ -100,20 +117,24 @@ def bench_single(scratch: Path, rounds: int) -> bool:
         "check --sample -q": [CLI, "check", "--sample", "-q"],
     }
     times: dict[str, list[float]] = {name: [] for name in commands}
+    cpu: dict[str, list[float]] = {name: [] for name in commands}
     library: dict[str, list[float]] = {"score": [], "check": []}
-    for command in commands.values():  # warm the page cache and the .pyc files
+    for command in commands.values():  # warm the page cache
         wall(command, scratch)
     for _ in range(rounds):
         for name, command in commands.items():
-            times[name].append(wall(command, scratch))
+            elapsed, used = timed(command, scratch)
+            times[name].append(elapsed)
+            cpu[name].append(used)
         for which in library:
             library[which].append(library_time(which, scratch))
-    print(f"\nsingle calls ({rounds} rounds, fresh processes, output to /dev/null)")
+    print(f"\nsingle calls ({rounds} rounds, fresh processes, output to /dev/null): wall time, then CPU time")
     for name, values in times.items():
-        print(f"  {name:46s} {spread(values)}")
+        print(f"  {name:46s} {spread(values)}   CPU {spread(cpu[name])}")
     for which, values in library.items():
         print(f"  {'library: load_workspace + ' + which + '_workspace':46s} {spread(values)}")
-    floor = times["floor: python -c 'import pycolmap'"]
+    floor_name = "floor: python -c 'import pycolmap'"
+    floor = times[floor_name]
     met = ratio_line("--help / floor", [h / f for h, f in zip(times["colmap-holdout --help"], floor, strict=True)],
                      TARGET_HELP)
     for which in ("score", "check"):
@@ -121,6 +142,9 @@ def bench_single(scratch: Path, rounds: int) -> bool:
             name = f"{which} --sample{suffix}"
             ratios = [t / (f + lib) for t, f, lib in zip(times[name], floor, library[which], strict=True)]
             ok = ratio_line(f"{name} / (floor + library)", ratios, TARGET_SINGLE)
+            cpu_ratios = [t / (f + lib) for t, f, lib in zip(cpu[name], cpu[floor_name], library[which], strict=True)]
+            print(f"  {'  the same in CPU time':46s} {statistics.median(cpu_ratios):6.2f}x  "
+                  f"(rounds {min(cpu_ratios):.2f}-{max(cpu_ratios):.2f})")
             if which == "score" and suffix == "":
                 met &= ok
     return met
@@ -197,7 +221,15 @@ def main() -> None:
     parser.add_argument("--workspaces", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--skip-batch", action="store_true")
+    parser.add_argument("--no-compile", action="store_true", help="do not compile the package's bytecode first")
     args = parser.parse_args()
+    package = Path(colmap_holdout.__file__).parent
+    if not args.no_compile:
+        compileall.compile_dir(package, quiet=1)
+        print(f"compiled the bytecode of {package} (as pip install does)")
+    else:
+        flag = os.environ.get("PYTHONDONTWRITEBYTECODE", "")
+        print(f"bytecode of {package} as it is (PYTHONDONTWRITEBYTECODE={flag})")
     print(f"{CLI}; python {sys.version.split()[0]}; {os.cpu_count()} cores; "
           f"load average {os.getloadavg()[0]:.2f} at the start")
     with tempfile.TemporaryDirectory(prefix="bench_cli.") as folder:

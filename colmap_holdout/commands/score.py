@@ -90,8 +90,12 @@ def render(console: Console, result: Result) -> None:
 
 
 def score_with_progress(loaded: Workspace, params: ScoreParameters, threads: int, console: Console | None) -> Result:
-    """``score_workspace``, with a transient progress bar on ``console`` (None: quietly, without rich)."""
-    if console is None:
+    """``score_workspace``, with a transient progress bar on a terminal ``console`` (None: quietly).
+
+    A transient bar shows nothing when the output is not a terminal (a batch script's log),
+    so there it is not drawn at all and rich's progress modules are not imported.
+    """
+    if console is None or not console.is_terminal:
         return score_workspace(loaded, params, threads=threads)
     from rich.progress import Progress
 
