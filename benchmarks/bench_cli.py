@@ -53,13 +53,13 @@ LIBRARY = r"""
 import sys, time
 from colmap_holdout import CheckParameters, ScoreParameters, check_workspace, load_workspace, score_workspace
 from colmap_holdout.sample import sample_workspace
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 workspace = load_workspace(sample_workspace())
 if sys.argv[1] == "score":
     score_workspace(workspace, ScoreParameters())
 else:
     check_workspace(workspace, CheckParameters())
-print(time.perf_counter() - start)
+print(time.perf_counter() - start, time.process_time() - cpu)
 """
 TARGET_HELP = 1.5
 TARGET_SINGLE = 1.5
@@ -85,10 +85,11 @@ def wall(command: Sequence[str], cwd: Path) -> float:
     return timed(command, cwd)[0]
 
 
-def library_time(which: str, cwd: Path) -> float:
-    """The library call's own time, in a fresh process after its imports."""
+def library_time(which: str, cwd: Path) -> tuple[float, float]:
+    """The library call's own wall and CPU time, in a fresh process after its imports."""
     answer = subprocess.run([PYTHON, "-c", LIBRARY, which], cwd=cwd, capture_output=True, text=True, check=True)
-    return float(answer.stdout.strip().splitlines()[-1])
+    elapsed, used = answer.stdout.strip().splitlines()[-1].split()
+    return float(elapsed), float(used)
 
 
 def spread(values: Sequence[float]) -> str:
@@ -119,6 +120,7 @@ def bench_single(scratch: Path, rounds: int) -> bool:
     times: dict[str, list[float]] = {name: [] for name in commands}
     cpu: dict[str, list[float]] = {name: [] for name in commands}
     library: dict[str, list[float]] = {"score": [], "check": []}
+    library_cpu: dict[str, list[float]] = {"score": [], "check": []}
     for command in commands.values():  # warm the page cache
         wall(command, scratch)
     for _ in range(rounds):
@@ -127,12 +129,15 @@ def bench_single(scratch: Path, rounds: int) -> bool:
             times[name].append(elapsed)
             cpu[name].append(used)
         for which in library:
-            library[which].append(library_time(which, scratch))
+            elapsed, used = library_time(which, scratch)
+            library[which].append(elapsed)
+            library_cpu[which].append(used)
     print(f"\nsingle calls ({rounds} rounds, fresh processes, output to /dev/null): wall time, then CPU time")
     for name, values in times.items():
         print(f"  {name:46s} {spread(values)}   CPU {spread(cpu[name])}")
     for which, values in library.items():
-        print(f"  {'library: load_workspace + ' + which + '_workspace':46s} {spread(values)}")
+        print(f"  {'library: load_workspace + ' + which + '_workspace':46s} {spread(values)}   "
+              f"CPU {spread(library_cpu[which])}")
     floor_name = "floor: python -c 'import pycolmap'"
     floor = times[floor_name]
     met = ratio_line("--help / floor", [h / f for h, f in zip(times["colmap-holdout --help"], floor, strict=True)],
@@ -142,7 +147,8 @@ def bench_single(scratch: Path, rounds: int) -> bool:
             name = f"{which} --sample{suffix}"
             ratios = [t / (f + lib) for t, f, lib in zip(times[name], floor, library[which], strict=True)]
             ok = ratio_line(f"{name} / (floor + library)", ratios, TARGET_SINGLE)
-            cpu_ratios = [t / (f + lib) for t, f, lib in zip(cpu[name], cpu[floor_name], library[which], strict=True)]
+            cpu_ratios = [t / (f + lib) for t, f, lib in zip(cpu[name], cpu[floor_name], library_cpu[which],
+                                                             strict=True)]
             print(f"  {'  the same in CPU time':46s} {statistics.median(cpu_ratios):6.2f}x  "
                   f"(rounds {min(cpu_ratios):.2f}-{max(cpu_ratios):.2f})")
             if which == "score" and suffix == "":

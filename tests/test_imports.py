@@ -34,9 +34,10 @@ HEAVY = (
 #: heavy module is imported by the library function that needs it, when it runs.
 ALLOWED_AT_IMPORT: dict[str, tuple[str, ...]] = {name: () for name in COMMANDS}
 
-#: Modules ``score`` in particular must not import: rich draws the tables and bar, and a
-#: ``--quiet`` or ``--json -`` run draws nothing.
-SCORE_ALSO_WITHOUT = ("rich",)
+#: ``score`` and ``check`` are what a batch loop calls once per workspace; their modules also
+#: leave out rich (it draws the tables and the bar, and a ``--quiet`` or ``--json -`` run draws
+#: nothing) and multiprocessing (only ``check --workers N`` starts a pool).
+LOOP_COMMANDS_ALSO_WITHOUT = ("rich", "multiprocessing")
 
 
 def loaded_after(code: str, cwd: Path | None = None) -> set[str]:
@@ -68,9 +69,15 @@ def test_importing_a_command_loads_no_other_command() -> None:
     assert not modules & others
 
 
-def test_score_module_does_not_load_rich() -> None:
-    modules = loaded_after("import colmap_holdout.commands.score")
-    assert not {m for m in modules if m.split(".")[0] in SCORE_ALSO_WITHOUT}
+def top_level(modules: set[str], names: tuple[str, ...]) -> set[str]:
+    """The modules of ``modules`` that are, or are inside, one of the packages ``names``."""
+    return {m for m in modules if m.split(".")[0] in names}
+
+
+@pytest.mark.parametrize("name", ["score", "check"])
+def test_the_commands_of_a_batch_loop_do_not_load_rich_or_multiprocessing(name: str) -> None:
+    modules = loaded_after(f"import colmap_holdout.commands.{name}")
+    assert not top_level(modules, LOOP_COMMANDS_ALSO_WITHOUT)
 
 
 def test_help_imports_no_command_and_not_pycolmap() -> None:
@@ -90,7 +97,7 @@ def test_a_quiet_score_run_loads_no_heavy_module_and_not_rich(tmp_path: Path) ->
     modules = loaded_after(run_main(["score", "--sample", "-q"]), cwd=tmp_path)
     assert (tmp_path / "holdout_score.json").is_file()
     assert not heavy_in(modules)
-    assert not {m for m in modules if m.split(".")[0] == "rich"}
+    assert not top_level(modules, LOOP_COMMANDS_ALSO_WITHOUT)
 
 
 def test_a_check_run_loads_pyproj_only_for_its_gnss(tmp_path: Path) -> None:
@@ -98,6 +105,7 @@ def test_a_check_run_loads_pyproj_only_for_its_gnss(tmp_path: Path) -> None:
     modules = loaded_after(run_main(["check", "--sample", "-q"]), cwd=tmp_path)
     assert (tmp_path / "holdout_check.json").is_file()
     assert heavy_in(modules) == {"pyproj"}
+    assert not top_level(modules, LOOP_COMMANDS_ALSO_WITHOUT)
 
 
 def test_the_static_help_table_is_each_command_docstring_first_paragraph() -> None:

@@ -4,13 +4,9 @@ from __future__ import annotations
 
 from dataclasses import astuple
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
-from rich.console import Console
-from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
@@ -47,6 +43,9 @@ from colmap_holdout.io.parallel import make_executor
 from colmap_holdout.io.workspace import load_workspace, output_root
 from colmap_holdout.meta import CAVEAT
 from colmap_holdout.sample import sample_workspace
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow", "ERROR": "red"}
 SUMMARY_COLUMNS = (
@@ -87,6 +86,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
     """Every finding with its verdict and evidence, then the warnings (rich markup, inputs escaped)."""
+    from rich.markup import escape
+
     lines: list[str] = []
     for finding in document["findings"]:
         style = STYLES.get(finding["verdict"], "white")
@@ -101,6 +102,8 @@ def finding_lines(document: dict[str, Any]) -> list[str]:
 
 def render_document(console: Console, document: dict[str, Any]) -> None:
     """The verdict panel: the overall verdict, the three findings, and the caveat."""
+    from rich.markup import escape
+
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s['tolerance_m']:g} m)"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
@@ -109,6 +112,9 @@ def render_document(console: Console, document: dict[str, Any]) -> None:
 
 def render_batch(console: Console, rows: list[BatchRow]) -> None:
     """The summary table (worst first), the counts, and the caveat."""
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(title="check: one row per workspace, worst verdict first", title_justify="left")
     for key, header in SUMMARY_COLUMNS:
         numeric = key in ("registration_rate", "confidence", "oos_rmse_m")
@@ -139,17 +145,14 @@ def raise_for(verdict: str, message: str) -> None:
 def run_single(target: Target, params: CheckParameters, skip_done: bool, json_target: str | None,
                quiet: bool) -> None:
     """One workspace: errors propagate (exit 2), the full panel, exit by verdict."""
-    console = common.console_for(json_target)
+    console = None if quiet else common.console_for(json_target)
     document = reusable_document(target, params) if skip_done else None
     reused = document is not None
     if document is None:
         try:
             workspace = load_workspace(target.workspace, input_path=target.input_path,
                                        database_path=target.database_path, image_path=target.image_path)
-            with Progress(console=console, transient=True, disable=quiet) as progress:
-                task = progress.add_task("re-localising held-out views", total=None)
-                result = check_workspace(workspace, params,
-                                         lambda done, total: progress.update(task, completed=done, total=total))
+            result = common.with_progress(console, lambda progress: check_workspace(workspace, params, progress))
         except Exception as exc:
             replace_stale_result(target, params, failure_message(exc))
             raise
@@ -160,7 +163,7 @@ def run_single(target: Target, params: CheckParameters, skip_done: bool, json_ta
             write_json_atomic(target.destination, document)
     elif json_target == "-":
         click.echo(to_json(document), nl=False)
-    if not quiet:
+    if console is not None:
         render_document(console, document)
         if reused:
             console.print(f"reused {target.destination} (--skip-done: parameters and input hashes match)")
@@ -173,6 +176,8 @@ def run_single(target: Target, params: CheckParameters, skip_done: bool, json_ta
 def run_many(jobs: list[CheckJob], workers: int, dask_scheduler: str | None, summary: Path | None,
              json_target: str | None, quiet: bool) -> None:
     """Many workspaces: a progress bar, the summary table and CSV, exit by the worst verdict."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     console = common.console_for(json_target)
     executor = make_executor(workers, dask_scheduler)
     columns = (TextColumn("checking workspaces ({task.fields[where]})"), BarColumn(), MofNCompleteColumn(),

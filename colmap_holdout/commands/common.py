@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from colmap_holdout.errors import BadInputError, HoldoutError, NoEvaluableViewsError, internal_error_message
+from colmap_holdout.holdout.score import Progress
 from colmap_holdout.holdout.split import read_holdout_list
 from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
 from colmap_holdout.io.result import STATUS_ERROR, STATUS_NO_EVALUABLE, Result
@@ -19,6 +20,8 @@ from colmap_holdout.sample import sample_workspace
 
 if TYPE_CHECKING:
     from rich.console import Console
+
+T = TypeVar("T")
 
 
 def load_from_options(workspace: Path | None, input_path: Path | None, database_path: Path | None,
@@ -58,6 +61,21 @@ def console_for(json_target: str | None) -> Console:
     from rich.console import Console
 
     return Console(stderr=json_target == "-", highlight=False)
+
+
+def with_progress(console: Console | None, run: Callable[[Progress | None], T]) -> T:
+    """``run(progress)`` with a transient bar of the held-out views on a terminal ``console``.
+
+    A transient bar shows nothing when the output is not a terminal (a batch script's log)
+    or with ``--quiet`` (no console): then none is drawn and rich's progress is not imported.
+    """
+    if console is None or not console.is_terminal:
+        return run(None)
+    from rich.progress import Progress as Bar
+
+    with Bar(console=console, transient=True) as bar:
+        task = bar.add_task("re-localising held-out views", total=None)
+        return run(lambda done, total: bar.update(task, completed=done, total=total))
 
 
 @contextmanager

@@ -17,6 +17,7 @@ from colmap_holdout.commands.common import (
     output_folder,
     planned_output,
     recording_errors,
+    with_progress,
 )
 from colmap_holdout.commands.options import output_options, parse_thresholds, split_options, workspace_options
 from colmap_holdout.commands.render import fmt, key_value_table, rows_table, verdict_panel
@@ -24,7 +25,6 @@ from colmap_holdout.errors import GateNotMetError, NoEvaluableViewsError
 from colmap_holdout.holdout.relocalize import DEFAULT_MAX_ERROR_PX
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.io.result import STATUS_OK, Result
-from colmap_holdout.io.workspace import Workspace
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -89,22 +89,6 @@ def render(console: Console, result: Result) -> None:
     verdict_panel(console, headline, style, lines)
 
 
-def score_with_progress(loaded: Workspace, params: ScoreParameters, threads: int, console: Console | None) -> Result:
-    """``score_workspace``, with a transient progress bar on a terminal ``console`` (None: quietly).
-
-    A transient bar shows nothing when the output is not a terminal (a batch script's log),
-    so there it is not drawn at all and rich's progress modules are not imported.
-    """
-    if console is None or not console.is_terminal:
-        return score_workspace(loaded, params, threads=threads)
-    from rich.progress import Progress
-
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("re-localising held-out views", total=None)
-        return score_workspace(loaded, params, lambda done, total: progress.update(task, completed=done, total=total),
-                               threads=threads)
-
-
 @click.command()
 @workspace_options
 @split_options
@@ -149,7 +133,8 @@ def score(workspace: Path | None, input_path: Path | None, database_path: Path |
     destination = planned_output(output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)
     console = None if quiet else console_for(json_target)
     with recording_errors(destination, "score", loaded, params.to_dict()):
-        result = score_with_progress(loaded, params, (os.cpu_count() or 1) if threads == -1 else threads, console)
+        threads = (os.cpu_count() or 1) if threads == -1 else threads
+        result = with_progress(console, lambda progress: score_workspace(loaded, params, progress, threads))
     emit(result, destination)
     if console is not None:
         render(console, result)

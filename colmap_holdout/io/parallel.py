@@ -12,14 +12,15 @@ from the caller (which may hold threads and locks, e.g. a progress bar).
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError, describe
+
+if TYPE_CHECKING:
+    import multiprocessing.context
+    from concurrent.futures import Future
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -86,6 +87,8 @@ class InlineExecutor:
 
 def pool_context() -> multiprocessing.context.BaseContext:
     """A forkserver context with the library preloaded (spawn where forkserver does not exist)."""
+    import multiprocessing  # imported here: a single check or score never starts a pool
+
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
@@ -115,6 +118,9 @@ class ProcessExecutor:
     def _pool_run(fn: Callable[[T], R], jobs: list[tuple[int, T]], workers: int,
                   outcomes: dict[int, TaskOutcome[R]], on_done: OnDone | None, isolated: bool = False) -> list[int]:
         """Run ``jobs``; return the indices lost to a broken pool (recorded as errors when ``isolated``)."""
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
         lost: list[int] = []
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=pool_context()) as pool:
             futures: dict[Future[TaskOutcome[R]], int] = {pool.submit(_call, fn, item, index): index
