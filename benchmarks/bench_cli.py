@@ -177,8 +177,13 @@ def summary_counts(path: Path) -> tuple[dict[str, int], int]:
     return counts, sum(row["reused"] == "True" for row in rows)
 
 
-def bench_batch(scratch: Path, count: int, workers: int, rounds: int) -> bool:
-    """A bash loop of ``check`` against one ``--workers`` call against a ``--skip-done`` rerun."""
+def bench_batch(scratch: Path, count: int, workers: int, rounds: int, loop: bool = True) -> bool:
+    """A bash loop of ``check`` against one ``--workers`` call against a ``--skip-done`` rerun.
+
+    CPU time is shown for the loop and the rerun, whose work is all in processes that are
+    waited for; the pool's workers are children of the fork server, whose CPU time is not
+    reliably reported to this process.
+    """
     root = scratch / "deliveries"
     root.mkdir()
     started = time.perf_counter()
@@ -186,34 +191,43 @@ def bench_batch(scratch: Path, count: int, workers: int, rounds: int) -> bool:
     size = sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) / 1e9
     print(f"\n{count} copies of the sample ({size:.2f} GB, made in {time.perf_counter() - started:.1f} s); "
           f"{rounds} rounds")
-    loop = f"for w in deliveries/*/; do {shlex.quote(CLI)} check \"$w\" -q || [ $? -eq 5 ]; done"
+    each = f"for w in deliveries/*/; do {shlex.quote(CLI)} check \"$w\" -q || [ $? -eq 5 ]; done"
     batch = f"{shlex.quote(CLI)} check deliveries/*/ --workers {workers} -q --summary summary.csv --force"
     commands = {
-        "bash loop: check per workspace": ["bash", "-c", loop],
+        "bash loop: check per workspace": ["bash", "-c", each],
         f"check --workers {workers} (one call)": ["bash", "-c", batch],
         f"check --workers {workers} --skip-done (rerun)": ["bash", "-c", batch + " --skip-done"],
     }
+    if not loop:
+        del commands["bash loop: check per workspace"]
     for name, command in commands.items():
         print(f"  {name}: {command[-1]}")
     times: dict[str, list[float]] = {name: [] for name in commands}
+    cpu: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(rounds):
         for name, command in commands.items():
             for result in root.glob("*/holdout_check.json"):
                 if "skip-done" not in name:
                     result.unlink()  # every check computes afresh; the rerun reuses the batch's results
-            times[name].append(wall(command, scratch))
+            elapsed, used = timed(command, scratch)
+            times[name].append(elapsed)
+            cpu[name].append(used)
             counts, reused = summary_counts(scratch / "summary.csv") if "loop" not in name else ({}, 0)
             if "skip-done" in name and reused != count:
                 raise SystemExit(f"--skip-done reused {reused} of {count} workspaces")
             if counts and counts != {"PASS": count}:
                 raise SystemExit(f"unexpected verdicts {counts}")
     for name, values in times.items():
-        print(f"  {name:46s} {spread(values)}  ({statistics.median(values) / count * 1000:.0f} ms per workspace)")
+        used = "" if "one call" in name else f"   CPU {spread(cpu[name])}"
+        print(f"  {name:46s} {spread(values)}  ({statistics.median(values) / count * 1000:.0f} ms per workspace)"
+              f"{used}")
     names = list(commands)
-    speedups = [loop_s / batch_s for loop_s, batch_s in zip(times[names[0]], times[names[1]], strict=True)]
-    met = ratio_line(f"speed-up of --workers {workers} over the loop", speedups, TARGET_SPEEDUP,
-                     higher_is_better=True)
-    skip = statistics.median(times[names[2]])
+    met = True
+    if loop:
+        speedups = [loop_s / batch_s for loop_s, batch_s in zip(times[names[0]], times[names[1]], strict=True)]
+        met = ratio_line(f"speed-up of --workers {workers} over the loop", speedups, TARGET_SPEEDUP,
+                         higher_is_better=True)
+    skip = statistics.median(times[names[-1]])
     skip_met = skip <= TARGET_SKIP_DONE_S
     print(f"  {'--skip-done rerun of ' + str(count):46s} {skip:6.2f} s  target <= {TARGET_SKIP_DONE_S:g} s: "
           f"{'met' if skip_met else 'MISSED'}")
@@ -226,7 +240,9 @@ def main() -> None:
     parser.add_argument("--batch-rounds", type=int, default=3, help="rounds of the 200-workspace runs")
     parser.add_argument("--workspaces", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--skip-batch", action="store_true")
+    parser.add_argument("--skip-batch", action="store_true", help="only the single calls")
+    parser.add_argument("--skip-single", action="store_true", help="only the 200-workspace runs")
+    parser.add_argument("--no-loop", action="store_true", help="leave the bash loop out of the 200-workspace runs")
     parser.add_argument("--no-compile", action="store_true", help="do not compile the package's bytecode first")
     args = parser.parse_args()
     package = Path(colmap_holdout.__file__).parent
@@ -240,9 +256,9 @@ def main() -> None:
           f"load average {os.getloadavg()[0]:.2f} at the start")
     with tempfile.TemporaryDirectory(prefix="bench_cli.") as folder:
         scratch = Path(folder)
-        met = bench_single(scratch, args.rounds)
+        met = True if args.skip_single else bench_single(scratch, args.rounds)
         if not args.skip_batch:
-            met &= bench_batch(scratch, args.workspaces, args.workers, args.batch_rounds)
+            met &= bench_batch(scratch, args.workspaces, args.workers, args.batch_rounds, loop=not args.no_loop)
     print(f"\nload average {os.getloadavg()[0]:.2f} at the end")
     sys.exit(0 if met else 1)
 

@@ -101,11 +101,14 @@ def test_a_quiet_score_run_loads_no_heavy_module_and_not_rich(tmp_path: Path) ->
 
 
 def test_a_check_run_loads_pyproj_only_for_its_gnss(tmp_path: Path) -> None:
-    """The sample has GNSS pose priors: the external finding needs pyproj (its local ENU frame), nothing else."""
+    """The sample has GNSS pose priors: the external finding needs pyproj (its local ENU frame), nothing else.
+
+    No image file is read either, so neither the EXIF reader nor the XMP parser is imported.
+    """
     modules = loaded_after(run_main(["check", "--sample", "-q"]), cwd=tmp_path)
     assert (tmp_path / "holdout_check.json").is_file()
     assert heavy_in(modules) == {"pyproj"}
-    assert not top_level(modules, LOOP_COMMANDS_ALSO_WITHOUT)
+    assert not top_level(modules, LOOP_COMMANDS_ALSO_WITHOUT + ("exifread", "defusedxml"))
 
 
 def test_the_static_help_table_is_each_command_docstring_first_paragraph() -> None:

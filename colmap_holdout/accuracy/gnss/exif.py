@@ -8,20 +8,14 @@ is EXIF ``GPSAltitude`` (again as COLMAP), falling back to DJI ``AbsoluteAltitud
 from __future__ import annotations
 
 import dataclasses
-import logging
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import exifread
-
 from colmap_holdout.accuracy.gnss.positions import SOURCE_EXIF, GnssFix, check_geodetic
 from colmap_holdout.accuracy.gnss.xmp import SEARCH_BYTES, dji_fields, dji_float, find_packet
 from colmap_holdout.errors import BadInputError
-
-# exifread logs a warning for every file without EXIF (PNG, ...); absence is reported in the result instead.
-logging.getLogger("exifread").setLevel(logging.ERROR)
 
 
 @dataclass
@@ -109,6 +103,12 @@ class UnreadableExifError(Exception):
 
 def read_exif_tags(path: Path) -> dict[str, Any]:
     """The EXIF tags of a file; a parse failure raises :class:`UnreadableExifError`."""
+    import logging
+
+    import exifread  # imported here: a check with pose priors never reads EXIF
+
+    # exifread logs a warning for every file without EXIF (PNG, ...); absence is reported in the result instead.
+    logging.getLogger("exifread").setLevel(logging.ERROR)
     try:
         with path.open("rb") as handle:
             return dict(exifread.process_file(handle, details=False, extract_thumbnail=False))

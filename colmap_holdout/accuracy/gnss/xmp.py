@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import re
-from xml.etree.ElementTree import Element
-
-import defusedxml.ElementTree as SafeElementTree
-from defusedxml import DefusedXmlException
+from typing import TYPE_CHECKING
 
 from colmap_holdout.errors import BadInputError
+
+if TYPE_CHECKING:
+    from xml.etree.ElementTree import Element
 
 DJI_NAMESPACE = "http://www.dji.com/drone-dji/1.0/"
 #: The JPEG APP1 header that precedes an XMP packet.
@@ -42,6 +42,9 @@ def dji_fields(packet: bytes, where: str) -> dict[str, str]:
     A packet that declares a DTD or entities is refused as bad input, never expanded.
     Malformed XML is bad input too.
     """
+    import defusedxml.ElementTree as SafeElementTree  # imported here, with the first image that has XMP
+    from defusedxml import DefusedXmlException
+
     try:
         root = SafeElementTree.fromstring(packet, forbid_dtd=True, forbid_entities=True, forbid_external=True)
     except DefusedXmlException as exc:
