@@ -51,12 +51,15 @@ def test_sigkill_leaves_no_complete_looking_output(command: str, synthetic_works
     source_digest = digest(workspace / "database.db")
     template, record = COMMANDS[command]
     rng = random.Random(f"kill:{command}")
+    started = time.monotonic()  # one whole run sets the kill window: start-up is 0.3 s, not 1.3 s, since issue 14
+    subprocess.run(CLI + [a.format(ws=workspace, out=tmp_path / "timed") for a in template], check=True)
+    duration = time.monotonic() - started
     outcomes = []
     for attempt in range(KILLS_PER_COMMAND):
         out = tmp_path / f"out{attempt}"
         args = [a.format(ws=workspace, out=out) for a in template]
         process = subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.2, 2.5))
+        time.sleep(rng.uniform(0.2, 0.9) * duration)
         process.send_signal(signal.SIGKILL)
         process.wait()
         finished = out.exists()
@@ -76,10 +79,13 @@ def test_sigkill_during_score_keeps_the_previous_result_or_a_complete_new_one(
     workspace = synthetic_workspace(60, 800)
     result = workspace / "holdout_score.json"
     rng = random.Random("kill:score")
+    command = CLI + ["score", str(workspace), "-q", "--fraction", "0.5"]
+    started = time.monotonic()  # one whole run sets the kill window (and leaves a previous result to keep)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    duration = time.monotonic() - started
     for _ in range(KILLS_PER_COMMAND):
-        process = subprocess.Popen(CLI + ["score", str(workspace), "-q", "--fraction", "0.5"],
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.2, 2.0))
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.2, 0.9) * duration)
         process.send_signal(signal.SIGKILL)
         process.wait()
         if result.exists():
