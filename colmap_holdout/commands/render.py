@@ -1,24 +1,29 @@
-"""Rendering results on the terminal with rich. No computation happens here."""
+"""Rendering results on the terminal with rich. No computation happens here.
+
+rich is imported by the functions that draw (0.03 s that ``--quiet`` and ``--json -`` runs
+do not pay).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
-
-from rich.console import Console
-from rich.markup import escape
-from rich.panel import Panel
-from rich.table import Table
+from typing import TYPE_CHECKING, Any
 
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
+
+if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.table import Table
 
 __all__ = ["fmt", "key_value_table", "print_survey_tables", "rows_table", "verdict_panel"]
 
 
 def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:
     """A two-column table of named values."""
+    from rich.table import Table
+
     table = Table(title=title, show_header=False, title_justify="left")
     table.add_column("field", style="bold")
     table.add_column("value")
@@ -29,6 +34,8 @@ def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:
 
 def rows_table(title: str, rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]]) -> Table:
     """A table of result rows: ``columns`` pairs each row key with its header."""
+    from rich.table import Table
+
     table = Table(title=title, title_justify="left")
     for key, header in columns:
         if key in ("name", "reason"):
@@ -42,12 +49,16 @@ def rows_table(title: str, rows: Sequence[dict[str, Any]], columns: Sequence[tup
 
 def verdict_panel(console: Console, headline: str, style: str, lines: Sequence[str]) -> None:
     """A verdict, its explanation, and the caveat, always together."""
+    from rich.panel import Panel
+
     body = "\n".join([*lines, "", f"[italic]{CAVEAT}[/italic]"])
     console.print(Panel(body, title=headline, title_align="left", border_style=style))
 
 
 def survey_axis_table(block: dict[str, Any]) -> Table:
     """Per-axis error of a set of checkpoints, as a survey report lays it out (Pix4D, Metashape)."""
+    from rich.table import Table
+
     table = Table()
     table.add_column("", style="bold")
     for header in ("mean (bias) m", "sigma m", "RMS m"):
@@ -59,6 +70,8 @@ def survey_axis_table(block: dict[str, Any]) -> Table:
 
 def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
     """Every ``survey_*`` block of a summary: the axis table, the combined figures, the warnings."""
+    from rich.markup import escape
+
     for _, title, block in survey_blocks(summary):
         console.print(f"[bold]survey statistics: {escape(title)}[/bold]")
         console.print(survey_axis_table(block))

@@ -12,14 +12,15 @@ from the caller (which may hold threads and locks, e.g. a progress bar).
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError, describe
+
+if TYPE_CHECKING:
+    import multiprocessing.context
+    from concurrent.futures import Future
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -48,6 +49,8 @@ class Executor(Protocol):
     """Applies a function to items, one outcome per item, in item order."""
 
     description: str
+    #: Cores this executor uses on this machine (0: the jobs run on a remote cluster).
+    local_cores: int
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run ``fn`` on every item; ``on_done(index, outcome)`` is called as each finishes."""
@@ -70,6 +73,7 @@ class InlineExecutor:
     """Every job in this process, one after the other (``--workers 1``)."""
 
     description = "in-process"
+    local_cores = 1
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run the jobs in order."""
@@ -83,6 +87,8 @@ class InlineExecutor:
 
 def pool_context() -> multiprocessing.context.BaseContext:
     """A forkserver context with the library preloaded (spawn where forkserver does not exist)."""
+    import multiprocessing  # imported here: a single check or score never starts a pool
+
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
@@ -98,6 +104,7 @@ class ProcessExecutor:
             raise BadInputError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
         self.description = f"{workers} local worker processes"
+        self.local_cores = workers
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Run the jobs in the pool; jobs lost to a dead worker are retried alone, each in its own process."""
@@ -111,6 +118,9 @@ class ProcessExecutor:
     def _pool_run(fn: Callable[[T], R], jobs: list[tuple[int, T]], workers: int,
                   outcomes: dict[int, TaskOutcome[R]], on_done: OnDone | None, isolated: bool = False) -> list[int]:
         """Run ``jobs``; return the indices lost to a broken pool (recorded as errors when ``isolated``)."""
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
         lost: list[int] = []
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=pool_context()) as pool:
             futures: dict[Future[TaskOutcome[R]], int] = {pool.submit(_call, fn, item, index): index
@@ -137,6 +147,7 @@ class DaskExecutor:
     def __init__(self, address: str) -> None:
         self.address = address
         self.description = f"Dask scheduler {address}"
+        self.local_cores = 0
 
     def run(self, fn: Callable[[T], R], items: Sequence[T], on_done: OnDone | None = None) -> list[TaskOutcome[R]]:
         """Submit every job to the cluster and gather the outcomes as they finish."""
