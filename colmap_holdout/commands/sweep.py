@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from colmap_holdout.commands.common import console_for, emit
-from colmap_holdout.commands.options import PathType
+from colmap_holdout.commands.options import PathType, parse_thresholds
 from colmap_holdout.commands.render import fmt, rows_table
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
 from colmap_holdout.experiments.sweep import (
@@ -24,10 +24,24 @@ from colmap_holdout.experiments.sweep import (
     plan_sweep,
     resolve_input,
 )
+from colmap_holdout.experiments.true_quality import DEFAULT_TRUTH_THRESHOLDS
+from colmap_holdout.experiments.variant_sweep import (
+    VariantSettings,
+    execute_variants,
+    plan_variants,
+    resolve_variant_input,
+)
+from colmap_holdout.experiments.variants import DEFAULT_VARIANTS, load_variants
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.parallel import TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_OK, Result
 
+VARIANT_COLUMNS = (("variant", "variant"), ("status", "status"), ("n_registered", "reg."),
+                   ("registration_rate", "reg. rate"), ("confidence", "conf."), ("median_rot_err_deg", "med rot°"),
+                   ("true_mAA", "true mAA"), ("gnss_mAA", "GNSS mAA"), ("error_m", "error"),
+                   ("reproj_error_px", "reproj px"), ("extract_s", "extract s"), ("match_s", "match s"),
+                   ("map_s", "map s"), ("evaluate_s", "eval s"))
+STAGES = ("extract", "copy", "match", "map", "evaluate")
 LEVEL_COLUMNS = (("level", "level"), ("status", "status"), ("n_models", "models"), ("n_registered", "reg."),
                  ("confidence", "conf."), ("mAA_fine", "fine mAA"), ("median_rot_err_deg", "med rot°"),
                  ("error_m", "error"), ("oos_error_m", "oos error"), ("reproj_error_px", "reproj px"),
@@ -43,10 +57,16 @@ def render(console: Console, result: Result, output: Path) -> None:
     title = f"sweep {s['mode']} of {s['capture']} ({s['n_ok']}/{s['n_levels']} levels ok, " \
             f"{len(s['reused'])} reused)"
     wide = Console(file=console.file, width=max(console.width, TABLE_WIDTH), highlight=False)
-    wide.print(rows_table(title, result.rows, LEVEL_COLUMNS))
+    variants = s["mode"] == "variants"
+    wide.print(rows_table(title, result.rows, VARIANT_COLUMNS if variants else LEVEL_COLUMNS))
     for row in result.rows:
         if row["reason"]:
-            console.print(f"[bold yellow]level {fmt(row['level'])}:[/bold yellow] {row['reason']}")
+            name = f"variant {row['variant']}" if variants else f"level {fmt(row['level'])}"
+            console.print(f"[bold yellow]{name}:[/bold yellow] {row['reason']}")
+    if variants:
+        totals = s["stage_totals_s"]
+        console.print(f"{s['n_extractions']} extraction(s) for {len(s['variants'])} variants; stage totals: "
+                      + ", ".join(f"{key[:-2]} {fmt(value, 4)} s" for key, value in totals.items()))
     low_high = s["confidence_range"]
     errors = s["error_range_m"]
     console.print(f"confidence {fmt(low_high[0]) if low_high else '-'}..{fmt(low_high[1]) if low_high else '-'} "
@@ -67,7 +87,24 @@ def render(console: Console, result: Result, output: Path) -> None:
 @click.option("--image_path", "image_path", type=PathType,
               help="The images folder (default: WORKSPACE/images if present).")
 @click.option("--mode", type=click.Choice(MODES), required=True,
-              help="sparsity and corruption map a degraded database; fraction, tau and seeds re-score the model.")
+              help="sparsity and corruption map a degraded database; fraction, tau and seeds re-score the model; "
+                   "variants rebuilds the capture from its images under each pipeline variant.")
+@click.option("--variants", "variants_file", type=PathType, metavar="FILE",
+              help="--mode variants: a TOML or JSON file with a list 'variants' (name and pycolmap option keys). "
+                   f"Default: the five of SPEC ({', '.join(v.name for v in DEFAULT_VARIANTS)}).")
+@click.option("--truth-thresholds", "truth_thresholds", metavar="LIST",
+              default=",".join(f"{t:g}" for t in DEFAULT_TRUTH_THRESHOLDS), show_default=True,
+              help="--mode variants: metres of gnss_mAA (over every database image, from the consensus CV "
+                   "residuals).")
+@click.option("--max-image-size", "max_image_size", type=click.IntRange(min=16), metavar="PX",
+              help="--mode variants: largest image side for extraction (default: the workspace's largest camera; "
+                   "3200 without a database).")
+@click.option("--feature-threads", "feature_threads", type=int, default=-1, show_default=True,
+              help="--mode variants: extraction and matching threads (-1: all cores; their result does not "
+                   "depend on it).")
+@click.option("--reevaluate", is_flag=True,
+              help="--mode variants: re-score and re-align every kept model (built with the same options) "
+                   "without mapping again; the evaluation options may differ from the folder's.")
 @click.option("--levels", metavar="LIST",
               help="Comma-separated levels (a..b ranges for sparsity/tau/seeds). Default: the paper's "
                    "(sparsity 1..6; corruption 0,0.2,0.5,0.8; fraction 0.05,0.1,0.2,0.3,0.5; tau 2,3,5; seeds 0..9).")
@@ -105,7 +142,8 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
           mode: str, levels: str | None, output: Path, reference: Path | None, fraction: float, seed: int, tau: int,
           corrupt_seed: int, max_runtime: float | None, structure_less_fallback: bool | None, capture: str | None,
           workers: int, dask_scheduler: str | None, threads: int, json_target: str | None, force: bool,
-          quiet: bool, verbose: bool) -> None:
+          quiet: bool, verbose: bool, variants_file: Path | None = None, truth_thresholds: str = "1,2,5,10",
+          max_image_size: int | None = None, feature_threads: int = -1, reevaluate: bool = False) -> None:
     """Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.
 
     sparsity keeps every k-th image of the database (subsample) and maps it again;
@@ -125,6 +163,8 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout sweep project/ --mode corruption --levels 0,0.5,0.8 --workers 2 -o sweeps/d2
       colmap-holdout sweep temple/ --mode sparsity --levels 1,3 --reference gt/ -o sweeps/temple
       colmap-holdout sweep project/ --mode seeds --levels 0..9 -o sweeps/seeds
+      colmap-holdout sweep temple/ --mode variants --reference gt/ -o sweeps/temple_variants
+      colmap-holdout sweep project/ --mode variants --variants grid.toml -o sweeps/variants
       colmap-holdout stats sweeps/d1/sweep.csv && colmap-holdout plot sweeps/d1/sweep.csv -o figs/
 
     Exit codes: 0 swept, 2 bad input, 3 no level has an evaluable score.
@@ -132,6 +172,16 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
     """
     if reference is not None and not reference.is_dir():
         raise BadInputError(f"--reference model folder not found: {reference}")
+    if mode == "variants":
+        settings = VariantSettings(load_variants(variants_file) if variants_file is not None else DEFAULT_VARIANTS,
+                                   max_image_size, truth_list(truth_thresholds), feature_threads)
+        params = SweepParameters(mode=mode, levels=parse_levels(mode, levels), fraction=fraction, seed=seed, tau=tau,
+                                 reference=reference, threads=threads, capture=capture)
+        run_variants(resolve_variant_input(workspace, database_path, image_path), params, settings, output,
+                     force, reevaluate, make_executor(workers, dask_scheduler), json_target, quiet, verbose)
+        return
+    if variants_file is not None or reevaluate:
+        raise BadInputError("--variants and --reevaluate apply to --mode variants only")
     params = SweepParameters(mode=mode, levels=parse_levels(mode, levels), fraction=fraction, seed=seed, tau=tau,
                              corruption_seed=corrupt_seed, reference=reference, max_runtime_s=max_runtime,
                              structure_less_fallback=structure_less_fallback,
@@ -159,3 +209,42 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
         render(console, result, output)
     if result.status != STATUS_OK:
         raise NoEvaluableViewsError("no level of the sweep has an evaluable score (see the reasons in the table)")
+
+
+def truth_list(text: str) -> tuple[float, ...]:
+    """``--truth-thresholds`` as metres (bad input on a bad list)."""
+    try:
+        return parse_thresholds(text)
+    except click.BadParameter as exc:
+        raise BadInputError(f"--truth-thresholds: {exc.message}") from None
+
+
+def run_variants(source: Any, params: SweepParameters, settings: VariantSettings, output: Path, force: bool,
+                 reevaluate: bool, executor: Any, json_target: str | None, quiet: bool, verbose: bool) -> None:
+    """``--mode variants``: one bar per variant, moving through its stages."""
+    plan = plan_variants(source, params, settings, output, force, reevaluate, verbose)
+    console = console_for(json_target)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=console, transient=True, disable=quiet) as progress:
+        tasks = {job.label: progress.add_task(f"{job.label}: waiting", total=len(STAGES)) for job in plan.jobs}
+
+        def on_stage(label: str, stage: str) -> None:
+            progress.update(tasks[label], description=f"{label}: {stage}", completed=STAGES.index(stage))
+
+        def done(index: int, outcome: TaskOutcome[Any]) -> None:
+            row = outcome.value or {}
+            label = row.get("variant") or "?"
+            if label in tasks:
+                progress.update(tasks[label], description=f"{label}: {row.get('status', 'failed')}",
+                                completed=len(STAGES))
+            if not quiet:
+                progress.console.print(f"variant {label}: {row.get('status', 'failed')} "
+                                       f"({fmt(row.get('runtime_s'), 3)} s)")
+
+        result = execute_variants(plan, executor, done, on_stage)
+    if json_target == "-":
+        emit(result, None)
+    if not quiet:
+        render(console, result, output)
+    if result.status != STATUS_OK:
+        raise NoEvaluableViewsError("no variant of the sweep has an evaluable score (see the reasons in the table)")

@@ -58,7 +58,7 @@ from colmap_holdout.meta import __version__
 from colmap_holdout.remap.mapping import colmap_log_level
 from colmap_holdout.remap.stability import RemapInput, RemapParameters, remap_workspace
 
-MODES = ("sparsity", "corruption", "fraction", "tau", "seeds")
+MODES = ("sparsity", "corruption", "fraction", "tau", "seeds", "variants")
 #: Modes that build a degraded database and map it; the others re-score the workspace's model.
 MAPPED_MODES = ("sparsity", "corruption")
 INTEGER_MODES = ("sparsity", "tau", "seeds")
@@ -69,6 +69,7 @@ DEFAULT_LEVELS: dict[str, tuple[float, ...]] = {
     "fraction": (0.05, 0.1, 0.2, 0.3, 0.5),
     "tau": (2, 3, 5),
     "seeds": tuple(range(10)),
+    "variants": (),
 }
 #: Seconds per corrupted mapping run unless told otherwise (a 30-image f = 0.8 map took 8 min with defaults).
 DEFAULT_CORRUPTION_MAX_RUNTIME_S = 900.0
@@ -87,17 +88,18 @@ STATUS_NO_ERROR = "no_error"
 STATUS_FAILED = "failed"
 
 ROW_COLUMNS = (
-    "capture", "mode", "level", "status", "reason",
+    "capture", "mode", "level", "variant", "status", "reason",
     "n_database_images", "n_models", "n_registered", "registration_rate",
     "confidence", "mAA_fine", "median_rot_err_deg", "p90_rot_err_deg", "median_dir_err_deg", "loc_rate",
     "n_held_out", "n_localized", "n_trusted_points",
     "error_source", "error_m", "robust_error_m", "oos_error_m", "n_oos", "error_rel_extent",
-    "true_median_rot_err_deg",
+    "true_median_rot_err_deg", "true_mAA", "gnss_mAA", "truth_reason",
     "reproj_error_px", "ba_cov_median_pos_std", "ba_cov_median_pos_std_rel", "mean_track_length", "n_points3D",
-    "ba_cov_reason", "n_corrupted_pairs", "workspace", "runtime_s",
+    "ba_cov_reason", "n_corrupted_pairs", "workspace",
+    "features", "features_reused", "extract_s", "copy_s", "match_s", "map_s", "evaluate_s", "runtime_s",
 )
 #: Columns that describe the run rather than the result (left out when comparing tables).
-RUN_COLUMNS = ("runtime_s",)
+RUN_COLUMNS = ("features_reused", "extract_s", "copy_s", "match_s", "map_s", "evaluate_s", "runtime_s")
 NOTES = [
     "A sweep turns one knob that drives both the degradation and the true error: any correlation "
     "between a signal and error_m over its levels is partly harness-induced.",
@@ -116,6 +118,8 @@ def parse_levels(mode: str, text: str | None) -> tuple[float, ...]:
     """The levels of ``--levels`` (comma list; ``a..b`` for integer modes), or the paper's defaults."""
     if mode not in MODES:
         raise BadInputError(f"unknown --mode {mode!r} (choose from {', '.join(MODES)})")
+    if mode == "variants" and text is not None:
+        raise BadInputError("--levels does not apply to --mode variants (give the variants with --variants FILE)")
     if text is None:
         return DEFAULT_LEVELS[mode]
     values: list[float] = []
@@ -404,14 +408,23 @@ def error_fields(align: Result, workspace: Workspace, reference: Path | None) ->
 
 def evaluate_level(workspace: Workspace, job: LevelJob, row: dict[str, Any]) -> None:
     """Score, align and measure the proxies of one level's workspace, into ``row``."""
-    level = job.level
+    evaluate_model(workspace, job.folder, job.params.score_parameters(job.level),
+                   job.params.align_parameters(job.level), job.params.threads, row)
+
+
+def evaluate_model(workspace: Workspace, folder: Path, score_params: ScoreParameters, align_params: AlignParameters,
+                   threads: int, row: dict[str, Any]) -> Result | None:
+    """Score, align and measure the proxies of a workspace into ``row``; the alignment (None if it failed).
+
+    The score and align documents are written into ``folder``.
+    """
     if row["n_database_images"] is None and workspace.database_images is not None:
         row["n_database_images"] = len(workspace.database_images)
     row.update({"n_models": len(workspace.models), "n_registered": workspace.scored.n_registered,
                 "registration_rate": workspace.registration_rate})
     try:
-        score = score_workspace(workspace, job.params.score_parameters(level), threads=max(1, job.params.threads))
-        write_json_atomic(job.folder / SCORE_NAME, score.to_dict())
+        score = score_workspace(workspace, score_params, threads=max(1, threads))
+        write_json_atomic(folder / SCORE_NAME, score.to_dict())
         row.update(score_fields(score))
         if score.status != STATUS_OK:
             row["status"] = STATUS_NO_EVALUABLE
@@ -419,10 +432,11 @@ def evaluate_level(workspace: Workspace, job: LevelJob, row: dict[str, Any]) -> 
     except HoldoutError as exc:
         row["status"] = STATUS_NO_EVALUABLE
         add_reason(row, f"score: {exc}")
+    align: Result | None = None
     try:
-        align = align_workspace(workspace, job.params.align_parameters(level))
-        write_json_atomic(job.folder / ALIGN_NAME, align.to_dict())
-        row.update(error_fields(align, workspace, job.params.reference))
+        align = align_workspace(workspace, align_params)
+        write_json_atomic(folder / ALIGN_NAME, align.to_dict())
+        row.update(error_fields(align, workspace, align_params.reference))
     except HoldoutError as exc:
         add_reason(row, f"align: {exc}")
     if row["error_m"] is None:
@@ -434,6 +448,7 @@ def evaluate_level(workspace: Workspace, job: LevelJob, row: dict[str, Any]) -> 
     for key in ("reproj_error_px", "ba_cov_median_pos_std", "ba_cov_median_pos_std_rel", "mean_track_length",
                 "n_points3D", "ba_cov_reason"):
         row[key] = proxies[key]
+    return align
 
 
 def compute_level(job: LevelJob) -> dict[str, Any]:
@@ -516,8 +531,8 @@ def plan_document(source: SweepInput, params: SweepParameters) -> dict[str, Any]
     return {"tool_version": __version__, "identity": params.identity(), "inputs": source.inputs()}
 
 
-def prepare_output(output: Path, source: SweepInput, params: SweepParameters, force: bool) -> None:
-    """Create or reuse the sweep folder; anything else already there is replaced only with ``force``."""
+def prepare_output(output: Path, wanted: dict[str, Any], force: bool) -> None:
+    """Create or reuse the sweep folder for the plan document ``wanted``; another sweep there needs ``force``."""
     plan = output / PLAN_NAME
     if output.exists() and not output.is_dir():
         raise BadInputError(f"output exists and is not a folder: {output}")
@@ -527,7 +542,6 @@ def prepare_output(output: Path, source: SweepInput, params: SweepParameters, fo
                 previous = json.loads(plan.read_text(encoding="utf-8"))
             except (OSError, UnicodeDecodeError, json.JSONDecodeError):
                 previous = {}
-            wanted = plan_document(source, params)
             same = isinstance(previous, dict) and all(previous.get(k) == wanted[k] for k in ("identity", "inputs"))
             if not same and not force:
                 raise BadInputError(f"output exists: {output} holds a sweep with other parameters or inputs "
@@ -543,13 +557,13 @@ def prepare_output(output: Path, source: SweepInput, params: SweepParameters, fo
             raise BadInputError(f"output folder's parent does not exist: {output.parent}")
         output.mkdir()
     (output / LEVELS_FOLDER).mkdir(exist_ok=True)
-    write_json_atomic(plan, plan_document(source, params))
+    write_json_atomic(plan, wanted)
 
 
 def plan_sweep(source: SweepInput, params: SweepParameters, output: Path, force: bool = False,
                verbose: bool = False) -> SweepPlan:
     """Prepare ``output`` and sort the levels into those to compute and those already finished."""
-    prepare_output(output, source, params, force)
+    prepare_output(output, plan_document(source, params), force)
     capture = params.capture or source.name
     plan = SweepPlan(source, params, output, [])
     for level in params.levels:
@@ -589,17 +603,23 @@ def range_of(rows: Sequence[dict[str, Any]], key: str) -> list[float] | None:
 def sweep_summary(plan: SweepPlan, rows: Sequence[dict[str, Any]], computed: Sequence[str],
                   description: str) -> dict[str, Any]:
     """Counts, which levels were reused, and the ranges the paper's saturation finding reads."""
+    return table_summary(plan.params.mode, plan.labels, set(plan.reused), rows, computed, description)
+
+
+def table_summary(mode: str, labels: Sequence[str], reused: set[str], rows: Sequence[dict[str, Any]],
+                  computed: Sequence[str], description: str) -> dict[str, Any]:
+    """The summary of a sweep table whose rows are named by ``labels`` (levels or variants)."""
     errors = range_of(rows, "error_m")
     confidences = [row["confidence"] for row in rows if row.get("confidence") is not None]
     return {
         "capture": rows[0]["capture"] if rows else None,
-        "mode": plan.params.mode,
-        "levels": plan.labels,
+        "mode": mode,
+        "levels": list(labels),
         "n_levels": len(rows),
         "n_ok": sum(row["status"] == STATUS_OK for row in rows),
-        "statuses": {label: row["status"] for label, row in zip(plan.labels, rows, strict=True)},
+        "statuses": {label: row["status"] for label, row in zip(labels, rows, strict=True)},
         "computed": list(computed),
-        "reused": [label for label in plan.labels if label in plan.reused],
+        "reused": [label for label in labels if label in reused],
         "confidence_range": range_of(rows, "confidence"),
         "n_confidence_1": sum(c >= 1.0 for c in confidences),
         "n_confidence": len(confidences),
