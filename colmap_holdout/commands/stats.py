@@ -19,6 +19,8 @@ from colmap_holdout.experiments.stats.analysis import (
     stats_tables,
 )
 from colmap_holdout.experiments.stats.discrimination import N_BOOTSTRAP
+from colmap_holdout.experiments.stats.ranking import TRUTHS, is_variant_table, variant_stats
+from colmap_holdout.experiments.stats.table import load_captures
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_stats.json"
@@ -68,6 +70,37 @@ def render(console: Console, result: Result) -> None:
                   "error together); read signs and intervals, not decimals.[/italic]")
 
 
+RANKING_COLUMNS = (("signal", "signal"), ("orientation", "orientation"), ("ranking_accuracy", "pairwise acc."),
+                   ("ranking_pairs", "pairs"), ("right_sign", "right sign"), ("paper", "paper"))
+
+
+def render_variants(console: Console, result: Result) -> None:
+    """The ranking test: one line per signal, then failure separation, saturation and the extreme."""
+    s = result.summary
+    rows = [{**r, "right_sign": f"{r['n_captures_right_sign']}/{r['n_captures_ranked']}"} for r in result.rows]
+    truths = ", ".join(f"{name}: {column}" for name, column in s["truth"].items())
+    console.print(rows_table(f"pairwise ranking accuracy within captures (truth: {truths})", rows, RANKING_COLUMNS))
+    for record in result.rows:
+        per = ", ".join(f"{e['name']} {fmt(e['accuracy'], 3)} ({e['n_pairs']})" for e in record["captures"])
+        console.print(f"  {record['signal']}: {per}")
+    separation = s["failure_separation"]
+    failures = ", ".join(f"{f['capture']}/{f['variant']} {f['truth']}={fmt(f['value'])}"
+                         for f in separation["failures"]) or "none"
+    console.print(f"failure separation: {separation['n_failures']} row(s) with no evaluable hold-out ({failures}); "
+                  f"perfect: {fmt(separation['perfect'])}")
+    saturation = s["saturation"]
+    console.print(f"saturation: {saturation['n_confidence_1']}/{saturation['n_evaluable']} evaluable rows at "
+                  "confidence 1.00")
+    extreme = saturation["cautionary_extreme"]
+    if extreme is not None:
+        console.print(f"cautionary extreme: {extreme['capture']}/{extreme['variant']} registers "
+                      f"{extreme['n_registered']}/{extreme['n_database_images']} images "
+                      f"(rate {fmt(extreme['registration_rate'], 3)}, {extreme['truth']} "
+                      f"{fmt(extreme['truth_value'])}) at confidence 1.00")
+    for note in result.notes:
+        console.print(f"[italic]{note}[/italic]")
+
+
 @click.command()
 @click.argument("tables", nargs=-1, required=True, type=PathType)
 @click.option("--x", "signals", multiple=True, metavar="COL",
@@ -82,10 +115,12 @@ def render(console: Console, result: Result) -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the AUROC bootstrap.")
 @click.option("--bootstrap", "n_bootstrap", type=click.IntRange(min=100), default=N_BOOTSTRAP, show_default=True,
               help="Bootstrap resamples for the AUROC interval.")
+@click.option("--truth", type=click.Choice([name for name, _ in TRUTHS]),
+              help="Variant tables: the true-quality column (default: true_mAA, else gnss_mAA, else error_m).")
 @output_options
 def stats(tables: tuple[Path, ...], signals: tuple[str, ...], error: str, catastrophic: float | None,
-          better: tuple[str, ...], seed: int, n_bootstrap: int, output: Path | None, json_target: str | None,
-          force: bool, quiet: bool) -> None:
+          better: tuple[str, ...], seed: int, n_bootstrap: int, truth: str | None, output: Path | None,
+          json_target: str | None, force: bool, quiet: bool) -> None:
     """Statistics over sweep tables: does a signal track the true error?
 
     Each TABLE.csv is one capture (named by its file stem), or holds several in a
@@ -97,19 +132,28 @@ def stats(tables: tuple[Path, ...], signals: tuple[str, ...], error: str, catast
     saturated at 1.0) has no correlation: it is reported as null with the reason.
     Writes holdout_stats.json beside the first table.
 
+    Variant tables (sweep --mode variants, a 'variant' column) get the paper's
+    confound-free ranking test instead: per signal (confidence, median_rot_err_deg,
+    mAA_fine, n_registered, reproj_error_px, ba_cov_median_pos_std, mean_track_length)
+    the pairwise ranking accuracy within each capture against the true quality (ties
+    count one half), pooled with the pair count; the failure separation; the saturation
+    count; and the cautionary extreme (lowest registration rate at confidence 1.00).
+
     \b
     Examples:
       colmap-holdout stats brighton/sweep.csv temple/sweep.csv
       colmap-holdout stats runs/*.csv --catastrophic 10 --json -
       colmap-holdout stats sweep.csv --x reproj_error_px --x mean_track_length --y oos_error_m
+      colmap-holdout stats sweeps/*_variants/sweep.csv
     """
     params = StatsParameters(signals=tuple(dict.fromkeys(signals)) or DEFAULT_SIGNALS, error=error,
                              catastrophic=catastrophic, higher_is_better=HIGHER_IS_BETTER | set(better),
                              seed=seed, n_bootstrap=n_bootstrap)
     destination = planned_output(tables[0].parent / OUTPUT_NAME, output, json_target, force)
-    result = stats_tables(list(tables), params)
+    variants = not signals and is_variant_table(load_captures(list(tables)))
+    result = variant_stats(list(tables), truth) if variants else stats_tables(list(tables), params)
     emit(result, destination)
     if not quiet:
         console = console_for(json_target)
-        render(console, result)
+        (render_variants if variants else render)(console, result)
         echo_written(console, destination, quiet)

@@ -32,6 +32,7 @@ import numpy as np
 
 from colmap_holdout.accuracy.align import AlignParameters
 from colmap_holdout.accuracy.reference import derived_thresholds
+from colmap_holdout.db.images import image_names
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.experiments.sweep import (
     CSV_NAME,
@@ -246,7 +247,8 @@ def build(job: VariantJob, row: dict[str, Any], on_stage: StageCallback | None) 
                            job.params.seed, job.settings.feature_threads, job.params.threads, times, on_stage)
     row["workspace"] = str(Path(LEVELS_FOLDER) / job.label / MAPPED_FOLDER)
     if not models:
-        row["status"] = STATUS_NO_MODEL
+        row.update({"status": STATUS_NO_MODEL, "n_models": 0, "n_registered": 0, "registration_rate": 0.0,
+                    "n_database_images": len(image_names(features.database))})
         add_reason(row, "mapping: the mapper registered no model")
     return times
 
@@ -260,7 +262,7 @@ def compute_variant(job: VariantJob, on_stage: StageCallback | None = None) -> d
         previous = kept_row(job) if job.reevaluate else None
         if previous is not None:
             for key in ("features", "features_reused", "extract_s", "copy_s", "match_s", "map_s", "workspace",
-                        "n_database_images"):
+                        "n_database_images", "n_models", "n_registered", "registration_rate"):
                 row[key] = previous.get(key)
             if previous.get("status") == STATUS_NO_MODEL:
                 row["status"], row["reason"] = STATUS_NO_MODEL, previous.get("reason")
