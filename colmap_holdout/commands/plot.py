@@ -9,8 +9,9 @@ from rich.console import Console
 
 from colmap_holdout.commands.options import PathType
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.experiments.plot import FIGURES, plot_tables
+from colmap_holdout.experiments.plot import FIGURES, RANK_FILENAME, draw_variant_ranks, plot_tables
 from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
+from colmap_holdout.experiments.stats.ranking import is_variant_table
 from colmap_holdout.experiments.stats.table import load_captures
 
 
@@ -22,7 +23,7 @@ def prepare_folder(folder: Path, force: bool) -> None:
         if not folder.parent.is_dir():
             raise BadInputError(f"output folder's parent does not exist: {folder.parent}")
         folder.mkdir()
-    existing = [f.filename for f in FIGURES if (folder / f.filename).exists()]
+    existing = [name for name in [f.filename for f in FIGURES] + [RANK_FILENAME] if (folder / name).exists()]
     if existing and not force:
         raise BadInputError(f"output exists: {folder / existing[0]} (use --force to replace it)")
 
@@ -45,14 +46,22 @@ def plot(tables: tuple[Path, ...], output: Path, error: str, force: bool, quiet:
     lack is skipped; rows with a missing or non-positive value are counted on the
     figure, never silently dropped.
 
+    Variant tables (sweep --mode variants) get OUTPUT/variant_ranks.png instead: each
+    signal's rank against the true rank within each capture (1 = best; the truth is
+    true_mAA, else gnss_mAA, else error_m), one panel per signal.
+
     \b
     Examples:
       colmap-holdout plot brighton/sweep.csv temple/sweep.csv -o figures/
       colmap-holdout plot sweep.csv --error-column oos_error_m -o figures/ --force
+      colmap-holdout plot sweeps/*_variants/sweep.csv -o figures/
     """
     captures = load_captures(list(tables))
     prepare_folder(output, force)
-    drawn = plot_tables(captures, output, error)
+    if is_variant_table(captures):
+        drawn = [draw_variant_ranks(captures, output)]
+    else:
+        drawn = plot_tables(captures, output, error)
     if not quiet:
         console = Console(highlight=False)
         for figure in drawn:

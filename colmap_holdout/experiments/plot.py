@@ -126,3 +126,71 @@ def plot_tables(captures: Sequence[Capture], folder: Path, error: str = DEFAULT_
         raise BadInputError(f"the tables have none of the plotted columns: {', '.join(f.signal for f in figures)}")
     require_columns(captures, [error])
     return [draw(captures, figure, folder, error) for figure in wanted]
+
+
+RANK_FILENAME = "variant_ranks.png"
+
+
+def within_ranks(values: NDArray[np.float64], higher_is_better: bool) -> NDArray[np.float64]:
+    """Ranks within one capture, 1 = best, ties at their mean rank (NaN stays NaN)."""
+    from scipy.stats import rankdata
+
+    ranks = np.full(values.shape, np.nan)
+    keep = np.isfinite(values)
+    if keep.any():
+        ranks[keep] = rankdata(-values[keep] if higher_is_better else values[keep], method="average")
+    return ranks
+
+
+def draw_variant_ranks(captures: Sequence[Capture], folder: Path) -> Drawn:
+    """Each signal's rank against the true rank per capture (variant tables): the ranking test, drawn.
+
+    One panel per signal of :data:`colmap_holdout.experiments.stats.ranking.SIGNALS`; points
+    on the diagonal are variants the signal ranks as the truth does.
+    """
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure as MplFigure
+    except ImportError:
+        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
+    from colmap_holdout.experiments.stats.ranking import SIGNALS, column, truth_of
+
+    truths = [truth_of(c) for c in captures]
+    if all(t is None for t in truths):
+        raise BadInputError("nothing to plot: no capture has a true quality (true_mAA, gnss_mAA or error_m)")
+    fig = MplFigure(figsize=(12.0, 6.4))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 4).ravel()
+    shown = left_out = 0
+    most = max(c.n_rows for c in captures)
+    for ax, (signal, higher) in zip(axes, SIGNALS, strict=False):
+        for index, (capture, truth) in enumerate(zip(captures, truths, strict=True)):
+            if truth is None:
+                left_out += capture.n_rows
+                continue
+            x = within_ranks(truth.quality, True)
+            y = within_ranks(column(capture, signal), higher)
+            keep = np.isfinite(x) & np.isfinite(y)
+            left_out += int((~keep).sum())
+            shown += int(keep.sum())
+            ax.plot(x[keep], y[keep], marker="o", linestyle="", alpha=0.8, color=f"C{index % 10}",
+                    label=f"{capture.name} ({truth.column})")
+        ax.plot([1, most], [1, most], color="0.6", linewidth=0.8, linestyle="--")
+        ax.set_title(f"{signal} ({'higher' if higher else 'lower'} is better)", fontsize=8)
+        ax.set_xlim(0.5, most + 0.5)
+        ax.set_ylim(most + 0.5, 0.5)
+        ax.set_xlabel("true rank (1 = best)", fontsize=7)
+        ax.set_ylabel("signal rank", fontsize=7)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].axis("off")
+    axes[-1].legend(handles, labels, fontsize=7, loc="center")
+    if left_out:
+        axes[-1].annotate(f"{left_out} point(s) not shown (missing signal or truth)", xy=(0.0, 0.05),
+                          xycoords="axes fraction", fontsize=7, color="0.4")
+    fig.suptitle("Variant ranking: signal rank against true rank within each capture", fontsize=10)
+    fig.tight_layout()
+    path = folder / RANK_FILENAME
+    save_atomic(fig, path)
+    return Drawn(path, shown, left_out)

@@ -73,3 +73,13 @@ def test_error_m_is_the_truth_when_nothing_else_is(tmp_path: Path, capsys: pytes
     # confidence: ab tie (1/2), ac right, cb wrong -> 1.5 / 3
     assert by_signal["confidence"]["ranking_accuracy"] == pytest.approx(0.5)
     assert any("blind to completeness" in note for note in document["notes"])
+
+
+def test_plot_draws_signal_rank_against_true_rank(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("matplotlib")
+    figures = tmp_path / "figures"
+    run = run_cli(capsys, "plot", table(tmp_path), "-o", figures)
+    assert run.code == 0, run.stderr
+    # confidence and median e^R on the 6 rows that have them, n_registered on all 7; the table has no other signal
+    assert "variant_ranks.png (19 points, 30 row(s) not shown)" in run.stdout.replace("\n", "")
+    assert (figures / "variant_ranks.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
