@@ -6,7 +6,12 @@
 #
 #   ROOT    folder holding workspaces (ROOT/NAME/database.db; ROOT itself may be one)
 #   OUTDIR  where the sweeps go: OUTDIR/NAME/MODE/{sweep.csv,sweep.json,levels/}
-#   MODE    sparsity (default), corruption, fraction, tau or seeds
+#   MODE    sparsity (default), corruption, fraction, tau, seeds or variants
+#
+# variants rebuilds each capture from its images, so a capture there is any ROOT/NAME
+# with an images/ folder (a database.db is optional: its cameras are used if present).
+# A capture holding a ground-truth COLMAP model in NAME/ground_truth/colmap_text or
+# NAME/reference gets --reference to it (true_mAA).
 #
 # Each workspace's table is labelled with its folder name (--capture NAME), so that
 # scripts/pool_results.sh can pool the tables. A rerun resumes: finished levels are
@@ -16,6 +21,7 @@
 # Examples:
 #   scripts/sweep_all.sh captures/ sweeps/
 #   scripts/sweep_all.sh captures/ sweeps/ corruption -- --workers 2 --levels 0,0.5,0.8
+#   scripts/sweep_all.sh ../shared/data sweeps/ variants -- --variants grid.toml
 set -euo pipefail
 
 usage() {
@@ -37,7 +43,7 @@ if [ "$#" -gt 0 ] && [ "$1" = "--" ]; then
   shift
 fi
 case "$mode" in
-  sparsity|corruption|fraction|tau|seeds) ;;
+  sparsity|corruption|fraction|tau|seeds|variants) ;;
   *) echo "sweep_all.sh: error: unknown mode '$mode'" >&2; usage ;;
 esac
 [ -d "$root" ] || { echo "sweep_all.sh: error: not a folder: $root" >&2; exit 2; }
@@ -52,6 +58,14 @@ while IFS= read -r -d '' database; do
   case "$workspace/" in "$outdir_abs"/*) continue ;; esac  # never sweep our own outputs
   workspaces+=("$workspace")
 done < <(find "$root" -mindepth 1 -maxdepth 2 -name database.db -not -path '*/.*' -print0 | sort -z)
+if [ "$mode" = variants ]; then  # a capture with images and no database is swept too
+  while IFS= read -r -d '' images; do
+    workspace=$(cd "$(dirname "$images")" && pwd)
+    case "$workspace/" in "$outdir_abs"/*) continue ;; esac
+    case " ${workspaces[*]-} " in *" $workspace "*) continue ;; esac
+    workspaces+=("$workspace")
+  done < <(find "$root" -mindepth 1 -maxdepth 2 -type d -name images -not -path '*/.*' -print0 | sort -z)
+fi
 [ "${#workspaces[@]}" -gt 0 ] || { echo "sweep_all.sh: error: no workspace (*/database.db) under $root" >&2; exit 2; }
 
 failed=0
@@ -59,7 +73,13 @@ for workspace in "${workspaces[@]}"; do
   name=$(basename "$workspace")
   echo "== $name ($mode)"
   mkdir -p "$outdir/$name"
-  if ! "$tool" sweep "$workspace" --mode "$mode" --capture "$name" -o "$outdir/$name/$mode" "$@"; then
+  reference=()
+  if [ "$mode" = variants ]; then
+    for candidate in "$workspace/ground_truth/colmap_text" "$workspace/reference"; do
+      if [ -d "$candidate" ]; then reference=(--reference "$candidate"); break; fi
+    done
+  fi
+  if ! "$tool" sweep "$workspace" --mode "$mode" --capture "$name" -o "$outdir/$name/$mode" ${reference[@]+"${reference[@]}"} "$@"; then
     echo "sweep_all.sh: $name: the sweep did not finish cleanly (see above)" >&2
     failed=$((failed + 1))
   fi
