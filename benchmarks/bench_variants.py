@@ -77,7 +77,7 @@ def bare_round(images: Path, scratch: Path) -> dict[str, float]:
         if key not in extracted:
             t = time.perf_counter()
             extracted[key] = scratch / f"{key}.db"
-            extract(extracted[key], images, variant, camera)
+            extract(extracted[key], images, variant, camera, 1)
             times["extract"] += time.perf_counter() - t
         folder = scratch / variant.name
         (folder / "sparse").mkdir(parents=True)

@@ -39,8 +39,7 @@ from colmap_holdout.io.result import STATUS_OK, Result
 VARIANT_COLUMNS = (("variant", "variant"), ("status", "status"), ("n_registered", "reg."),
                    ("registration_rate", "reg. rate"), ("confidence", "conf."), ("median_rot_err_deg", "med rot°"),
                    ("true_mAA", "true mAA"), ("gnss_mAA", "GNSS mAA"), ("error_m", "error"),
-                   ("reproj_error_px", "reproj px"), ("extract_s", "extract s"), ("match_s", "match s"),
-                   ("map_s", "map s"), ("evaluate_s", "eval s"))
+                   ("extract_s", "extract s"), ("match_s", "match s"), ("map_s", "map s"), ("evaluate_s", "eval s"))
 STAGES = ("extract", "copy", "match", "map", "evaluate")
 LEVEL_COLUMNS = (("level", "level"), ("status", "status"), ("n_models", "models"), ("n_registered", "reg."),
                  ("confidence", "conf."), ("mAA_fine", "fine mAA"), ("median_rot_err_deg", "med rot°"),
@@ -54,10 +53,12 @@ TABLE_WIDTH = 130
 def render(console: Console, result: Result, output: Path) -> None:
     """The table of levels and the ranges that show (or not) the saturation."""
     s = result.summary
-    title = f"sweep {s['mode']} of {s['capture']} ({s['n_ok']}/{s['n_levels']} levels ok, " \
-            f"{len(s['reused'])} reused)"
-    wide = Console(file=console.file, width=max(console.width, TABLE_WIDTH), highlight=False)
     variants = s["mode"] == "variants"
+    rows_are = "variants" if variants else "levels"
+    title = f"sweep {s['mode']} of {s['capture']} ({s['n_ok']}/{s['n_levels']} {rows_are} ok, " \
+            f"{len(s['reused'])} reused)"
+    wide = Console(file=console.file, width=max(console.width, TABLE_WIDTH + (20 if variants else 0)),
+                   highlight=False)
     wide.print(rows_table(title, result.rows, VARIANT_COLUMNS if variants else LEVEL_COLUMNS))
     for row in result.rows:
         if row["reason"]:
@@ -99,9 +100,11 @@ def render(console: Console, result: Result, output: Path) -> None:
 @click.option("--max-image-size", "max_image_size", type=click.IntRange(min=16), metavar="PX",
               help="--mode variants: largest image side for extraction (default: the workspace's largest camera; "
                    "3200 without a database).")
-@click.option("--feature-threads", "feature_threads", type=int, default=-1, show_default=True,
-              help="--mode variants: extraction and matching threads (-1: all cores; their result does not "
-                   "depend on it).")
+@click.option("--extraction-threads", "extraction_threads", type=int, default=1, show_default=True,
+              help="--mode variants: feature extraction threads (-1: all cores). With more than one, COLMAP "
+                   "numbers the images in the order they finish, so the maps vary from run to run.")
+@click.option("--matching-threads", "matching_threads", type=int, default=-1, show_default=True,
+              help="--mode variants: matching threads (-1: all cores; the matches do not depend on it).")
 @click.option("--reevaluate", is_flag=True,
               help="--mode variants: re-score and re-align every kept model (built with the same options) "
                    "without mapping again; the evaluation options may differ from the folder's.")
@@ -111,7 +114,8 @@ def render(console: Console, result: Result, output: Path) -> None:
 @click.option("--output", "-o", "output", type=PathType, required=True,
               help="The sweep folder (levels/<level>/, sweep.csv, sweep.json). Rerunning resumes it.")
 @click.option("--reference", type=PathType,
-              help="A ground-truth COLMAP model: error_m becomes its camera-centre RMSE instead of GNSS.")
+              help="A ground-truth COLMAP model: error_m becomes its camera-centre RMSE instead of GNSS "
+                   "(--mode variants: also true_mAA over every database image).")
 @click.option("--fraction", type=click.FloatRange(0, 1, min_open=True, max_open=True), default=DEFAULT_FRACTION,
               show_default=True, help="Share of registered images held out (fixed unless --mode fraction).")
 @click.option("--seed", type=int, default=DEFAULT_SEED, show_default=True,
@@ -143,7 +147,8 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
           corrupt_seed: int, max_runtime: float | None, structure_less_fallback: bool | None, capture: str | None,
           workers: int, dask_scheduler: str | None, threads: int, json_target: str | None, force: bool,
           quiet: bool, verbose: bool, variants_file: Path | None = None, truth_thresholds: str = "1,2,5,10",
-          max_image_size: int | None = None, feature_threads: int = -1, reevaluate: bool = False) -> None:
+          max_image_size: int | None = None, extraction_threads: int = 1, matching_threads: int = -1,
+          reevaluate: bool = False) -> None:
     """Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.
 
     sparsity keeps every k-th image of the database (subsample) and maps it again;
@@ -174,7 +179,8 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
         raise BadInputError(f"--reference model folder not found: {reference}")
     if mode == "variants":
         settings = VariantSettings(load_variants(variants_file) if variants_file is not None else DEFAULT_VARIANTS,
-                                   max_image_size, truth_list(truth_thresholds), feature_threads)
+                                   max_image_size, truth_list(truth_thresholds), extraction_threads,
+                                   matching_threads)
         params = SweepParameters(mode=mode, levels=parse_levels(mode, levels), fraction=fraction, seed=seed, tau=tau,
                                  reference=reference, threads=threads, capture=capture)
         run_variants(resolve_variant_input(workspace, database_path, image_path), params, settings, output,

@@ -205,14 +205,14 @@ def timed(times: StageTimes, stage: str, on_stage: StageCallback | None, work: C
 
 
 def build_variant(features: Path, image_path: Path, output: Path, variant: Variant, seed: int,
-                  feature_threads: int, mapper_threads: int, times: StageTimes,
+                  matching_threads: int, mapper_threads: int, times: StageTimes,
                   on_stage: StageCallback | None = None) -> dict[int, pycolmap.Reconstruction]:
     """Copy the shared features, match, map: ``output`` (database.db, images link, sparse/N) appears complete."""
     with staged_folder(output, force=True) as staging:
         database = staging / DATABASE_NAME
         timed(times, "copy", on_stage, lambda: copy_database(features, database))
         (staging / "images").symlink_to(image_path.resolve(), target_is_directory=True)
-        timed(times, "match", on_stage, lambda: match(database, variant, seed, feature_threads))
+        timed(times, "match", on_stage, lambda: match(database, variant, seed, matching_threads))
         settings = MappingSettings(variant.mapper, seed, mapper_threads)
         models: dict[int, pycolmap.Reconstruction] = timed(
             times, "map", on_stage, lambda: run_mapping(database, staging / "sparse", settings, (), image_path))

@@ -97,7 +97,9 @@ class VariantSettings:
     variants: tuple[Variant, ...] = DEFAULT_VARIANTS
     max_image_size: int | None = None
     truth_thresholds: tuple[float, ...] = DEFAULT_TRUTH_THRESHOLDS
-    feature_threads: int = -1
+    #: One by default: with more, COLMAP numbers the images in the order they finish, and the map varies.
+    extraction_threads: int = 1
+    matching_threads: int = -1
 
     def __post_init__(self) -> None:
         if not self.variants:
@@ -108,7 +110,8 @@ class VariantSettings:
     def to_dict(self) -> dict[str, Any]:
         """Plain data for the JSON ``parameters`` block."""
         return {"variants": [dataclasses.asdict(v) for v in self.variants], "max_image_size": self.max_image_size,
-                "truth_thresholds": list(self.truth_thresholds), "feature_threads": self.feature_threads}
+                "truth_thresholds": list(self.truth_thresholds), "extraction_threads": self.extraction_threads,
+                "matching_threads": self.matching_threads}
 
     def identity(self) -> dict[str, Any]:
         """What a finished sweep folder must share to be resumed (not the variant list, nor threads)."""
@@ -176,7 +179,10 @@ class VariantJob:
         return self.variant.name
 
     def build_identity(self) -> dict[str, Any]:
-        """What the kept model depends on: a model built otherwise is never re-evaluated, it is rebuilt."""
+        """What the kept model depends on: a model built otherwise is never re-evaluated, it is rebuilt.
+
+        The mapper's thread count is part of it: more than one thread changes the map.
+        """
         return {"variant": self.variant.options(), "camera": self.camera.to_dict(), "seed": self.params.seed,
                 "threads": self.params.threads, "inputs": self.source.inputs()}
 
@@ -244,7 +250,7 @@ def build(job: VariantJob, row: dict[str, Any], on_stage: StageCallback | None) 
                        features_reused=not job.charge_extraction)
     features = Features(job.features, job.features.name, times.extract_s, times.features_reused)
     models = build_variant(features.database, job.source.image_path, job.folder / MAPPED_FOLDER, job.variant,
-                           job.params.seed, job.settings.feature_threads, job.params.threads, times, on_stage)
+                           job.params.seed, job.settings.matching_threads, job.params.threads, times, on_stage)
     row["workspace"] = str(Path(LEVELS_FOLDER) / job.label / MAPPED_FOLDER)
     if not models:
         row.update({"status": STATUS_NO_MODEL, "n_models": 0, "n_registered": 0, "registration_rate": 0.0,
@@ -356,7 +362,7 @@ class VariantPlan:
         jobs: dict[Path, ExtractionJob] = {}
         for job in self.jobs:
             jobs.setdefault(job.features, ExtractionJob(job.features, self.source.image_path, job.variant,
-                                                        self.camera, self.settings.feature_threads, job.verbose))
+                                                        self.camera, self.settings.extraction_threads, job.verbose))
         return list(jobs.values())
 
 
@@ -414,7 +420,7 @@ def extract_all(plan: VariantPlan, executor: Executor,
                 on_stage: VariantStageCallback | None = None) -> dict[Path, Features | str]:
     """The first phase: every shared extraction still missing (each once); the features or the error."""
     wanted = [job for job in plan.extraction_jobs()
-              if not any(j.reevaluate and kept_row(j) is not None for j in plan.jobs if j.features == job.folder)]
+              if not all(j.reevaluate and kept_row(j) is not None for j in plan.jobs if j.features == job.folder)]
     if on_stage is not None:
         for job in plan.jobs:
             if any(w.folder == job.features for w in wanted):

@@ -225,3 +225,18 @@ def test_two_variant_sweep_on_temple_end_to_end(tmp_path: Path, capsys: pytest.C
     for old, new in zip(rows, again["levels"], strict=True):
         assert new["map_s"] == old["map_s"] and new["true_mAA"] == old["true_mAA"]
         assert new["confidence"] == old["confidence"]
+
+
+def test_workers_give_the_same_rows_as_one_process(tmp_path: Path) -> None:
+    from colmap_holdout.io.parallel import make_executor
+
+    capture = small_image_folder(tmp_path, 5)
+    variants = (Variant(name="a", max_num_features=256), Variant(name="b", max_num_features=256, max_ratio=0.7))
+    params = SweepParameters(mode="variants", levels=(), seed=0)
+    settings = VariantSettings(variants, max_image_size=320)
+    source = resolve_variant_input(capture, None, None)
+    inline = execute_variants(plan_variants(source, params, settings, tmp_path / "inline"))
+    pooled = execute_variants(plan_variants(source, params, settings, tmp_path / "pooled"), make_executor(2))
+    assert pooled.summary["executor"] != inline.summary["executor"]
+    keys = ("variant", "status", "n_registered", "confidence", "median_rot_err_deg", "features", "features_reused")
+    assert [{k: r[k] for k in keys} for r in pooled.rows] == [{k: r[k] for k in keys} for r in inline.rows]
