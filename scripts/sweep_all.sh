@@ -62,8 +62,9 @@ if [ "$mode" = variants ]; then  # a capture with images and no database is swep
   while IFS= read -r -d '' images; do
     workspace=$(cd "$(dirname "$images")" && pwd)
     case "$workspace/" in "$outdir_abs"/*) continue ;; esac
-    case " ${workspaces[*]-} " in *" $workspace "*) continue ;; esac
-    workspaces+=("$workspace")
+    known=0
+    for seen in ${workspaces[@]+"${workspaces[@]}"}; do [ "$seen" = "$workspace" ] && known=1; done
+    [ "$known" -eq 1 ] || workspaces+=("$workspace")
   done < <(find "$root" -mindepth 1 -maxdepth 2 -type d -name images -not -path '*/.*' -print0 | sort -z)
 fi
 [ "${#workspaces[@]}" -gt 0 ] || { echo "sweep_all.sh: error: no workspace (*/database.db) under $root" >&2; exit 2; }
