@@ -2,10 +2,12 @@
 
 Each round runs, side by side in this process:
 
-- **bare**: the same work by hand with pycolmap: ``extract_features`` once per distinct
-  extraction of the five default variants, then per variant a file copy of that
-  database, ``match_exhaustive``/``match_sequential`` and ``incremental_mapping`` with
-  the same (seeded) options;
+- **bare**: the same work by hand: ``extract_features`` once per distinct extraction of
+  the five default variants, then per variant a file copy of that database, the matcher
+  (``variant_pipeline.match``: the option objects and one ``match_exhaustive`` or
+  ``match_sequential`` call) and ``pycolmap.incremental_mapping`` with the same seeded
+  options, with none of the sweep's planning, staging, copying through SQLite, rows or
+  tables;
 - **sweep**: the library's variant sweep (``plan_variants`` + ``execute_variants``,
   in-process), which also scores, aligns and measures the proxies of every variant.
 
@@ -35,9 +37,7 @@ from colmap_holdout.experiments.variant_pipeline import (
     camera_setup,
     extract,
     extraction_key,
-    matching_options,
-    sequential_pairing,
-    verification_options,
+    match,
 )
 from colmap_holdout.experiments.variant_sweep import (
     VariantSettings,
@@ -45,7 +45,7 @@ from colmap_holdout.experiments.variant_sweep import (
     plan_variants,
     resolve_variant_input,
 )
-from colmap_holdout.experiments.variants import DEFAULT_VARIANTS, Variant
+from colmap_holdout.experiments.variants import DEFAULT_VARIANTS
 from colmap_holdout.io.reconstruct import incremental_options
 from colmap_holdout.remap.mapping import colmap_log_level
 
@@ -53,17 +53,6 @@ REPO = Path(__file__).resolve().parent.parent
 IMAGES = REPO.parent / "shared" / "data" / "temple_ring" / "images"
 SEED = 42
 TARGET = 1.05
-
-
-def bare_match(database: Path, variant: Variant) -> None:
-    """pycolmap's matcher with the variant's options, called by hand."""
-    matching, verification = matching_options(variant, -1), verification_options(variant, SEED)
-    if variant.pairing == "sequential":
-        pycolmap.match_sequential(database, matching_options=matching, pairing_options=sequential_pairing(variant),
-                                  verification_options=verification, device=pycolmap.Device.cpu)
-    else:
-        pycolmap.match_exhaustive(database, matching_options=matching, verification_options=verification,
-                                  device=pycolmap.Device.cpu)
 
 
 def bare_round(images: Path, scratch: Path) -> dict[str, float]:
@@ -85,7 +74,7 @@ def bare_round(images: Path, scratch: Path) -> dict[str, float]:
         shutil.copyfile(extracted[key], folder / "database.db")
         times["copy"] += time.perf_counter() - t
         t = time.perf_counter()
-        bare_match(folder / "database.db", variant)
+        match(folder / "database.db", variant, SEED)
         times["match"] += time.perf_counter() - t
         t = time.perf_counter()
         options = incremental_options(SEED, 1)

@@ -209,12 +209,17 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
             progress.advance(task)
 
         result = execute_sweep(plan, executor, done)
+    finish(console, result, output, json_target, quiet, "level")
+
+
+def finish(console: Console, result: Result, output: Path, json_target: str | None, quiet: bool, rows: str) -> None:
+    """Print the JSON and the table; exit 3 when no row (level or variant) has an evaluable score."""
     if json_target == "-":
         emit(result, None)
     if not quiet:
         render(console, result, output)
     if result.status != STATUS_OK:
-        raise NoEvaluableViewsError("no level of the sweep has an evaluable score (see the reasons in the table)")
+        raise NoEvaluableViewsError(f"no {rows} of the sweep has an evaluable score (see the reasons in the table)")
 
 
 def truth_list(text: str) -> tuple[float, ...]:
@@ -248,9 +253,4 @@ def run_variants(source: Any, params: SweepParameters, settings: VariantSettings
                                        f"({fmt(row.get('runtime_s'), 3)} s)")
 
         result = execute_variants(plan, executor, done, on_stage)
-    if json_target == "-":
-        emit(result, None)
-    if not quiet:
-        render(console, result, output)
-    if result.status != STATUS_OK:
-        raise NoEvaluableViewsError("no variant of the sweep has an evaluable score (see the reasons in the table)")
+    finish(console, result, output, json_target, quiet, "variant")

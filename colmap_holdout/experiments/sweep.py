@@ -491,23 +491,30 @@ def run_level(job: LevelJob) -> dict[str, Any]:
     return row
 
 
-def reusable_row(job: LevelJob) -> dict[str, Any] | None:
-    """The row of a finished level with the same parameters and inputs (never a failed one)."""
-    path = job.folder / ROW_NAME
-    if not path.is_file():
-        return None
+def read_json_object(path: Path) -> dict[str, Any] | None:
+    """A JSON object from a file, or None if it is absent, unreadable or not an object."""
     try:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return None
-    if not isinstance(document, dict) or document.get("level") != job.label:
-        return None
-    if document.get("identity") != job.params.identity() or document.get("inputs") != job.source.inputs():
+    return document if isinstance(document, dict) else None
+
+
+def finished_row(path: Path, expected: dict[str, Any]) -> dict[str, Any] | None:
+    """The row of a ``row.json`` whose document has every ``expected`` value (never a failed row)."""
+    document = read_json_object(path)
+    if document is None or any(document.get(key) != value for key, value in expected.items()):
         return None
     row = document.get("row")
     if not isinstance(row, dict) or row.get("status") == STATUS_FAILED:
         return None
     return {key: row.get(key) for key in ROW_COLUMNS}
+
+
+def reusable_row(job: LevelJob) -> dict[str, Any] | None:
+    """The row of a finished level with the same parameters and inputs (never a failed one)."""
+    return finished_row(job.folder / ROW_NAME, {"level": job.label, "identity": job.params.identity(),
+                                                "inputs": job.source.inputs()})
 
 
 @dataclass

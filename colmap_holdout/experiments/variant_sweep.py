@@ -19,7 +19,6 @@ mapping again (for example after the alignment gained a field).
 from __future__ import annotations
 
 import dataclasses
-import json
 import shutil
 import time
 from collections.abc import Callable, Sequence
@@ -48,7 +47,9 @@ from colmap_holdout.experiments.sweep import (
     SweepParameters,
     add_reason,
     evaluate_model,
+    finished_row,
     prepare_output,
+    read_json_object,
     table_csv,
     table_summary,
 )
@@ -60,6 +61,7 @@ from colmap_holdout.experiments.true_quality import (
     reference_errors,
 )
 from colmap_holdout.experiments.variant_pipeline import (
+    EXTRACTION_RECORD,
     CameraSetup,
     Features,
     StageCallback,
@@ -202,18 +204,9 @@ def empty_variant_row(job: VariantJob) -> dict[str, Any]:
     return row
 
 
-def read_document(path: Path) -> dict[str, Any] | None:
-    """A JSON object from a file, or None if it is absent or unreadable."""
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None
-    return document if isinstance(document, dict) else None
-
-
 def kept_row(job: VariantJob) -> dict[str, Any] | None:
     """The previous row of this variant if its model was built the same way and is still there."""
-    document = read_document(job.folder / ROW_NAME)
+    document = read_json_object(job.folder / ROW_NAME)
     if document is None or document.get("build") != job.build_identity():
         return None
     row = document.get("row")
@@ -245,7 +238,7 @@ def evaluate_variant(job: VariantJob, row: dict[str, Any], on_stage: StageCallba
 
 def build(job: VariantJob, row: dict[str, Any], on_stage: StageCallback | None) -> StageTimes:
     """Copy the shared features, match and map into the level folder; the stage times."""
-    record = read_document(job.features / "extraction.json") or {}
+    record = read_json_object(job.features / EXTRACTION_RECORD) or {}
     times = StageTimes(extract_s=float(record.get("extract_s", 0.0)) if job.charge_extraction else 0.0,
                        features_reused=not job.charge_extraction)
     features = Features(job.features, job.features.name, times.extract_s, times.features_reused)
@@ -325,13 +318,7 @@ def run_extraction(job: ExtractionJob) -> Features:
 
 def reusable_variant_row(job: VariantJob) -> dict[str, Any] | None:
     """The row of a finished variant with the same options and inputs (never a failed one)."""
-    document = read_document(job.folder / ROW_NAME)
-    if document is None or document.get("variant") != job.label or document.get("identity") != job.identity():
-        return None
-    row = document.get("row")
-    if not isinstance(row, dict) or row.get("status") == STATUS_FAILED:
-        return None
-    return {key: row.get(key) for key in ROW_COLUMNS}
+    return finished_row(job.folder / ROW_NAME, {"variant": job.label, "identity": job.identity()})
 
 
 @dataclass
@@ -441,6 +428,16 @@ def fill_failure_truth(rows: Sequence[dict[str, Any]]) -> None:
                 add_reason(row, f"{column}: no model, every database image fails every threshold")
 
 
+def record_failure(job: VariantJob, reason: str) -> dict[str, Any]:
+    """A ``failed`` row for a variant its executor lost or whose extraction failed, written to its folder."""
+    row = empty_variant_row(job)
+    row.update({"status": STATUS_FAILED, "features": job.features.name})
+    add_reason(row, reason)
+    job.folder.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(job.folder / ROW_NAME, row_document(job, row))
+    return row
+
+
 def execute_variants(plan: VariantPlan, executor: Executor | None = None, on_done: OnDone | None = None,
                      on_stage: VariantStageCallback | None = None) -> Result:
     """Extract once per extraction, build and evaluate every variant, then write the tables (atomically).
@@ -457,12 +454,7 @@ def execute_variants(plan: VariantPlan, executor: Executor | None = None, on_don
     for job in plan.jobs:
         features = built.get(job.features)
         if isinstance(features, str):
-            row = empty_variant_row(job)
-            row.update({"status": STATUS_FAILED, "features": job.features.name})
-            add_reason(row, f"extraction: {features}")
-            failed[job.label] = row
-            job.folder.mkdir(parents=True, exist_ok=True)
-            write_json_atomic(job.folder / ROW_NAME, row_document(job, row))
+            failed[job.label] = record_failure(job, f"extraction: {features}")
             continue
         fresh = features is not None and not features.reused and job.features not in charged
         if fresh:
@@ -472,14 +464,8 @@ def execute_variants(plan: VariantPlan, executor: Executor | None = None, on_don
     outcomes: list[TaskOutcome[dict[str, Any]]] = executor.run(function, jobs, on_done)
     computed: dict[str, dict[str, Any]] = dict(failed)
     for job, outcome in zip(jobs, outcomes, strict=True):
-        if outcome.value is not None:
-            computed[job.label] = outcome.value
-        else:
-            row = empty_variant_row(job)
-            row["status"] = STATUS_FAILED
-            add_reason(row, outcome.error or "the variant returned nothing")
-            write_json_atomic(job.folder / ROW_NAME, row_document(job, row))
-            computed[job.label] = row
+        computed[job.label] = outcome.value if outcome.value is not None else record_failure(
+            job, outcome.error or "the variant returned nothing")
     by_label = {**plan.reused, **computed}
     rows = [by_label[label] for label in plan.labels]
     fill_failure_truth(rows)

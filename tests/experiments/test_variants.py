@@ -240,3 +240,12 @@ def test_workers_give_the_same_rows_as_one_process(tmp_path: Path) -> None:
     assert pooled.summary["executor"] != inline.summary["executor"]
     keys = ("variant", "status", "n_registered", "confidence", "median_rot_err_deg", "features", "features_reused")
     assert [{k: r[k] for k in keys} for r in pooled.rows] == [{k: r[k] for k in keys} for r in inline.rows]
+
+
+def test_camera_setup_comes_from_the_workspace_database(temple_workspace: Path) -> None:
+    camera = camera_setup(temple_workspace / "database.db")
+    assert (camera.camera_model, camera.single_camera, camera.max_image_size, camera.source) == (
+        "SIMPLE_RADIAL", True, 640, "database")
+    assert camera_setup(temple_workspace / "database.db", 320).max_image_size == 320
+    assert camera_setup(None) == camera_setup(temple_workspace / "absent.db")
+    assert (camera_setup(None).camera_model, camera_setup(None).max_image_size) == ("SIMPLE_RADIAL", 3200)
