@@ -27,6 +27,8 @@ if TYPE_CHECKING:
     from colmap_holdout.delivery.check import CheckParameters, CheckResult, check_workspace
     from colmap_holdout.delivery.report import render_report
     from colmap_holdout.experiments.sweep import SweepParameters, sweep_workspace
+    from colmap_holdout.experiments.variant_sweep import VariantSettings, resolve_variant_input, sweep_variants
+    from colmap_holdout.experiments.variants import Variant, load_variants
     from colmap_holdout.harness.degrade import Source, corrupt_workspace, subsample_workspace
     from colmap_holdout.holdout.score import ScoreParameters, score_workspace
     from colmap_holdout.io.result import Result
@@ -43,6 +45,11 @@ PUBLIC = {
     "render_report": "colmap_holdout.delivery.report",
     "SweepParameters": "colmap_holdout.experiments.sweep",
     "sweep_workspace": "colmap_holdout.experiments.sweep",
+    "VariantSettings": "colmap_holdout.experiments.variant_sweep",
+    "resolve_variant_input": "colmap_holdout.experiments.variant_sweep",
+    "sweep_variants": "colmap_holdout.experiments.variant_sweep",
+    "Variant": "colmap_holdout.experiments.variants",
+    "load_variants": "colmap_holdout.experiments.variants",
     "Source": "colmap_holdout.harness.degrade",
     "corrupt_workspace": "colmap_holdout.harness.degrade",
     "subsample_workspace": "colmap_holdout.harness.degrade",
@@ -66,6 +73,11 @@ __all__ = [
     "render_report",
     "SweepParameters",
     "sweep_workspace",
+    "VariantSettings",
+    "resolve_variant_input",
+    "sweep_variants",
+    "Variant",
+    "load_variants",
     "Source",
     "corrupt_workspace",
     "subsample_workspace",

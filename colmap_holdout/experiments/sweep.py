@@ -570,6 +570,8 @@ def prepare_output(output: Path, wanted: dict[str, Any], force: bool) -> None:
 def plan_sweep(source: SweepInput, params: SweepParameters, output: Path, force: bool = False,
                verbose: bool = False) -> SweepPlan:
     """Prepare ``output`` and sort the levels into those to compute and those already finished."""
+    if params.mode == "variants":
+        raise BadInputError("--mode variants is planned by experiments.variant_sweep (sweep_variants)")
     prepare_output(output, plan_document(source, params), force)
     capture = params.capture or source.name
     plan = SweepPlan(source, params, output, [])
