@@ -11,13 +11,20 @@ Each round runs, side by side in this process:
 - **sweep**: the library's variant sweep (``plan_variants`` + ``execute_variants``,
   in-process), which also scores, aligns and measures the proxies of every variant.
 
-Reported: the sweep's build time (its wall time less its evaluate stages) over the bare
-time (target: within 1.05x; the ratio is the median of per-round ratios, rounds
-interleaved so machine load hits both alike), and the cache check: the sweep's
-extract + copy + match + map stages against the sum of its distinct extractions plus its
-matchings and mappings, and against what five separate extractions would have cost.
+Reported:
 
-Usage: python benchmarks/bench_variants.py [--rounds 3] [--images DIR]
+- the sweep's build time (its wall time less its evaluate stages) over the bare time
+  (target: within 1.05x; the ratio is the median of per-round ratios, rounds
+  interleaved so machine load hits both alike). On a shared machine the per-round
+  ratios scatter with the load of the other users, so also:
+- the machinery's own share within the sweep: its build time less the time spent inside
+  the pycolmap calls (its extract, match and map stages), over that pycolmap time. This
+  does not depend on the load, since both sides are the same run;
+- the cache check: the sweep's extract + copy + match + map stages against the sum of
+  its distinct extractions plus its matchings and mappings, and against what five
+  separate extractions would have cost.
+
+Usage: python benchmarks/bench_variants.py [--rounds 3] [--images DIR] [--count N]
 """
 
 from __future__ import annotations
@@ -105,13 +112,25 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--images", type=Path, default=IMAGES)
+    parser.add_argument("--count", type=int, default=0, help="use only the first N images (0: all)")
     args = parser.parse_args()
     if not args.images.is_dir():
         print(f"skipped: {args.images} not found", file=sys.stderr)
         return 0
-    ratios, rounds = [], []
+    with tempfile.TemporaryDirectory(prefix="bench_variants_images_") as folder:
+        images = Path(folder) / "images"
+        images.mkdir()
+        chosen = sorted(p for p in args.images.iterdir() if p.is_file())
+        for path in chosen[:args.count] if args.count else chosen:
+            (images / path.name).symlink_to(path.resolve())
+        return run_rounds(images, args.rounds)
+
+
+def run_rounds(images: Path, count: int) -> int:
+    """Interleaved bare and sweep rounds, then the figures and ratios."""
+    ratios, shares, rounds = [], [], []
     with colmap_log_level(2):
-        for index in range(args.rounds):
+        for index in range(count):
             with tempfile.TemporaryDirectory(prefix="bench_variants_") as tmp:
                 scratch = Path(tmp)
                 (scratch / "bare").mkdir()
@@ -119,10 +138,12 @@ def main() -> int:
                 measured = {}
                 for kind in order:
                     run = bare_round if kind == "bare" else sweep_round
-                    measured[kind] = run(args.images, scratch / kind if kind == "bare" else scratch)
+                    measured[kind] = run(images, scratch / kind if kind == "bare" else scratch)
             bare, sweep = measured["bare"], measured["sweep"]
             build = sweep["wall"] - sweep["evaluate"]
             ratio = build / bare["wall"]
+            inside = sweep["extract"] + sweep["match"] + sweep["map"]
+            shares.append((build - inside) / inside)
             ratios.append(ratio)
             rounds.append((bare, sweep))
             print(f"round {index + 1}: bare {bare['wall']:.2f} s (extract {bare['extract']:.2f}, copy "
@@ -130,10 +151,14 @@ def main() -> int:
                   f"{bare['n_extractions']:.0f} extractions) | sweep {sweep['wall']:.2f} s (extract "
                   f"{sweep['extract']:.2f}, copy {sweep['copy']:.3f}, match {sweep['match']:.2f}, map "
                   f"{sweep['map']:.2f}, evaluate {sweep['evaluate']:.2f}; {sweep['n_extractions']:.0f} "
-                  f"extractions) | build/bare {ratio:.3f}x")
+                  f"extractions) | build/bare {ratio:.3f}x | machinery {100 * shares[-1]:.2f}% of its pycolmap time")
     median = statistics.median(ratios)
     print(f"overhead: sweep build time / bare pycolmap calls = {median:.3f}x (median of {len(ratios)} rounds; "
-          f"target <= {TARGET}x): {'OK' if median <= TARGET else 'OVER'}")
+          f"target <= {TARGET}x): {'OK' if median <= TARGET else 'OVER'}; per-round {min(ratios):.3f}.."
+          f"{max(ratios):.3f}x")
+    share = statistics.median(shares)
+    print(f"overhead within the sweep: (build - pycolmap stages) / pycolmap stages = {100 * share:.2f}% "
+          f"(median of {len(shares)} rounds; 1.05x target: {'OK' if 1 + share <= TARGET else 'OVER'})")
     bare, sweep = rounds[-1]
     stages = sweep["extract"] + sweep["copy"] + sweep["match"] + sweep["map"]
     budget = bare["extract"] + bare["match"] + bare["map"]
