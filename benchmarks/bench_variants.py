@@ -102,7 +102,7 @@ def sweep_round(images: Path, scratch: Path) -> dict[str, float]:
     wall = time.perf_counter() - started
     totals = result.summary["stage_totals_s"]
     statuses = [row["status"] for row in result.rows]
-    if any(s != "ok" for s in statuses):
+    if any(s not in ("ok", "no_error") for s in statuses):  # no_error: temple has no GNSS, no reference here
         print(f"warning: sweep statuses {statuses}", file=sys.stderr)
     return {"wall": wall, **{key[:-2]: float(value) for key, value in totals.items()},
             "n_extractions": float(result.summary["n_extractions"])}
