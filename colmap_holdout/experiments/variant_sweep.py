@@ -61,6 +61,7 @@ from colmap_holdout.experiments.true_quality import (
     reference_errors,
 )
 from colmap_holdout.experiments.variant_pipeline import (
+    DATABASE_NAME,
     EXTRACTION_RECORD,
     CameraSetup,
     Features,
@@ -241,13 +242,13 @@ def build(job: VariantJob, row: dict[str, Any], on_stage: StageCallback | None) 
     record = read_json_object(job.features / EXTRACTION_RECORD) or {}
     times = StageTimes(extract_s=float(record.get("extract_s", 0.0)) if job.charge_extraction else 0.0,
                        features_reused=not job.charge_extraction)
-    features = Features(job.features, job.features.name, times.extract_s, times.features_reused)
-    models = build_variant(features.database, job.source.image_path, job.folder / MAPPED_FOLDER, job.variant,
+    database = job.features / DATABASE_NAME
+    models = build_variant(database, job.source.image_path, job.folder / MAPPED_FOLDER, job.variant,
                            job.params.seed, job.settings.matching_threads, job.params.threads, times, on_stage)
     row["workspace"] = str(Path(LEVELS_FOLDER) / job.label / MAPPED_FOLDER)
     if not models:
         row.update({"status": STATUS_NO_MODEL, "n_models": 0, "n_registered": 0, "registration_rate": 0.0,
-                    "n_database_images": len(image_names(features.database))})
+                    "n_database_images": len(image_names(database))})
         add_reason(row, "mapping: the mapper registered no model")
     return times
 

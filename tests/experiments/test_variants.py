@@ -249,3 +249,22 @@ def test_camera_setup_comes_from_the_workspace_database(temple_workspace: Path) 
     assert camera_setup(temple_workspace / "database.db", 320).max_image_size == 320
     assert camera_setup(None) == camera_setup(temple_workspace / "absent.db")
     assert (camera_setup(None).camera_model, camera_setup(None).max_image_size) == ("SIMPLE_RADIAL", 3200)
+
+
+def test_a_variant_with_no_model_scores_zero_in_the_truth_columns_others_have() -> None:
+    from colmap_holdout.experiments.variant_sweep import fill_failure_truth
+
+    rows = [{"status": "ok", "true_mAA": 0.8, "gnss_mAA": None, "reason": None},
+            {"status": "no_model", "true_mAA": None, "gnss_mAA": None, "reason": "mapping: no model"}]
+    fill_failure_truth(rows)
+    assert rows[1]["true_mAA"] == 0.0 and "every database image fails" in rows[1]["reason"]
+    assert rows[1]["gnss_mAA"] is None  # no row has it: it is not invented
+    assert rows[0]["true_mAA"] == 0.8
+
+
+def test_levels_do_not_apply_to_variants(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run = run_cli(capsys, "sweep", TEMPLE_IMAGES.parent, "--mode", "variants", "--levels", "1,2", "-o", tmp_path / "o")
+    assert_one_line_error(run)
+    assert "--variants FILE" in run.stderr and not (tmp_path / "o").exists()
+    run = run_cli(capsys, "sweep", TEMPLE_IMAGES.parent, "--mode", "sparsity", "--reevaluate", "-o", tmp_path / "o")
+    assert_one_line_error(run)
