@@ -9,7 +9,8 @@ from helpers import run_cli
 
 from colmap_holdout.experiments.stats.ranking import variant_stats
 
-HEADER = "capture,variant,status,confidence,median_rot_err_deg,n_registered,n_database_images,registration_rate,true_mAA"
+HEADER = ("capture,variant,status,confidence,median_rot_err_deg,n_registered,n_database_images,registration_rate,"
+          "true_mAA")
 ROWS = [
     # capture A: true_mAA 0.9 > 0.6 > 0.3 > 0.0 (d has no model)
     "A,a,ok,1.0,0.010,20,20,1.0,0.9",
