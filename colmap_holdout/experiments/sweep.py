@@ -453,9 +453,9 @@ def evaluate_model(workspace: Workspace, folder: Path, score_params: ScoreParame
 
 def compute_level(job: LevelJob) -> dict[str, Any]:
     """One level's row (mapping, score, alignment, proxies); an internal error is a ``failed`` row."""
-    started = time.monotonic()
     row = empty_row(job)
-    try:
+
+    def work() -> None:
         if job.params.mode in MAPPED_MODES:
             mapped = map_level(job, row)
             workspace = load_workspace(mapped) if mapped is not None else None
@@ -464,10 +464,19 @@ def compute_level(job: LevelJob) -> dict[str, Any]:
             row["workspace"] = str(workspace.root)
         if workspace is not None:
             evaluate_level(workspace, job, row)
+
+    return fill_row(row, work)
+
+
+def fill_row(row: dict[str, Any], work: Callable[[], None]) -> dict[str, Any]:
+    """Run ``work`` (which fills ``row``) and time it; any error makes the row ``failed``, never the sweep's."""
+    started = time.monotonic()
+    try:
+        work()
     except HoldoutError as exc:
         row["status"] = STATUS_FAILED
         add_reason(row, str(exc))
-    except Exception as exc:  # noqa: BLE001 - one level's failure is its row, never the sweep's
+    except Exception as exc:  # noqa: BLE001 - one row's failure is its row, never the sweep's
         row["status"] = STATUS_FAILED
         add_reason(row, internal_error_message(exc))
     row["runtime_s"] = round(time.monotonic() - started, 3)

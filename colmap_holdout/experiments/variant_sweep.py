@@ -32,7 +32,7 @@ import numpy as np
 from colmap_holdout.accuracy.align import AlignParameters
 from colmap_holdout.accuracy.reference import derived_thresholds
 from colmap_holdout.db.images import image_names
-from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
+from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.sweep import (
     CSV_NAME,
     GLOG_ERROR,
@@ -47,6 +47,7 @@ from colmap_holdout.experiments.sweep import (
     SweepParameters,
     add_reason,
     evaluate_model,
+    fill_row,
     finished_row,
     prepare_output,
     read_json_object,
@@ -255,10 +256,10 @@ def build(job: VariantJob, row: dict[str, Any], on_stage: StageCallback | None) 
 
 def compute_variant(job: VariantJob, on_stage: StageCallback | None = None) -> dict[str, Any]:
     """One variant's row; an internal error is a ``failed`` row."""
-    started = time.monotonic()
     row = empty_variant_row(job)
     row["features"] = job.features.name
-    try:
+
+    def work() -> None:
         previous = kept_row(job) if job.reevaluate else None
         if previous is not None:
             for key in ("features", "features_reused", "extract_s", "copy_s", "match_s", "map_s", "workspace",
@@ -270,14 +271,8 @@ def compute_variant(job: VariantJob, on_stage: StageCallback | None = None) -> d
             row.update(build(job, row, on_stage).to_row())
         if row["status"] != STATUS_NO_MODEL:
             row["evaluate_s"] = evaluate_variant(job, row, on_stage)
-    except HoldoutError as exc:
-        row["status"] = STATUS_FAILED
-        add_reason(row, str(exc))
-    except Exception as exc:  # noqa: BLE001 - one variant's failure is its row, never the sweep's
-        row["status"] = STATUS_FAILED
-        add_reason(row, internal_error_message(exc))
-    row["runtime_s"] = round(time.monotonic() - started, 3)
-    return row
+
+    return fill_row(row, work)
 
 
 def row_document(job: VariantJob, row: dict[str, Any]) -> dict[str, Any]:
