@@ -45,7 +45,7 @@ def gnss_mAA(residuals: Mapping[str, float | None] | None, database_names: Seque
              thresholds: Sequence[float] = DEFAULT_TRUTH_THRESHOLDS) -> tuple[float | None, str | None]:
     """``gnss_mAA`` over metric thresholds, or None with the reason it cannot be taken."""
     if residuals is None:
-        return None, "gnss_mAA: align's image rows carry no cv_residual_m (consensus CV residuals)"
+        return None, "gnss_mAA: align gave no consensus CV residuals (cv_residual_m): no GNSS positions, or no fit"
     if not any(v is not None for v in residuals.values()):
         return None, "gnss_mAA: no image has a consensus CV residual"
     return complete_mAA(residuals, database_names, thresholds), None
