@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -20,6 +21,11 @@ import pytest
 from colmap_holdout.io.reconstruct import ReconstructionSettings, reconstruct_workspace
 
 REPO = Path(__file__).resolve().parent.parent
+#: Test modules of one part use helpers of another (``from test_align import ...``): every part's
+#: folder is importable, so a part's tests also run on their own (``pytest tests/harness``).
+for _part in sorted(p for p in Path(__file__).resolve().parent.iterdir() if any(p.glob("test_*.py"))):
+    if str(_part) not in sys.path:
+        sys.path.append(str(_part))
 SHARED = Path(os.environ.get("COLMAP_HOLDOUT_SHARED", REPO.parent / "shared"))
 DATA = SHARED / "data"
 CACHE = REPO / "tests" / ".cache"
