@@ -40,6 +40,7 @@ from colmap_holdout.accuracy.sim3 import (
     residual_fields,
     residual_vectors,
     robust_refit,
+    stats_fields,
 )
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
@@ -111,24 +112,16 @@ class AlignParameters:
 
 @dataclass
 class GnssAlignment:
-    """The in-sample fit, the split fit, and their statistics."""
+    """The in-sample fit, the split fit, and their statistics; the images with GNSS, their centres and positions."""
 
     frame: LocalFrame
     similarity: Similarity
     summary: dict[str, Any]
     rows: dict[str, dict[str, Any]]
     notes: list[str]
-
-
-def stats_fields(stats: ResidualStats, prefix: str = "") -> dict[str, Any]:
-    """``rmse_m``, ``median_m``... (or ``oos_rmse_m``...) from residual statistics."""
-    return {f"{prefix}rmse_m": stats.rmse, f"{prefix}median_m": stats.median, f"{prefix}p90_m": stats.p90,
-            f"{prefix}max_m": stats.max, f"{prefix}rmse_h_m": stats.rmse_h, f"{prefix}rmse_v_m": stats.rmse_v}
-
-
-def residual_row(vector: np.ndarray) -> dict[str, Any]:
-    """3D, horizontal and vertical parts of one residual (ENU metres)."""
-    return residual_fields(vector)
+    names: list[str]
+    centres: np.ndarray
+    enu: np.ndarray
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -216,7 +209,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
     for index, name in enumerate(common):
         row = fix_row(fixes[name], enu[index])
         vector = split_vectors[index] if split_vectors is not None else full_vectors[index]
-        row.update(residual_row(vector))
+        row.update(residual_fields(vector))
         row["in_sample"] = bool(split_vectors is None or train[index])
         row["residual_full_fit_m"] = float(np.linalg.norm(full_vectors[index]))
         row["robust_kept"] = bool(robust.kept[index])
@@ -251,7 +244,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
         notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
                         f"position and are not in the fit ({shown})")
-    return GnssAlignment(frame, full, summary, rows, camera_notes + notes)
+    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu)
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -309,9 +302,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     if params.model_frame is not None:
         if alignment is None:
             raise BadInputError("--model-frame needs GNSS positions of the cameras to compare the delivery with")
-        common = list(alignment.rows)
-        delivered = deliver(params.model_frame, common, PosedImages.of(reconstruction, common).centres,
-                            np.array([alignment.rows[name]["enu_m"] for name in common]), alignment.frame,
+        delivered = deliver(params.model_frame, alignment.names, alignment.centres, alignment.enu, alignment.frame,
                             summary.get("gcp_points"), params.checkpoint_accuracy)
         summary.update(delivered.summary)
         if delivered.gcp_points is not None:

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.accuracy.consensus import consensus_fit
-from colmap_holdout.accuracy.sim3 import ResidualStats, residual_fields, residual_vectors
+from colmap_holdout.accuracy.sim3 import ResidualStats, residual_fields, residual_vectors, stats_fields
 from colmap_holdout.holdout.split import split_key
 
 Array = NDArray[np.float64]
@@ -79,8 +79,7 @@ def cv_summary(cv: CrossValidation, inliers: NDArray[np.bool_] | None) -> dict[s
     kept = vectors[inliers] if cv.vectors is not None and inliers is not None else empty
     stats = ResidualStats.of(kept)
     every = ResidualStats.of(vectors)
-    return {"cv_rmse_m": stats.rmse, "cv_median_m": stats.median, "cv_p90_m": stats.p90, "cv_max_m": stats.max,
-            "cv_rmse_h_m": stats.rmse_h, "cv_rmse_v_m": stats.rmse_v, "cv_rmse_all_m": every.rmse,
+    return {**stats_fields(stats, "cv_"), "cv_rmse_all_m": every.rmse,
             "n_cv": stats.n, "n_cv_all": every.n, "cv_folds": cv.n_folds, "cv_reason": cv.reason}
 
 

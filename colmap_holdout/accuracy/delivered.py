@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.accuracy.gnss.frames import ECEF, LocalFrame, parse_crs, to_wgs84
-from colmap_holdout.accuracy.sim3 import ResidualStats, fit_similarity
+from colmap_holdout.accuracy.sim3 import ResidualStats, fit_similarity, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 
@@ -138,12 +138,6 @@ def delivered_fields(prefix: str, vectors: Array) -> dict[str, Any]:
             f"{prefix}bias_enu_m": vectors.mean(axis=0).tolist() if len(vectors) else None}
 
 
-def error_fields(prefix: str, vector: Array) -> dict[str, Any]:
-    """3D, horizontal and vertical size of one residual vector, and the vector."""
-    return {f"{prefix}_m": float(np.linalg.norm(vector)), f"{prefix}_h_m": float(np.linalg.norm(vector[:2])),
-            f"{prefix}_v_m": float(vector[2]), f"{prefix}_enu_m": vector.tolist()}
-
-
 @dataclass
 class Delivered:
     """The as-delivered summary fields, per-image row fields and GCP rows."""
@@ -162,7 +156,7 @@ def delivered_cameras(frame: ModelFrame, names: list[str], centres: Array, refer
     summary = {"delivered_frame": frame.label, "n_delivered": len(names), **delivered_fields("delivered_", vectors),
                "delivered_scale": fit_similarity(delivered, reference, "as-delivered similarity").scale,
                "survey_delivered": survey_statistics(vectors, None, "cameras as delivered").to_dict()}
-    rows = {name: error_fields("delivered_residual", vector) for name, vector in zip(names, vectors, strict=True)}
+    rows = {name: vector_fields("delivered_residual", vector) for name, vector in zip(names, vectors, strict=True)}
     return summary, rows
 
 
@@ -175,7 +169,7 @@ def delivered_gcps(frame: ModelFrame, gcp_points: list[dict[str, Any]], local: L
         points = np.array([row["model_xyz"] for row in placed], dtype=np.float64)
         surveys = np.array([row["survey_enu_m"] for row in placed], dtype=np.float64)
         vectors = model_to_local(frame, points, local) - surveys
-    errors = {row["gcp"]: error_fields("delivered_error", vector) for row, vector in zip(placed, vectors, strict=True)}
+    errors = {row["gcp"]: vector_fields("delivered_error", vector) for row, vector in zip(placed, vectors, strict=True)}
     rows = [{**row, **errors.get(row["gcp"], {"delivered_error_m": None})} for row in gcp_points]
     summary = {**delivered_fields("gcp_delivered_", vectors),
                "survey_gcp_delivered": survey_statistics(vectors, checkpoint_accuracy,

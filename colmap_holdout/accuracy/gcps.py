@@ -24,7 +24,7 @@ import numpy as np
 import pycolmap
 
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs, to_wgs84
-from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity
+from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import registered_images
@@ -154,9 +154,7 @@ def evaluate_gcps(reconstruction: pycolmap.Reconstruction, gcp_list: GcpList, si
             survey = frame.enu(lat, lon, h)[0]
             error = similarity.apply(point.reshape(1, 3))[0] - survey
             errors.append(error)
-            row.update({"error_m": float(np.linalg.norm(error)), "error_h_m": float(np.linalg.norm(error[:2])),
-                        "error_v_m": float(error[2]), "error_enu_m": error.tolist(), "model_xyz": point.tolist(),
-                        "survey_enu_m": survey.tolist()})
+            row.update({**vector_fields("error", error), "model_xyz": point.tolist(), "survey_enu_m": survey.tolist()})
         rows.append(row)
     vectors = np.array(errors, dtype=np.float64).reshape(-1, 3)
     stats = ResidualStats.of(vectors)

@@ -75,12 +75,23 @@ def residual_vectors(similarity: Similarity, source: Array, target: Array) -> Ar
     return residuals
 
 
-def residual_fields(vector: Array | None, prefix: str = "") -> dict[str, float | None]:
-    """3D, horizontal and vertical parts of one ENU residual (metres), keyed ``{prefix}residual_m`` etc."""
+def size_fields(name: str, vector: Array | None) -> dict[str, float | None]:
+    """3D, horizontal and vertical size of one ENU vector (metres): ``{name}_m``, ``{name}_h_m``, ``{name}_v_m``."""
+    keys = (f"{name}_m", f"{name}_h_m", f"{name}_v_m")
     if vector is None:
-        return dict.fromkeys((f"{prefix}residual_m", f"{prefix}residual_h_m", f"{prefix}residual_v_m"))
-    return {f"{prefix}residual_m": float(np.linalg.norm(vector)),
-            f"{prefix}residual_h_m": float(np.linalg.norm(vector[:2])), f"{prefix}residual_v_m": float(vector[2])}
+        return dict.fromkeys(keys)
+    return dict(zip(keys, (float(np.linalg.norm(vector)), float(np.linalg.norm(vector[:2])), float(vector[2])),
+                    strict=True))
+
+
+def residual_fields(vector: Array | None, prefix: str = "") -> dict[str, float | None]:
+    """One ENU residual's sizes, keyed ``{prefix}residual_m``, ``{prefix}residual_h_m``, ``{prefix}residual_v_m``."""
+    return size_fields(f"{prefix}residual", vector)
+
+
+def vector_fields(name: str, vector: Array) -> dict[str, Any]:
+    """:func:`size_fields` and the vector itself (``{name}_enu_m``)."""
+    return {**size_fields(name, vector), f"{name}_enu_m": np.asarray(vector).tolist()}
 
 
 def rms(values: Array) -> float | None:
@@ -119,6 +130,12 @@ class ResidualStats:
             rmse_h=rms(np.linalg.norm(vectors[:, :2], axis=1)),
             rmse_v=rms(vectors[:, 2]),
         )
+
+
+def stats_fields(stats: ResidualStats, prefix: str = "") -> dict[str, Any]:
+    """``rmse_m``, ``median_m``, ``p90_m``, ``max_m``, ``rmse_h_m``, ``rmse_v_m`` (each after ``prefix``)."""
+    return {f"{prefix}rmse_m": stats.rmse, f"{prefix}median_m": stats.median, f"{prefix}p90_m": stats.p90,
+            f"{prefix}max_m": stats.max, f"{prefix}rmse_h_m": stats.rmse_h, f"{prefix}rmse_v_m": stats.rmse_v}
 
 
 def robust_keep_count(n: int, drop_fraction: float = ROBUST_DROP_FRACTION) -> int:

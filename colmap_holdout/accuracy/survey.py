@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.holdout.metrics import percentile
 
 #: NSSDA's circular-error factor (1.7308 = 2.4477 / sqrt 2) and its vertical factor.
@@ -33,11 +34,6 @@ ASPRS_MIN_POINTS = 30
 EMPIRICAL_MIN_POINTS = 10
 AXES = ("e", "n", "u")
 DIRECTIONS = {"e": ("east", "west"), "n": ("north", "south"), "u": ("up", "down")}
-
-
-def rms(values: NDArray[np.float64]) -> float | None:
-    """Root mean square, or None for no values."""
-    return float(math.sqrt(np.mean(values ** 2))) if values.size else None
 
 
 @dataclass(frozen=True)
