@@ -322,11 +322,16 @@ def add_reason(row: dict[str, Any], reason: str) -> None:
     row["reason"] = f"{row['reason']}; {reason}" if row["reason"] else reason
 
 
-def clear_partials(folder: Path) -> None:
-    """Remove what an interrupted level left: staging folders and the level's earlier outputs."""
+def clear_staging(folder: Path) -> None:
+    """Remove the staging folders (``.*.partial``, ``.*.old``) an interrupted run left in a level folder."""
     for path in folder.glob(".*"):
         if path.is_dir() and (path.name.endswith(".partial") or path.name.endswith(".old")):
             shutil.rmtree(path, ignore_errors=True)
+
+
+def clear_partials(folder: Path) -> None:
+    """Remove what an interrupted level left: staging folders and the level's earlier outputs."""
+    clear_staging(folder)
     for name in ("degraded", "mapped"):
         shutil.rmtree(folder / name, ignore_errors=True)
 

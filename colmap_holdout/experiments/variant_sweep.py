@@ -46,6 +46,7 @@ from colmap_holdout.experiments.sweep import (
     STATUS_NO_MODEL,
     SweepParameters,
     add_reason,
+    clear_staging,
     commit_level,
     evaluate_model,
     fill_row,
@@ -209,11 +210,8 @@ def empty_variant_row(job: VariantJob) -> dict[str, Any]:
 
 def kept_row(job: VariantJob) -> dict[str, Any] | None:
     """The previous row of this variant if its model was built the same way and is still there."""
-    document = read_json_object(job.folder / ROW_NAME)
-    if document is None or document.get("build") != job.build_identity():
-        return None
-    row = document.get("row")
-    if not isinstance(row, dict) or row.get("status") == STATUS_FAILED:
+    row = finished_row(job.folder / ROW_NAME, {"build": job.build_identity()})
+    if row is None:
         return None
     if row.get("status") != STATUS_NO_MODEL and not any((job.folder / MAPPED_FOLDER / "sparse").glob("*")):
         return None
@@ -286,8 +284,7 @@ def row_document(job: VariantJob, row: dict[str, Any]) -> dict[str, Any]:
 def run_variant(job: VariantJob, on_stage: VariantStageCallback | None = None) -> dict[str, Any]:
     """A worker's job: compute one variant and write its ``row.json`` (atomically, last)."""
     job.folder.mkdir(parents=True, exist_ok=True)
-    for path in job.folder.glob(".*.partial"):
-        shutil.rmtree(path, ignore_errors=True)
+    clear_staging(job.folder)
     callback = partial(on_stage, job.label) if on_stage is not None else None
     with colmap_log_level(0 if job.verbose else GLOG_ERROR):
         row = compute_variant(job, callback)
