@@ -61,6 +61,18 @@ def series(capture: Capture, figure: Figure, error: str) -> tuple[NDArray[np.flo
     return x[keep], y[keep], int((~keep).sum())
 
 
+def new_figure(size_in: tuple[float, float]) -> Any:
+    """A matplotlib figure on the Agg canvas (no pyplot); bad input without the ``plot`` extra."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure as MplFigure
+    except ImportError:
+        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
+    fig = MplFigure(figsize=size_in)
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def save_atomic(fig: Any, path: Path) -> None:
     """Render a figure to a PNG at ``path``, atomically and durably (``io/output.py``)."""
     write_atomic(path, lambda handle: fig.savefig(handle, format="png", dpi=DPI))
@@ -68,13 +80,7 @@ def save_atomic(fig: Any, path: Path) -> None:
 
 def draw(captures: Sequence[Capture], figure: Figure, folder: Path, error: str = DEFAULT_ERROR) -> Drawn:
     """Draw one figure of every capture into ``folder``."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure as MplFigure
-    except ImportError:
-        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
-    fig = MplFigure(figsize=SIZE_IN)
-    FigureCanvasAgg(fig)
+    fig = new_figure(SIZE_IN)
     ax = fig.add_subplot()
     shown = left_out = 0
     for index, capture in enumerate(captures):
@@ -136,18 +142,12 @@ def draw_variant_ranks(captures: Sequence[Capture], folder: Path) -> Drawn:
     One panel per signal of :data:`colmap_holdout.experiments.stats.ranking.SIGNALS`; points
     on the diagonal are variants the signal ranks as the truth does.
     """
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure as MplFigure
-    except ImportError:
-        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
     from colmap_holdout.experiments.stats.ranking import SIGNALS, column, truth_of
 
     truths = [truth_of(c) for c in captures]
     if all(t is None for t in truths):
         raise BadInputError("nothing to plot: no capture has a true quality (true_mAA, gnss_mAA or error_m)")
-    fig = MplFigure(figsize=(12.0, 6.4))
-    FigureCanvasAgg(fig)
+    fig = new_figure((12.0, 6.4))
     axes = fig.subplots(2, 4).ravel()
     shown = left_out = 0
     most = max(c.n_rows for c in captures)
