@@ -7,7 +7,10 @@ other jobs. ``check`` uses this for its workspaces; a future ``sweep`` uses it f
 
 Local pools use the ``forkserver`` start method with the library preloaded: workers start
 fast (no re-import per worker) and are forked from a clean single-threaded server, never
-from the caller (which may hold threads and locks, e.g. a progress bar).
+from the caller (which may hold threads and locks, e.g. a progress bar). The pool dies with
+its owner: the fork server exits when the owner's end of its pipe closes, and every worker
+asks for SIGKILL at its parent's death (:func:`colmap_holdout.io.lifetime.die_with_parent`),
+so a SIGKILLed ``check --workers 2`` leaves no process behind.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError, describe
+from colmap_holdout.io.lifetime import die_with_parent
 
 if TYPE_CHECKING:
     import multiprocessing.context
@@ -122,7 +126,8 @@ class ProcessExecutor:
         from concurrent.futures.process import BrokenProcessPool
 
         lost: list[int] = []
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=pool_context()) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=pool_context(),
+                                 initializer=die_with_parent) as pool:
             futures: dict[Future[TaskOutcome[R]], int] = {pool.submit(_call, fn, item, index): index
                                                           for index, item in jobs}
             for future in as_completed(futures):

@@ -5,8 +5,12 @@ The database must be a copy the caller owns: pycolmap opens it for writing.
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
 import signal
+import subprocess
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -19,6 +23,13 @@ from colmap_holdout.io.reconstruct import incremental_options
 from colmap_holdout.io.workspace import ModelSummary, choose_scored
 
 MAPPERS = ("incremental", "global")
+#: The module that runs the global mapper in a child process, and the file it writes its error to.
+GLOBAL_CHILD = "colmap_holdout.remap.global_child"
+GLOBAL_ERROR_FILE = ".global_mapping_error"
+#: How often the parent looks at the child (seconds): the delay before an interrupt kills it.
+CHILD_POLL_S = 0.05
+#: The child's standard output goes to standard error: ``--json -`` keeps standard output for the JSON.
+STDERR_FD = 2
 #: Called with the number of images registered so far (incremental mapper only).
 Registered = Callable[[int], None]
 
@@ -82,9 +93,7 @@ def run_mapping(database: Path, output: Path, settings: MappingSettings, image_n
     output.mkdir(parents=True, exist_ok=True)
     images = str(image_path) if image_path is not None else str(output)
     if settings.mapper == "global":
-        models = pycolmap.global_mapping(database, images, output,
-                                         options=global_pipeline_options(settings, image_names, image_path))
-        return dict(models)
+        return run_global_mapping(database, images, output, settings, image_names, image_path)
     registered = [0]
 
     def initial_pair() -> None:
@@ -104,35 +113,81 @@ def run_mapping(database: Path, output: Path, settings: MappingSettings, image_n
     return dict(models)
 
 
+def run_global_mapping(database: Path, images: str, output: Path, settings: MappingSettings,
+                       image_names: Sequence[str], image_path: Path | None) -> dict[int, pycolmap.Reconstruction]:
+    """The global mapper in a child process that Ctrl-C or SIGTERM ends at once (KeyboardInterrupt here).
+
+    pycolmap's global mapping takes no cancellation token and returns to Python only between
+    its stages; in a child (``colmap_holdout.remap.global_child``) it can be killed instead.
+    """
+    global_pipeline_options(settings, image_names, image_path)  # bad settings fail here, before a child starts
+    error_file = output / GLOBAL_ERROR_FILE
+    job = {"database": str(database), "images": images, "output": str(output), "seed": settings.seed,
+           "num_threads": settings.num_threads, "image_names": list(image_names),
+           "image_path": str(image_path) if image_path is not None else None,
+           "log_level": pycolmap.logging.minloglevel, "error_file": str(error_file)}
+    with caught_signals() as interrupted:
+        child = subprocess.Popen([sys.executable, "-m", GLOBAL_CHILD], stdin=subprocess.PIPE, stdout=STDERR_FD)
+        try:
+            assert child.stdin is not None
+            with contextlib.suppress(BrokenPipeError):  # a child that died at start-up says why in its exit
+                child.stdin.write(json.dumps(job).encode())
+                child.stdin.close()
+            while child.poll() is None and not interrupted.wait(CHILD_POLL_S):
+                pass
+        finally:
+            if child.poll() is None:
+                child.kill()
+            child.wait()
+    if interrupted.is_set():
+        raise KeyboardInterrupt
+    if child.returncode != 0:
+        reason = error_file.read_text() if error_file.is_file() else f"exit status {child.returncode}"
+        raise RuntimeError(f"global mapping failed: {reason}")
+    return {int(folder.name): pycolmap.Reconstruction(str(folder))
+            for folder in sorted(output.iterdir(), key=lambda f: f.name) if folder.name.isdigit()}
+
+
+@contextmanager
+def caught_signals(on_signal: Callable[[], None] | None = None) -> Iterator[threading.Event]:
+    """SIGINT and SIGTERM set the event (and call ``on_signal``) instead of raising.
+
+    Outside the main thread signals cannot be caught and the event is never set.
+    """
+    caught = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def handler(_signum: int, _frame: object) -> None:
+        caught.set()
+        if on_signal is not None:
+            on_signal()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield caught
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
 @contextmanager
 def cancel_on_signals() -> Iterator[pycolmap.CancellationToken]:
     """A cancellation token that Ctrl-C (SIGINT) or SIGTERM trips; the mapping then raises KeyboardInterrupt.
 
     pycolmap swallows a KeyboardInterrupt raised inside its callbacks, so without this a
-    Ctrl-C during mapping would be ignored. Outside the main thread signals cannot be
-    caught and the token is never tripped.
+    Ctrl-C during mapping would be ignored.
     """
     token = pycolmap.CancellationToken()
-    if threading.current_thread() is not threading.main_thread():
-        yield token
-        return
-    caught: list[int] = []
-
-    def handler(signum: int, _frame: object) -> None:
-        caught.append(signum)
-        token.cancel()
-
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield token
-    except InterruptedError as exc:
-        if caught:
-            raise KeyboardInterrupt from exc
-        raise
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-    if caught:
+    with caught_signals(token.cancel) as caught:
+        try:
+            yield token
+        except InterruptedError as exc:
+            if caught.is_set():
+                raise KeyboardInterrupt from exc
+            raise
+    if caught.is_set():
         raise KeyboardInterrupt
 
 
