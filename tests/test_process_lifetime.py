@@ -176,3 +176,18 @@ def test_interrupted_global_mapper_exits_130_and_leaves_nothing(how: str, tmp_pa
     assert not alive(child), "the mapping child outlived its parent"
     assert not output.exists(), "an interrupted remap left an output"
     assert sorted(p.name for p in tmp_path.iterdir()) == [workspace.name], "a staging folder was left behind"
+
+
+def test_a_failing_global_mapper_child_reports_its_error(tmp_path: Path) -> None:
+    from colmap_holdout.remap.mapping import MappingSettings, run_mapping
+
+    (tmp_path / "database.db").write_bytes(b"not a database")
+    with pytest.raises(RuntimeError, match="global mapping failed: "):
+        run_mapping(tmp_path / "database.db", tmp_path / "sparse", MappingSettings(mapper="global"))
+    assert not [p for p in (tmp_path / "sparse").iterdir() if p.name.isdigit()]
+
+
+def test_the_fork_server_guard_does_nothing_outside_the_fork_server() -> None:
+    from colmap_holdout.io.lifetime import imported_by_fork_server
+
+    assert not imported_by_fork_server()

@@ -2,18 +2,21 @@
 
 Bundle adjustment, mapping, PnP refinement and LAPACK are repeatable on one machine but
 not across CPUs: Eigen, Ceres and OpenBLAS choose their SIMD kernels (AVX2, AVX-512) per
-machine, so the last bits of their floats differ. Measured on an AVX-512 machine against
-outputs kept on another: per-image errors differ by about 1e-11 (relative), the components
-of a Sim3 rotation quaternion by up to 5e-6 (relative), which is 1e-8 absolute.
+machine, so the last bits of their floats differ. Measured on AVX-512 machines against
+outputs kept on another: in ``remap --train-only``'s ``stability.json`` 77 floats differ, by
+at most 1.6e-8 absolute and 4.7e-6 relative (the components of a near-identity Sim3
+rotation, about 3e-3 in size); its per-image errors by about 1e-11 relative. The other kept
+outputs matched to the byte there.
 
 Two floats are equal when ``|a - b| <= ABS_TOL + REL_TOL * max(|a|, |b|)``:
-- ``REL_TOL = 1e-6``: a thousand times the largest relative difference seen between
-  machines on any reported figure, and a thousand times finer than the 1e-3 difference a
-  change of behaviour makes (``tests/test_tolerance.py`` plants one).
+- ``REL_TOL = 1e-6``: 1e5 times the relative difference seen between machines on the
+  per-image errors, and a thousand times finer than the 1e-3 difference a change of
+  behaviour makes (``tests/test_tolerance.py`` plants one).
 - ``ABS_TOL = 1e-7``: for the quantities that sit near zero, such as the components of a
   near-identity rotation (unit quaternion) or of a near-zero translation, whose relative
-  difference means nothing. 1e-7 of a degree, metre or unit quaternion is far below any
-  figure the tool reports (it rounds to 1e-4 and coarser).
+  difference means nothing: six times the 1.6e-8 seen. 1e-7 of a degree, metre or unit
+  quaternion is far below any figure the tool reports (it rounds to 1e-4 and coarser).
+  (The issue's suggested 1e-9 would have failed the measured 1.6e-8.)
 
 Everything else must be equal exactly: the same keys in the same order, the same strings,
 ints, booleans and nulls, lists of the same length. A failure names the first path that
@@ -51,7 +54,7 @@ def first_difference(fresh: Any, kept: Any, path: str = "$", rel: float = REL_TO
         same = numbers and floats_close(float(fresh), float(kept), rel, abs_)
     elif isinstance(kept, dict):
         if not isinstance(fresh, dict) or list(fresh) != list(kept):
-            return f"{path}: keys {list(fresh) if isinstance(fresh, dict) else fresh!r} != {list(kept)!r}"
+            return f"{path}: keys {_short(list(fresh) if isinstance(fresh, dict) else fresh)} != {_short(list(kept))}"
         for key in kept:
             found = first_difference(fresh[key], kept[key], f"{path}.{key}", rel, abs_)
             if found is not None:
@@ -60,7 +63,7 @@ def first_difference(fresh: Any, kept: Any, path: str = "$", rel: float = REL_TO
     elif isinstance(kept, list):
         if not isinstance(fresh, list) or len(fresh) != len(kept):
             return f"{path}: {_short(fresh)} != {_short(kept)} (lengths differ)"
-        for index, (a, b) in enumerate(zip(fresh, kept)):
+        for index, (a, b) in enumerate(zip(fresh, kept, strict=True)):
             found = first_difference(a, b, f"{path}[{index}]", rel, abs_)
             if found is not None:
                 return found
@@ -68,6 +71,12 @@ def first_difference(fresh: Any, kept: Any, path: str = "$", rel: float = REL_TO
     else:
         same = type(fresh) is type(kept) and fresh == kept
     return None if same else f"{path}: {fresh!r} != {kept!r}"
+
+
+def _short(value: Any, limit: int = 200) -> str:
+    """A value's repr, cut to ``limit`` characters for a readable failure."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}..."
 
 
 def assert_same_data(fresh: Any, kept: Any, what: str = "output") -> None:

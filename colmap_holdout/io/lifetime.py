@@ -2,14 +2,18 @@
 
 A worker or a mapping child must not outlive the process that started it: a SIGKILLed
 ``check --workers 2`` would otherwise leave its pool running on. On Linux the kernel does it
-(``prctl(PR_SET_PDEATHSIG)``); elsewhere a daemon thread watches the parent's pid and ends
-the process when the parent is gone.
+(``prctl(PR_SET_PDEATHSIG)``), whatever the process is doing, even deep in pycolmap with the
+GIL held; elsewhere a daemon thread watches the parent's pid and ends the process when the
+parent is gone.
+
+A local pool's workers are forked from a fork server, not from its owner, and each worker
+holds the server's liveness pipe open, so neither would see the owner go. The chain is
+therefore armed link by link: the fork server dies with the owner (it imports
+:mod:`colmap_holdout.io.fork_server_guard` first), and each worker dies with the fork server.
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import os
 import signal
 import sys
@@ -30,8 +34,23 @@ def die_with_parent(sig: int = signal.SIGKILL) -> None:
         os.kill(os.getpid(), sig)
 
 
+def imported_by_fork_server() -> bool:
+    """True when called while multiprocessing's fork server imports its preload modules."""
+    from multiprocessing import forkserver
+
+    frame = sys._getframe()
+    while frame is not None:
+        if frame.f_code is forkserver.main.__code__:
+            return True
+        frame = frame.f_back  # type: ignore[assignment]
+    return False
+
+
 def _set_pdeathsig(sig: int) -> bool:
     """Ask the Linux kernel for ``sig`` at the parent's death; False if prctl is unavailable."""
+    import ctypes  # only in a child process: the command's own start-up never pays for it
+    import ctypes.util
+
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
         return int(libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0)) == 0

@@ -8,9 +8,9 @@ other jobs. ``check`` uses this for its workspaces; a future ``sweep`` uses it f
 Local pools use the ``forkserver`` start method with the library preloaded: workers start
 fast (no re-import per worker) and are forked from a clean single-threaded server, never
 from the caller (which may hold threads and locks, e.g. a progress bar). The pool dies with
-its owner: the fork server exits when the owner's end of its pipe closes, and every worker
-asks for SIGKILL at its parent's death (:func:`colmap_holdout.io.lifetime.die_with_parent`),
-so a SIGKILLed ``check --workers 2`` leaves no process behind.
+its owner: the fork server asks the kernel for SIGKILL at the owner's death, and every worker
+at the fork server's (:mod:`colmap_holdout.io.lifetime`), so a SIGKILLed ``check --workers 2``
+leaves no process behind.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ T = TypeVar("T")
 R = TypeVar("R")
 OnDone = Callable[[int, "TaskOutcome[Any]"], None]
 #: Imported once by the fork server, so that forked workers start with them loaded.
-PRELOAD = ["colmap_holdout.delivery.check", "colmap_holdout.delivery.batch"]
+#: The guard comes first: the server dies with its owner (see :mod:`colmap_holdout.io.lifetime`).
+PRELOAD = ["colmap_holdout.io.fork_server_guard", "colmap_holdout.delivery.check", "colmap_holdout.delivery.batch"]
 DASK_EXTRA = "dask"
 DASK_CONNECT_TIMEOUT_S = 10
 

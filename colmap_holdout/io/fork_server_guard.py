@@ -1,0 +1,9 @@
+"""First in a local pool's preload list: the fork server dies with the process that started it.
+
+Importing this module anywhere but in multiprocessing's fork server does nothing.
+"""
+
+from colmap_holdout.io.lifetime import die_with_parent, imported_by_fork_server
+
+if imported_by_fork_server():
+    die_with_parent()
