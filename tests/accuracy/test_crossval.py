@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_align import write_gnss_file
+from test_check import SAMPLE_CV_RMSE_M
 from test_consensus import DISPLACEMENT_M, NOISE_M, scene
+from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.crossval import cross_validate, fold_of
@@ -92,7 +94,7 @@ def test_cv_on_the_sample_is_out_of_sample_for_every_image() -> None:
     s = result.summary
     assert s["n_cv"] == s["n_cv_all"] == s["n_common"] == 18 and s["cv_folds"] == 10
     assert all(isinstance(row["cv_residual_m"], float) for row in result.rows)
-    assert s["cv_rmse_m"] == pytest.approx(0.49265475249482116, abs=1e-9)
+    assert_same_data(s["cv_rmse_m"], SAMPLE_CV_RMSE_M, "cv_rmse_m")
     assert s["consensus_rmse_m"] == pytest.approx(s["rmse_m"], rel=1e-12)  # no outlier: the same fit
     assert s["gnss_sigma_m"] == 5.0 and s["inlier_threshold_m"] == 25.0  # consumer GPS
     assert s["gnss_classes"]["consumer_or_unknown"] == 18

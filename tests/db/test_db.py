@@ -70,6 +70,20 @@ def table_rows(database: Path, table: str) -> list[tuple[object, ...]]:
         connection.close()
 
 
+def verified_pair_count(database: Path) -> int:
+    """The two-view geometries with inliers, counted by SQL.
+
+    Geometric verification (RANSAC on Eigen) runs when the fixture is built, so this count is
+    the fixture's own, not a stored value: a pair near the inlier minimum may go either way on
+    another CPU.
+    """
+    connection = open_readonly(database)
+    try:
+        return int(connection.execute("SELECT count(*) FROM two_view_geometries WHERE rows > 0").fetchone()[0])
+    finally:
+        connection.close()
+
+
 def user_tables(database: Path) -> list[str]:
     """The table names of a database (SQLite's own included, e.g. sqlite_sequence)."""
     connection = open_readonly(database)
@@ -126,7 +140,7 @@ def test_pair_ids_agree_with_pycolmap_and_sql(brighton_workspace: Path) -> None:
     connection = open_readonly(brighton_workspace / "database.db")
     rows = connection.execute(f"SELECT pair_id, {SQL_IMAGE_ID1}, {SQL_IMAGE_ID2} FROM two_view_geometries").fetchall()
     connection.close()
-    assert len(rows) == 153
+    assert len(rows) == 18 * 17 // 2  # exhaustive matching writes one row per pair, verified or not
     for pair, first, second in rows:
         assert tuple(pycolmap.pair_id_to_image_pair(pair)) == (first, second)
 
@@ -310,7 +324,7 @@ def test_copy_database_reading_reads_what_it_copies(brighton_workspace: Path, tm
     counts = copy_database_reading(source, tmp_path / "copy.db", verified_inlier_counts)
     connection = sqlite3.connect(tmp_path / "copy.db")
     try:
-        assert counts == verified_inlier_counts(connection) and len(counts) == 90
+        assert counts == verified_inlier_counts(connection) and len(counts) == verified_pair_count(source) > 80
         assert sum(n for _, n in counts) == connection.execute(
             "SELECT sum(rows) FROM two_view_geometries WHERE rows > 0").fetchone()[0]
     finally:

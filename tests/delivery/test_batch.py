@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 from helpers import run_cli
+from test_check import SAMPLE_CV_RMSE_M, SAMPLE_OOS_RMSE_M
+from tolerance import assert_same_data
 
 from colmap_holdout.delivery.batch import BatchRow, expand_workspaces, sort_rows, worst_verdict
 from colmap_holdout.io.parallel import InlineExecutor, ProcessExecutor, TaskOutcome
@@ -44,8 +46,8 @@ def test_twenty_workspaces_one_broken(capsys: pytest.CaptureFixture[str], tmp_pa
     assert [r["verdict"] for r in rows[1:]] == ["PASS"] * 19
     assert [r["workspace"] for r in rows[1:]] == sorted(r["workspace"] for r in rows[1:])
     for row in rows[1:]:
-        assert float(row["oos_rmse_m"]) == pytest.approx(0.5480519940529013, abs=1e-6)
-        assert float(row["cv_rmse_m"]) == pytest.approx(0.49265475249482116, abs=1e-6)
+        assert_same_data(float(row["oos_rmse_m"]), SAMPLE_OOS_RMSE_M, "oos_rmse_m")
+        assert_same_data(float(row["cv_rmse_m"]), SAMPLE_CV_RMSE_M, "cv_rmse_m")
         assert row["n_outliers"] == "0" and row["outliers"] == ""
         assert float(row["confidence"]) == 1.0 and row["error"] == ""
         assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "PASS"

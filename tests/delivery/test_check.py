@@ -11,6 +11,7 @@ import numpy as np
 import pycolmap
 import pytest
 from helpers import rotate_stored_pose, run_cli
+from tolerance import assert_same_data
 
 from colmap_holdout import CAVEAT
 from colmap_holdout.accuracy.gnss import LocalFrame
@@ -29,6 +30,9 @@ from colmap_holdout.holdout.split import choose_holdout
 from colmap_holdout.io.workspace import load_workspace, registered_names
 from colmap_holdout.sample import sample_workspace
 
+# The sample's kept figures come out of align's Sim3 fits (LAPACK SVD, last bits per CPU): compare them
+# through tests/tolerance.py (assert_same_data), never exactly.
+#: The sample's out-of-sample RMSE over the split's 2 held-out images.
 SAMPLE_OOS_RMSE_M = 0.5480519940529013
 #: The sample's cross-validation RMSE over its 18 images (10 folds, seed 42): the figure check judges.
 SAMPLE_CV_RMSE_M = 0.49265475249482116
@@ -95,7 +99,7 @@ def test_sample_passes_with_tolerance_stated_and_caveat(capsys: pytest.CaptureFi
     assert s["verdict"] == PASS and s["findings"] == {"completeness": PASS, "internal_consistency": PASS,
                                                       "external_accuracy": PASS}
     assert s["tolerance_m"] == 1.0 and s["confidence"] == 1.0 and s["registration_rate"] == 1.0
-    assert s["oos_rmse_m"] == pytest.approx(SAMPLE_OOS_RMSE_M, abs=1e-6)
+    assert_same_data(s["oos_rmse_m"], SAMPLE_OOS_RMSE_M, "oos_rmse_m")
     assert document["align"]["summary"]["n_oos"] == 2 and len(document["score"]["views"]) == 2
     assert all(finding["caveat"] == CAVEAT for finding in document["findings"])
     assert document["caveat"] == CAVEAT
@@ -107,7 +111,8 @@ def test_sample_beyond_a_tight_tolerance_fails(capsys: pytest.CaptureFixture[str
     assert run.code == 1
     s = run.json()["summary"]
     assert s["findings"]["external_accuracy"] == FAIL and s["findings"]["internal_consistency"] == PASS
-    assert s["cv_rmse_m"] == pytest.approx(SAMPLE_CV_RMSE_M, abs=1e-6) and s["n_cv"] == 18
+    assert_same_data(s["cv_rmse_m"], SAMPLE_CV_RMSE_M, "cv_rmse_m")
+    assert s["n_cv"] == 18
     external = run.json()["findings"][2]
     assert s["verdict"] == FAIL and "0.493 m > 0.45 m" in external["headline"]
     assert "cross-validation RMSE over 18 images" in external["headline"]
@@ -172,8 +177,8 @@ def test_coherent_bend_fails_externally_while_internally_perfect(capsys: pytest.
                                                                  tolerance_m=0.5, tolerance_given=True))
     assert bent.summary["confidence"] == 1.0 and bent.summary["findings"]["internal_consistency"] == PASS
     assert bent.summary["findings"]["external_accuracy"] == FAIL and bent.summary["verdict"] == FAIL
-    assert bent.summary["oos_rmse_m"] == pytest.approx(1.0137, abs=1e-3)  # metres, 2 held-out images
-    assert bent.parts["align"]["summary"]["rmse_m"] == pytest.approx(1.1371, abs=1e-3)  # the fit cannot absorb it
+    assert_same_data(bent.summary["oos_rmse_m"], 1.013743840251008, "oos_rmse_m")  # metres, 2 held-out images
+    assert_same_data(bent.parts["align"]["summary"]["rmse_m"], 1.1370800645798946, "rmse_m")  # the fit cannot absorb it
 
 
 def test_failed_views_warn_and_no_evaluable_view_fails(synthetic_workspace: Callable[..., Path]) -> None:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 from test_batch import sample_copies
+from test_check import SAMPLE_OOS_RMSE_M
+from tolerance import assert_same_data
 
 from colmap_holdout.delivery.batch import CheckJob, Target, run_batch
 from colmap_holdout.delivery.check import OUTPUT_NAME, CheckParameters
@@ -50,7 +52,7 @@ def test_dask_results_identical_to_local(scheduler: str, tmp_path: Path) -> None
             left = json.loads(a.joinpath(OUTPUT_NAME).read_text().replace(str(tmp_path / "local"), "ROOT"))
             right = json.loads(b.joinpath(OUTPUT_NAME).read_text().replace(str(tmp_path / "dask"), "ROOT"))
             assert left == right
-    assert remote[1].oos_rmse_m == pytest.approx(0.5480519940529013, abs=1e-6)
+    assert_same_data(remote[1].oos_rmse_m, SAMPLE_OOS_RMSE_M, "oos_rmse_m")
 
 
 def test_cli_with_dask(scheduler: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

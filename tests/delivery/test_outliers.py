@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from helpers import run_cli
 from test_check import copy_sample
+from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.delivery.report import OUTPUT_NAME as REPORT_NAME
@@ -46,7 +47,7 @@ def test_check_names_exactly_the_planted_image(capsys: pytest.CaptureFixture[str
     root = copy_sample(tmp_path / "ws")
     nominal = align_workspace(load_workspace(root), AlignParameters()).summary
     assert nominal["n_outliers"] == 0 and nominal["outliers"] == []
-    assert nominal["consensus_rmse_m"] == pytest.approx(NOMINAL_CONSENSUS_RMSE_M, abs=1e-9)
+    assert_same_data(nominal["consensus_rmse_m"], NOMINAL_CONSENSUS_RMSE_M, "consensus_rmse_m")
     plant_prior_error(root / "database.db", planted)
 
     run = run_cli(capsys, "check", root, "--tolerance", "10", "--json", "-")

@@ -12,6 +12,7 @@ import pycolmap
 import pytest
 from helpers import assert_one_line_error, run_cli
 
+from colmap_holdout.db import open_readonly
 from colmap_holdout.experiments.graph import graph_database, read_match_graph
 
 NAMES = ["a.jpg", "b.jpg", "c.jpg", "d.jpg", "e.jpg", "f.jpg", "g.jpg"]
@@ -49,6 +50,49 @@ def laplacian_second_eigenvalue(edges: list[tuple[str, str]]) -> float:
         laplacian[i, i] += 1.0
         laplacian[j, j] += 1.0
     return float(np.linalg.eigvalsh(laplacian)[1])
+
+
+def match_edges(database: Path, min_inliers: int) -> tuple[set[str], dict[tuple[str, str], int]]:
+    """Every image name, and the pairs with at least ``min_inliers`` verified inliers, read by SQL."""
+    connection = open_readonly(database)
+    try:
+        names = dict(connection.execute("SELECT image_id, name FROM images"))
+        rows = connection.execute("SELECT pair_id, rows FROM two_view_geometries WHERE rows >= ?", (min_inliers,))
+        edges = {}
+        for pair, count in rows:
+            first, second = sorted(names[i] for i in pycolmap.pair_id_to_image_pair(pair))
+            edges[(first, second)] = int(count)
+        return set(names.values()), edges
+    finally:
+        connection.close()
+
+
+def components_of(nodes: set[str], edges: set[tuple[str, str]]) -> list[set[str]]:
+    """Connected components by depth-first search (no networkx: a check of its answers)."""
+    neighbours: dict[str, set[str]] = {n: set() for n in nodes}
+    for u, v in edges:
+        neighbours[u].add(v)
+        neighbours[v].add(u)
+    found: list[set[str]] = []
+    for start in sorted(nodes):
+        if any(start in c for c in found):
+            continue
+        component: set[str] = set()
+        stack = [start]
+        while stack:
+            node = stack.pop()
+            if node not in component:
+                component.add(node)
+                stack.extend(neighbours[node] - component)
+        found.append(component)
+    return found
+
+
+def cut_vertices_and_bridges(nodes: set[str], edges: set[tuple[str, str]]) -> tuple[list[str], list[list[str]]]:
+    """By definition: the images, and the pairs, whose removal adds a component."""
+    whole = len(components_of(nodes, edges))
+    vertices = [n for n in sorted(nodes) if len(components_of(nodes - {n}, {e for e in edges if n not in e})) > whole]
+    return vertices, [list(e) for e in sorted(edges) if len(components_of(nodes, edges - {e})) > whole]
 
 
 def test_known_bridge_and_articulation_points(tmp_path: Path) -> None:
@@ -89,10 +133,12 @@ def test_real_brighton_profile(brighton_workspace: Path) -> None:
     assert s["fiedler_value"] == pytest.approx(laplacian_second_eigenvalue(list(graph.edges)), abs=1e-8)
     assert s["fiedler_value"] <= nx.node_connectivity(graph) <= min(d for _, d in graph.degree())
     assert sum(row["degree"] for row in result.rows) == 2 * s["n_pairs"]
-    # measured on the cached workspace (pycolmap 4.2.1, 2048 SIFT features at 1600 px)
-    assert (s["n_pairs"], s["median_inliers_per_pair"]) == (90, 93.5)
-    assert s["fiedler_value"] == pytest.approx(2.786, abs=1e-3)
-    assert s["articulation_points"] == [] and s["bridges"] == []
+    # Geometric verification ran when the fixture was built, on this CPU (90 pairs, median 93.5 here; a pair
+    # at the 15-inlier minimum may go either way on another): the figures are checked against SQL, not kept.
+    names, edges = match_edges(database, 1)
+    assert s["n_pairs"] == len(edges) > 80 and s["total_inliers"] == sum(edges.values())
+    assert s["median_inliers_per_pair"] == float(np.median(list(edges.values())))
+    assert (s["articulation_points"], s["bridges"]) == cut_vertices_and_bridges(names, set(edges)) == ([], [])
     assert digest(database) == before
     assert sorted(p.name for p in brighton_workspace.iterdir()) == ["database.db", "sparse"]
 
@@ -128,21 +174,20 @@ def test_help_has_examples(capsys: pytest.CaptureFixture[str]) -> None:
     assert run.code == 0 and "Examples:" in run.stdout and "--min-inliers" in run.stdout
 
 
-def test_real_brighton_strong_edges_expose_cut_vertices(brighton_workspace: Path) -> None:
-    match_graph = read_match_graph(brighton_workspace / "database.db", min_inliers=400)
-    result = graph_database(brighton_workspace / "database.db", min_inliers=400)
-    s = result.summary
-    graph = match_graph.graph
-    for name in s["articulation_points"]:  # removing a cut vertex splits its component
-        reduced = graph.copy()
-        reduced.remove_node(name)
-        assert nx.number_connected_components(reduced) > nx.number_connected_components(graph)
-    for first, second in s["bridges"]:
-        reduced = graph.copy()
-        reduced.remove_edge(first, second)
-        assert nx.number_connected_components(reduced) == nx.number_connected_components(graph) + 1
-    assert s["fiedler_value"] == 0.0 and 0.0 < s["fiedler_value_largest_component"] < 2.786
-    # measured on the cached workspace: 15 strong pairs, a 12-image core and six isolated images
-    assert s["n_pairs"] == 15 and s["component_sizes"] == [12, 1, 1, 1, 1, 1, 1]
-    assert s["articulation_points"] == ["DJI_0034.JPG", "DJI_0035.JPG"]
-    assert s["bridges"] == [["DJI_0024.JPG", "DJI_0035.JPG"], ["DJI_0034.JPG", "DJI_0035.JPG"]]
+def test_real_brighton_strong_edges_split_the_graph(brighton_workspace: Path) -> None:
+    """At 400 inliers the strip falls apart; the cut vertices and bridges are exactly those of the definitions.
+
+    Which pairs reach 400 is the fixture's own (15 here, one at 401, one at 388), so the profile is
+    checked against SQL and the definitions rather than kept. That the graph splits is not in doubt:
+    six images (DJI_0018 to DJI_0023) have no pair above 165 inliers.
+    """
+    database = brighton_workspace / "database.db"
+    s = graph_database(database, min_inliers=400).summary
+    names, edges = match_edges(database, 400)
+    assert s["n_pairs"] == len(edges)
+    found = components_of(names, set(edges))
+    assert s["component_sizes"] == sorted((len(c) for c in found), reverse=True) and len(found) > 1
+    assert (s["articulation_points"], s["bridges"]) == cut_vertices_and_bridges(names, set(edges))
+    largest = max(found, key=len)
+    assert s["fiedler_value"] == 0.0 and s["fiedler_value_largest_component"] == pytest.approx(
+        laplacian_second_eigenvalue([e for e in edges if e[0] in largest]), abs=1e-8)

@@ -19,6 +19,7 @@ from test_db import (
     run_cli,
     table_rows,
     user_tables,
+    verified_pair_count,
 )
 
 from colmap_holdout.db import tables
@@ -58,9 +59,10 @@ def test_fraction_half_shuffles_exactly_the_chosen_pairs(brighton_workspace: Pat
     assert folder_digest(brighton_workspace) == before
 
     s = first["summary"]
-    assert s["n_verified_pairs"] == 90 and s["n_chosen"] == round(0.5 * 90) == 45
+    n_verified = verified_pair_count(source)  # the fixture's own (90 here), not a stored value
+    assert s["n_verified_pairs"] == n_verified > 80 and s["n_chosen"] == round(0.5 * n_verified)
     chosen = s["chosen_pair_ids"]
-    assert len(set(chosen)) == 45 and chosen == again["summary"]["chosen_pair_ids"]
+    assert len(set(chosen)) == s["n_chosen"] and chosen == again["summary"]["chosen_pair_ids"]
     assert chosen != other["summary"]["chosen_pair_ids"]
 
     original, shuffled = geometries(source), geometries(tmp_path / "a" / "database.db")
@@ -156,7 +158,8 @@ def test_in_place_and_update_rewrites_agree(brighton_workspace: Path, tmp_path: 
     fast = corrupt(brighton_workspace, tmp_path / "fast", 0.8, 5, capsys)
     monkeypatch.setattr(degrade, "rewrite_inliers", tables.rewrite_by_update)
     portable = corrupt(brighton_workspace, tmp_path / "portable", 0.8, 5, capsys)
-    assert fast["pairs"] == portable["pairs"] and len(fast["pairs"]) == round(0.8 * 90) == 72
+    n_verified = verified_pair_count(brighton_workspace / "database.db")
+    assert fast["pairs"] == portable["pairs"] and len(fast["pairs"]) == round(0.8 * n_verified) > 0
     for table in user_tables(brighton_workspace / "database.db"):
         assert table_rows(tmp_path / "fast" / "database.db", table) == \
             table_rows(tmp_path / "portable" / "database.db", table), table
