@@ -177,9 +177,9 @@ def test_help_has_examples(capsys: pytest.CaptureFixture[str]) -> None:
 def test_real_brighton_strong_edges_split_the_graph(brighton_workspace: Path) -> None:
     """At 400 inliers the strip falls apart; the cut vertices and bridges are exactly those of the definitions.
 
-    Which pairs reach 400 is the fixture's own (15 here, one at 401, one at 388), so the profile is
-    checked against SQL and the definitions rather than kept. That the graph splits is not in doubt:
-    six images (DJI_0018 to DJI_0023) have no pair above 165 inliers.
+    Which pairs reach 400 is the fixture's own (15 here; one pair has 401 inliers, another 388), so
+    the profile is checked against SQL and the definitions rather than kept. That the graph splits
+    is not in doubt: six images (DJI_0018 to DJI_0023) have no pair above 165 inliers.
     """
     database = brighton_workspace / "database.db"
     s = graph_database(database, min_inliers=400).summary
