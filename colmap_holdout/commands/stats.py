@@ -83,6 +83,9 @@ def render_variants(console: Console, result: Result) -> None:
     for record in result.rows:
         per = ", ".join(f"{e['name']} {fmt(e['accuracy'], 3)} ({e['n_pairs']})" for e in record["captures"])
         console.print(f"  {record['signal']}: {per}")
+    counted = ", ".join(f"{name} {c['n_rows']}" + (f" ({', '.join(c['variants'])})" if c["variants"] else "")
+                        for name, c in s["counted_failures"].items())
+    console.print(f"counted as failures (a model with no measured true quality, truth 0.0): {counted}")
     separation = s["failure_separation"]
     failures = ", ".join(f"{f['capture']}/{f['variant']} {f['truth']}={fmt(f['value'])}"
                          for f in separation["failures"]) or "none"

@@ -316,10 +316,10 @@ def empty_row(job: LevelJob) -> dict[str, Any]:
     return row
 
 
-def add_reason(row: dict[str, Any], reason: str) -> None:
-    """Append one reason to the row's ``reason`` cell."""
+def add_reason(row: dict[str, Any], reason: str, key: str = "reason") -> None:
+    """Append one reason to the row's ``reason`` cell (or to another reason cell, such as ``truth_reason``)."""
     reason = reason.replace("\n", " ")
-    row["reason"] = f"{row['reason']}; {reason}" if row["reason"] else reason
+    row[key] = f"{row[key]}; {reason}" if row.get(key) else reason
 
 
 def clear_staging(folder: Path) -> None:

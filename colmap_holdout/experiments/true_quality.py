@@ -4,6 +4,12 @@ An image the model did not register, or whose error is unknown, fails every thre
 ``true_mAA`` is the camera-centre mAA against a reference model (reference units);
 ``gnss_mAA`` the same over GNSS residuals in metres (align's consensus CV residuals,
 ``cv_residual_m``).
+
+A model whose true quality cannot be measured (its alignment to the truth failed, or it
+registered too few images to align) is a failure, as a variant with no model is: 0.0 in
+each of these columns the capture has, with ``truth_reason`` saying so
+(:func:`failure_reason`). Only these completeness-counting columns: 0.0 is their worst
+value, so the rule can only lower a row's truth, never raise it.
 """
 
 from __future__ import annotations
@@ -16,6 +22,10 @@ from colmap_holdout.holdout.metrics import mean_average_accuracy
 #: Metres (SPEC: ``--truth-thresholds`` default).
 DEFAULT_TRUTH_THRESHOLDS: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0)
 CV_RESIDUAL = "cv_residual_m"
+#: The completeness-counting truth columns (higher is better, 0.0 the worst).
+COMPLETE_TRUTHS: tuple[str, ...] = ("true_mAA", "gnss_mAA")
+#: ``truth_reason``'s mark of a truth that was not measured and counts as a failure.
+COUNTED_FAILURE = "counted as a failure (0.0)"
 
 
 def complete_mAA(errors: Mapping[str, float | None], database_names: Sequence[str],
@@ -49,3 +59,19 @@ def gnss_mAA(residuals: Mapping[str, float | None] | None, database_names: Seque
     if not any(v is not None for v in residuals.values()):
         return None, "gnss_mAA: no image has a consensus CV residual"
     return complete_mAA(residuals, database_names, thresholds), None
+
+
+def has_model(n_registered: float | None) -> bool:
+    """True when a row's mapper registered a model (``n_registered`` of at least 1; None or NaN is not)."""
+    return n_registered is not None and n_registered > 0
+
+
+def failure_reason(column: str) -> str:
+    """The ``truth_reason`` clause of a model whose ``column`` could not be measured and counts 0.0."""
+    return (f"{column}: {COUNTED_FAILURE}: the model has no measured true quality, so every database image "
+            "fails every threshold")
+
+
+def is_counted_failure(truth_reason: str | None, column: str) -> bool:
+    """True when ``truth_reason`` says that ``column`` was counted as a failure (see :func:`failure_reason`)."""
+    return bool(truth_reason) and f"{column}: {COUNTED_FAILURE}" in str(truth_reason)

@@ -57,10 +57,13 @@ from colmap_holdout.experiments.sweep import (
     table_summary,
 )
 from colmap_holdout.experiments.true_quality import (
+    COMPLETE_TRUTHS,
     DEFAULT_TRUTH_THRESHOLDS,
     complete_mAA,
     cv_residuals,
+    failure_reason,
     gnss_mAA,
+    has_model,
     reference_errors,
 )
 from colmap_holdout.experiments.variant_pipeline import (
@@ -87,12 +90,13 @@ from colmap_holdout.remap.mapping import colmap_log_level
 MODE = "variants"
 FEATURES_FOLDER = "features"
 MAPPED_FOLDER = "mapped"
-TRUTH_COLUMNS = ("true_mAA", "gnss_mAA")
 #: ``on_stage(variant, stage)``: a variant enters a stage (extract, copy, match, map, evaluate).
 VariantStageCallback = Callable[[str, str], None]
 VARIANT_NOTES = [
     "Variants rebuild the capture from its images with no injected corruption (the paper's confound-free test).",
     "true_mAA and gnss_mAA count every database image: an unregistered image fails every threshold.",
+    "A variant with no model, or with a model that could not be aligned to the truth, counts 0.0 in them "
+    "(truth_reason says why).",
 ]
 
 
@@ -411,15 +415,34 @@ def extract_all(plan: VariantPlan, executor: Executor,
             for job, outcome in zip(wanted, outcomes, strict=True)}
 
 
-def fill_failure_truth(rows: Sequence[dict[str, Any]]) -> None:
-    """A variant with no model registered nothing: 0.0 in every truth column that other rows have."""
-    for column in TRUTH_COLUMNS:
-        if not any(row.get(column) is not None for row in rows):
-            continue
+def truth_sources(rows: Sequence[dict[str, Any]], reference: bool) -> list[str]:
+    """The completeness-counting truths the capture has: ``true_mAA`` with ``--reference``, and any a row measured.
+
+    GNSS counts as a source once one variant was measured against it; when none was, the
+    capture has no GNSS truth (every row would be 0.0 and tie anyway).
+    """
+    return [column for column in COMPLETE_TRUTHS
+            if (column == "true_mAA" and reference) or any(row.get(column) is not None for row in rows)]
+
+
+def fill_failure_truth(rows: Sequence[dict[str, Any]], reference: bool = False) -> None:
+    """0.0 in each truth column the capture has, for every variant whose true quality is missing.
+
+    A variant with no model registered nothing. A model that could not be aligned to the
+    truth (too few images, a degenerate or failed fit, an error in the evaluation) is a
+    failure too: ``truth_reason`` says so beside why it was not measured. A measured value
+    is never replaced, and a row with no model count (its build failed) is left alone.
+    """
+    for column in truth_sources(rows, reference):
         for row in rows:
-            if row["status"] == STATUS_NO_MODEL and row.get(column) is None:
+            if row.get(column) is not None:
+                continue
+            if row["status"] == STATUS_NO_MODEL:
                 row[column] = 0.0
                 add_reason(row, f"{column}: no model, every database image fails every threshold")
+            elif has_model(row.get("n_registered")):
+                row[column] = 0.0
+                add_reason(row, failure_reason(column), "truth_reason")
 
 
 def record_failure(job: VariantJob, reason: str) -> dict[str, Any]:
@@ -462,7 +485,7 @@ def execute_variants(plan: VariantPlan, executor: Executor | None = None, on_don
             job, outcome.error or "the variant returned nothing")
     by_label = {**plan.reused, **computed}
     rows = [by_label[label] for label in plan.labels]
-    fill_failure_truth(rows)
+    fill_failure_truth(rows, plan.params.reference is not None)
     return write_tables(plan, rows, list(computed), executor.description)
 
 

@@ -10,6 +10,14 @@ The true quality of a capture is ``true_mAA`` when the capture has it (higher is
 else ``gnss_mAA`` (higher is better), else ``error_m`` (GNSS RMSE, lower is better, and
 blind to completeness: say so when you report it).
 
+A row with a model whose completeness-counting truth (``true_mAA``, ``gnss_mAA``) was not
+measured, because its alignment to the truth failed or it had too few images, counts as a
+failure: 0.0, the worst value, whether the table left the cell empty (a table written
+before this rule) or the sweep filled it and said so in ``truth_reason``. The count of
+such rows is reported per capture. ``error_m`` (lower is better) is never filled: a
+missing error there stays out, since no value could stand for a failure without
+favouring it.
+
 Also: the failure separation (the true quality of the rows with no evaluable hold-out),
 the saturation count (rows at confidence 1.00), and the cautionary extreme (the row
 with the lowest registration rate among those at confidence 1.00).
@@ -28,6 +36,7 @@ from numpy.typing import NDArray
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.stats.discrimination import ranking_accuracy
 from colmap_holdout.experiments.stats.table import Capture, load_captures
+from colmap_holdout.experiments.true_quality import COMPLETE_TRUTHS, has_model, is_counted_failure
 from colmap_holdout.io.result import STATUS_OK, Result
 
 #: Signal columns and whether a higher value should mean a better model.
@@ -81,14 +90,40 @@ class Truth:
 
 
 def truth_of(capture: Capture, wanted: str | None = None) -> Truth | None:
-    """The capture's truth column (the first of :data:`TRUTHS` it has values in), or None."""
+    """The capture's truth column (the first of :data:`TRUTHS` it has values in), or None.
+
+    Rows counted as failures (:func:`counted_failures`) hold 0.0 in it.
+    """
     for name, higher in TRUTHS:
         if wanted is not None and name != wanted:
             continue
         values = column(capture, name)
         if np.isfinite(values).any():
-            return Truth(name, higher, values)
+            return Truth(name, higher, np.where(counted_failures(capture, name), 0.0, values))
     return None
+
+
+def counted_failures(capture: Capture, truth: str) -> NDArray[np.bool_]:
+    """The rows with a model whose completeness-counting ``truth`` was not measured (all False for ``error_m``).
+
+    Its cell is empty, or the sweep filled it with 0.0 and marked it in ``truth_reason``.
+    """
+    if truth not in COMPLETE_TRUTHS:
+        return np.zeros(capture.n_rows, dtype=bool)
+    registered = column(capture, "n_registered")
+    missing = ~np.isfinite(column(capture, truth))
+    marked = np.array([is_counted_failure(reason, truth) for reason in text(capture, "truth_reason")], dtype=bool)
+    return np.array([has_model(n) for n in registered], dtype=bool) & (missing | marked)
+
+
+def failure_counts(captures: Sequence[Capture], truths: Sequence[Truth | None]) -> dict[str, dict[str, Any]]:
+    """Per capture: how many rows, and which variants, were counted as failures for lack of a measured truth."""
+    counts: dict[str, dict[str, Any]] = {}
+    for capture, truth in zip(captures, truths, strict=True):
+        rows = counted_failures(capture, truth.column) if truth is not None else np.zeros(capture.n_rows, bool)
+        names = text(capture, VARIANT_COLUMN)
+        counts[capture.name] = {"n_rows": int(rows.sum()), "variants": [names[i] for i in np.flatnonzero(rows)]}
+    return counts
 
 
 def signal_ranking(captures: Sequence[Capture], truths: Sequence[Truth | None], signal: str,
@@ -184,6 +219,7 @@ def variant_stats(paths: Sequence[Path], truth: str | None = None) -> Result:
         "truth": {c.name: (t.column if t is not None else None) for c, t in zip(captures, truths, strict=True)},
         "headline": {r["signal"]: {"ranking_accuracy": r["ranking_accuracy"], "ranking_pairs": r["ranking_pairs"],
                                    "paper": r["paper"]} for r in records},
+        "counted_failures": failure_counts(captures, truths),
         "failure_separation": failure_separation(captures, truths),
         "saturation": saturation(captures, truths),
     }
