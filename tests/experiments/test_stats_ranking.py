@@ -8,6 +8,7 @@ import pytest
 from helpers import run_cli
 
 from colmap_holdout.experiments.stats.ranking import variant_stats
+from colmap_holdout.experiments.true_quality import failure_reason
 
 HEADER = ("capture,variant,status,confidence,median_rot_err_deg,n_registered,n_database_images,registration_rate,"
           "true_mAA")
@@ -84,3 +85,41 @@ def test_plot_draws_signal_rank_against_true_rank(tmp_path: Path, capsys: pytest
     # confidence and median e^R on the 6 rows that have them, n_registered on all 7; the table has no other signal
     assert "variant_ranks.png (19 points, 30 row(s) not shown)" in run.stdout.replace("\n", "")
     assert (figures / "variant_ranks.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_model_with_no_measured_truth_counts_zero_in_old_and_new_tables(tmp_path: Path) -> None:
+    header = "capture,variant,status,confidence,n_registered,true_mAA,error_m,truth_reason"
+    marked = f"no alignment: no true quality; {failure_reason('true_mAA')}"
+    old = tmp_path / "old.csv"  # a table written before the rule: the cell is empty
+    old.write_text("\n".join([header, "A,a,ok,1.0,11,1.0,0.002,", "A,b,ok,1.0,11,1.0,0.003,",
+                              "A,c,no_error,1.0,3,,,no alignment: no true quality", "A,d,no_model,,0,0.0,,"]) + "\n")
+    new = tmp_path / "new.csv"  # the sweep filled it and said so
+    new.write_text(old.read_text().replace(",3,,,no alignment: no true quality", f',3,0.0,,"{marked}"')
+                   .replace("\nA,", "\nB,"))
+    result = variant_stats([old, new])
+    assert result.summary["counted_failures"] == {"A": {"n_rows": 1, "variants": ["c"]},
+                                                  "B": {"n_rows": 1, "variants": ["c"]}}
+    by_signal = {r["signal"]: r for r in result.rows}
+    # By hand, per capture: a and b tie on the truth (1.0), c and d are 0.0: pairs ac, ad, bc, bd.
+    # n_registered (11, 11, 3, 0): ac, bc, ad, bd right; cd ties on the truth -> 4 of 4.
+    # confidence (1, 1, 1, missing): ac and bc tie -> 1 of 2.
+    registered = by_signal["n_registered"]
+    assert [(e["accuracy"], e["n_pairs"]) for e in registered["captures"]] == [(1.0, 4), (1.0, 4)]
+    confidence = by_signal["confidence"]
+    assert [(e["accuracy"], e["n_pairs"]) for e in confidence["captures"]] == [(0.5, 2), (0.5, 2)]
+    # error_m is never filled: a missing error stays out (0.0 would rank the failure best)
+    chosen = variant_stats([old], truth="error_m")
+    assert chosen.summary["counted_failures"] == {"A": {"n_rows": 0, "variants": []}}
+    assert {r["signal"]: r["ranking_pairs"] for r in chosen.rows}["n_registered"] == 1
+
+
+def test_a_table_with_no_truth_at_all_is_left_out_with_its_note(tmp_path: Path) -> None:
+    path = tmp_path / "none.csv"
+    path.write_text("capture,variant,status,confidence,n_registered,true_mAA,gnss_mAA,error_m,truth_reason\n"
+                    "C,a,no_error,1.0,11,,,,no alignment: no true quality\n"
+                    "C,b,no_error,1.0,3,,,,no alignment: no true quality\n")
+    result = variant_stats([path])
+    assert result.summary["truth"] == {"C": None}
+    assert result.summary["counted_failures"] == {"C": {"n_rows": 0, "variants": []}}
+    assert result.notes[0].startswith("C: no true quality") and result.notes[0].endswith("left out")
+    assert all(r["ranking_pairs"] == 0 for r in result.rows)

@@ -262,6 +262,37 @@ def test_a_variant_with_no_model_scores_zero_in_the_truth_columns_others_have() 
     assert rows[0]["true_mAA"] == 0.8
 
 
+def test_a_model_with_no_measured_truth_is_a_failure_and_nothing_is_raised() -> None:
+    from colmap_holdout.experiments.true_quality import COUNTED_FAILURE
+    from colmap_holdout.experiments.variant_sweep import fill_failure_truth
+
+    def row(status: str, registered: int | None, true: float | None, gnss: float | None) -> dict[str, object]:
+        return {"status": status, "n_registered": registered, "true_mAA": true, "gnss_mAA": gnss,
+                "error_m": None, "reason": None, "truth_reason": "no alignment: no true quality"}
+
+    rows = [row("ok", 18, 0.7, 0.4), row("no_error", 3, None, None), row("ok", 18, 0.0, None),
+            row("failed", 12, None, None), row("failed", None, None, None)]
+    fill_failure_truth(rows)
+    measured, unaligned, zero, crashed, lost = rows
+    # measured values are never replaced (0.0 included); error_m is never filled (0.0 would be its best)
+    assert (measured["true_mAA"], measured["gnss_mAA"], zero["true_mAA"]) == (0.7, 0.4, 0.0)
+    assert all(r["error_m"] is None for r in rows)
+    # a model with no measured truth, or whose evaluation failed, is 0.0 in both columns the capture has
+    for failed in (unaligned, crashed):
+        assert (failed["true_mAA"], failed["gnss_mAA"]) == (0.0, 0.0)
+        assert failed["truth_reason"].startswith("no alignment: no true quality; true_mAA: " + COUNTED_FAILURE)
+        assert "gnss_mAA: " + COUNTED_FAILURE in failed["truth_reason"]
+    assert zero["gnss_mAA"] == 0.0
+    # a row whose build was lost (no model count) is not invented either
+    assert (lost["true_mAA"], lost["gnss_mAA"]) == (None, None)
+    # with --reference, true_mAA is the capture's truth even when no variant could be aligned
+    alone = [row("no_error", 3, None, None)]
+    fill_failure_truth(alone)
+    assert alone[0]["true_mAA"] is None
+    fill_failure_truth(alone, reference=True)
+    assert (alone[0]["true_mAA"], alone[0]["gnss_mAA"]) == (0.0, None)
+
+
 def test_levels_do_not_apply_to_variants(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run = run_cli(capsys, "sweep", TEMPLE_IMAGES.parent, "--mode", "variants", "--levels", "1,2", "-o", tmp_path / "o")
     assert_one_line_error(run)
