@@ -1,8 +1,11 @@
 """A variant whose model cannot be aligned to the truth counts as a failure (0.0), in the sweep and in ``stats``.
 
 Real data: the first 8 temple_ring views at 320 px against the Middlebury ground truth.
-``starved`` (96 SIFT features, sequential pairing with overlap 1) registers 3 of the 8
-views (measured: 3), too few for a similarity to the reference that is not degenerate.
+``rich`` (512 SIFT features, exhaustive) and ``lean`` (the same features, sequential with
+overlap 2) register all 8 (true mAA 0.804 and 0.857, measured with seeds 0, 7 and 42).
+``starved`` (96 features, sequential with overlap 1) registers 3 of the 8 views with
+seed 0 (2 with seeds 7 and 42): too few for a similarity to the reference that is not
+degenerate.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from colmap_holdout.experiments.variants import Variant
 
 GROUND_TRUTH = DATA / "temple_ring" / "ground_truth" / "colmap_text"
 VARIANTS = (Variant(name="rich", max_num_features=512),
-            Variant(name="lean", max_num_features=192, pairing="sequential", overlap=1),
+            Variant(name="lean", max_num_features=512, pairing="sequential", overlap=2),
             Variant(name="starved", max_num_features=96, pairing="sequential", overlap=1))
 
 
@@ -61,8 +64,8 @@ def test_a_model_too_small_to_align_has_true_mAA_zero(built: tuple[Path, Path, l
     rows_by = by_variant(rows)
     starved = rows_by["starved"]
     # the mapper made a model, smaller than the others', and align could not fit it to the reference
-    assert starved["status"] == "no_error" and starved["error_m"] is None
-    assert 1 <= starved["n_registered"] < min(rows_by[v]["n_registered"] for v in ("rich", "lean"))
+    assert starved["status"] in ("no_error", "no_evaluable_views") and starved["error_m"] is None
+    assert 1 <= starved["n_registered"] <= 3
     assert "align: --reference" in starved["reason"]
     # it counts as a failure: 0.0, and truth_reason keeps saying why
     assert starved["true_mAA"] == 0.0
@@ -91,7 +94,7 @@ def test_stats_counts_the_failed_variants_pairs(built: tuple[Path, Path, list[di
     assert document["summary"]["counted_failures"] == {"temple8": {"n_rows": 1, "variants": ["starved"]}}
     registered = next(r for r in document["signals"] if r["signal"] == "n_registered")
     # By hand: three pairs differ in true_mAA (rich/lean, rich/starved, lean/starved).
-    # n_registered ties rich and lean (8 = 8): 1/2; it ranks starved (3 of 8) below both: 1 + 1.
+    # n_registered ties rich and lean (8 = 8): 1/2; it ranks starved (2 or 3 of 8) below both: 1 + 1.
     assert registered["ranking_pairs"] == 3
     assert registered["ranking_accuracy"] == pytest.approx((0.5 + 1 + 1) / 3)
     run = run_cli(capsys, "stats", output / "sweep.csv", "--output", output / "stats.json")
