@@ -141,6 +141,8 @@ def stats(tables: tuple[Path, ...], signals: tuple[str, ...], error: str, catast
     the pairwise ranking accuracy within each capture against the true quality (ties
     count one half), pooled with the pair count; the failure separation; the saturation
     count; and the cautionary extreme (lowest registration rate at confidence 1.00).
+    A variant with a model but no measured true_mAA / gnss_mAA (its alignment to the
+    truth failed) counts as a failure, 0.0; the rows counted so are reported per capture.
 
     \b
     Examples:
