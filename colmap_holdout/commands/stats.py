@@ -83,6 +83,9 @@ def render_variants(console: Console, result: Result) -> None:
     for record in result.rows:
         per = ", ".join(f"{e['name']} {fmt(e['accuracy'], 3)} ({e['n_pairs']})" for e in record["captures"])
         console.print(f"  {record['signal']}: {per}")
+    counted = ", ".join(f"{name} {c['n_rows']}" + (f" ({', '.join(c['variants'])})" if c["variants"] else "")
+                        for name, c in s["counted_failures"].items())
+    console.print(f"counted as failures (a model with no measured true quality, truth 0.0): {counted}")
     separation = s["failure_separation"]
     failures = ", ".join(f"{f['capture']}/{f['variant']} {f['truth']}={fmt(f['value'])}"
                          for f in separation["failures"]) or "none"
@@ -138,6 +141,8 @@ def stats(tables: tuple[Path, ...], signals: tuple[str, ...], error: str, catast
     the pairwise ranking accuracy within each capture against the true quality (ties
     count one half), pooled with the pair count; the failure separation; the saturation
     count; and the cautionary extreme (lowest registration rate at confidence 1.00).
+    A variant with a model but no measured true_mAA / gnss_mAA (its alignment to the
+    truth failed) counts as a failure, 0.0; the rows counted so are reported per capture.
 
     \b
     Examples:
