@@ -29,8 +29,10 @@ from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
-from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
+from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
+from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import (
     MIN_POINTS,
     ROBUST_DROP_FRACTION,
@@ -139,8 +141,12 @@ def camera_survey(vectors: np.ndarray | None, inliers: np.ndarray, what: str) ->
 
 
 def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str], fixes: Sequence[GnssFix],
-                     options: ConsensusOptions) -> tuple[dict[str, Any], list[dict[str, Any]], list[str]]:
-    """The consensus fit, its K-fold CV and their survey statistics: summary fields, per-image rows, notes."""
+                     options: ConsensusOptions, times: CaptureTimes | None = None,
+                     ) -> tuple[dict[str, Any], list[dict[str, Any]], list[str]]:
+    """The consensus fit, its K-fold CV, their survey statistics and the residual shapes.
+
+    Summary fields, per-image rows, notes.
+    """
     sigma = choose_sigma(fixes, options)
     consensus = consensus_fit(centres, enu, sigma.threshold_m, options.seed)
     cv = cross_validate(centres, enu, names, sigma.threshold_m, options.seed)
@@ -149,7 +155,8 @@ def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str],
                                                 "cameras, consensus inliers (in-sample)")
     summary["survey_cv"] = camera_survey(cv.vectors, consensus.inliers,
                                          "cameras, CV residuals of the inliers (out-of-sample)")
-    rows = [{**c, **v} for c, v in zip(consensus_rows(consensus), cv_rows(cv), strict=True)]
+    summary["shapes"], shape_rows = consensus_shapes(consensus, names, enu, times or CaptureTimes.none())
+    rows = [{**c, **v, **r} for c, v, r in zip(consensus_rows(consensus), cv_rows(cv), shape_rows, strict=True)]
     notes = [note for note in (outlier_note(summary),) if note]
     if consensus.reason:
         notes.append(f"no consensus fit: {consensus.reason}; there is no consensus or CV figure (never a pass)")
@@ -162,7 +169,7 @@ def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str],
 
 def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], held_out: Sequence[str],
                collection: GnssCollection, drop_fraction: float = ROBUST_DROP_FRACTION,
-               consensus: ConsensusOptions | None = None) -> GnssAlignment:
+               consensus: ConsensusOptions | None = None, times: CaptureTimes | None = None) -> GnssAlignment:
     """In-sample fit on every image with a position, split fit on the retained ones."""
     fixes = collection.fixes
     common = [name for name in names if name in fixes]
@@ -182,7 +189,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
     robust = robust_refit(centres, enu, full, drop_fraction)
     extent = bounding_box_diagonal(enu)
     camera_summary, camera_rows, camera_notes = consensus_and_cv(centres, enu, common, [fixes[n] for n in common],
-                                                                 consensus or ConsensusOptions())
+                                                                 consensus or ConsensusOptions(), times)
 
     held = set(held_out)
     test = np.array([name in held for name in common])
@@ -269,7 +276,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         if not available_sources(request):
             raise BadInputError("no GNSS source: no database, no images folder and no --gnss FILE")
         alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction,
-                               params.consensus_options())
+                               params.consensus_options(), capture_times(collection, request.image_path))
         summary = alignment.summary
         notes += collection.notes + alignment.notes + [HEIGHT_NOTE]
     else:

@@ -12,6 +12,7 @@ from rich.markup import escape
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
+from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
@@ -46,11 +47,11 @@ def outlier_lines(summary: dict[str, Any]) -> list[str]:
     """The outliers by name with their residuals, worst first, and what an outlier means (rich markup)."""
     if not summary.get("outliers"):
         return []
-    named = ", ".join(f"{escape(name)} ({value:.2f} m)" for name, value in
-                      zip(summary["outliers"], summary["outlier_residuals_m"], strict=True))
+    runs, alone = smooth_run_parts(summary)
+    named = "; ".join([*runs, ", ".join(f"{name} ({value:.2f} m)" for name, value in alone)] if alone else runs)
     return [f"[bold red]{summary['n_outliers']} outlier(s)[/bold red] beyond {fmt(summary['inlier_threshold_m'])} m "
-            f"under the consensus fit: {named}",
-            f"for each outlier, {OUTLIER_MEANING}"]
+            f"under the consensus fit: {escape(named)}",
+            *([f"for each {'other ' if runs else ''}outlier, {OUTLIER_MEANING}"] if alone else [])]
 
 
 def consensus_lines(summary: dict[str, Any]) -> list[str]:
@@ -80,6 +81,9 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
         lines += delivered_reading(summary)
     if "consensus_rmse_m" in summary:
         lines += consensus_lines(summary)
+    lines += [escape(line) for line in shape_lines(summary.get("shapes"))]
+    if shape_warnings(summary.get("shapes")):
+        style, headline = "yellow", "EXTERNAL CHECK: the camera residuals have a shape"
     if summary.get("rmse_m") is not None:
         if "consensus_rmse_m" in summary:
             lines.append("the paper's least-squares figures (they bend toward a far-off camera):")

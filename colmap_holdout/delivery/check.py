@@ -36,6 +36,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
@@ -267,11 +268,13 @@ def evidence_lines(s: dict[str, Any]) -> list[str]:
 
 
 def outlier_headline(s: dict[str, Any]) -> str:
-    """Every outlier with its residual, worst first, and what it means."""
-    named = ", ".join(f"{name} ({value:.2f} m)" for name, value in
-                      zip(s["outliers"], s["outlier_residuals_m"], strict=True))
+    """Every outlier with its residual, worst first, and what it means; a smooth run as one part."""
+    runs, alone = smooth_run_parts(s)
+    named = "; ".join([*runs, *([", ".join(f"{name} ({value:.2f} m)" for name, value in alone)
+                                 + f"; for {'each' if len(runs) == 0 else 'each other'}, {OUTLIER_MEANING}"]
+                                if alone else [])])
     return (f"{s['n_outliers']} image(s) more than {s['inlier_threshold_m']:.3g} m from their GNSS position under "
-            f"the consensus fit: {named}; for each, {OUTLIER_MEANING}")
+            f"the consensus fit: {named}")
 
 
 def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
@@ -309,6 +312,7 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
     if s.get("rmse_m") is not None:
         warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
                         "RTK to centimetres")
+    warnings += shape_warnings(s.get("shapes"))
     if s.get("outliers"):
         lines.append("the tolerance is not judged while an image is an outlier (the cross-validation and "
                      "consensus figures above leave the outliers out)")

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from colmap_holdout.accuracy.gnss.capture_time import tags_capture_time
 from colmap_holdout.accuracy.gnss.positions import SOURCE_EXIF, GnssFix, check_geodetic
 from colmap_holdout.accuracy.gnss.xmp import SEARCH_BYTES, dji_fields, dji_float, find_packet
 from colmap_holdout.errors import BadInputError
@@ -133,7 +134,8 @@ def read_image_fix(path: Path, name: str) -> GnssFix | None:
         return None
     check_geodetic(lat, lon, f"EXIF GPS of {name}")
     flag, stds = rtk_of(dji)
-    return GnssFix(name, lat, lon, alt, SOURCE_EXIF, rtk_flag=flag, std_m=stds, detail=detail)
+    return GnssFix(name, lat, lon, alt, SOURCE_EXIF, rtk_flag=flag, std_m=stds, detail=detail,
+                   time_s=tags_capture_time(tags))
 
 
 def with_image_rtk(fix: GnssFix, image_path: Path) -> GnssFix:
@@ -169,3 +171,19 @@ def read_exif_fixes(image_path: Path, names: Iterable[str]) -> ExifReading:
         else:
             reading.fixes[name] = fix
     return reading
+
+
+def read_capture_times(image_path: Path, names: Iterable[str]) -> dict[str, float]:
+    """The EXIF capture time (seconds) of each named image under ``image_path`` that has one."""
+    times: dict[str, float] = {}
+    for name in sorted(set(names)):
+        path = image_path / name
+        if not path.is_file():
+            continue
+        try:
+            seconds = tags_capture_time(read_exif_tags(path))
+        except UnreadableExifError:
+            continue
+        if seconds is not None:
+            times[name] = seconds
+    return times

@@ -29,6 +29,7 @@ class GnssFix:
     rtk_flag: int | None = None
     std_m: tuple[float | None, float | None, float | None] | None = None  # lon (east), lat (north), height
     detail: str | None = None
+    time_s: float | None = None  # capture time (seconds) when the source gives one
 
     @property
     def is_finite(self) -> bool:

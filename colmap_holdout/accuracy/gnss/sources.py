@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from colmap_holdout.accuracy.gnss.exif import read_exif_fixes, with_image_rtk
+from colmap_holdout.accuracy.gnss.capture_time import SOURCE_EXIF_TIME, SOURCE_FILE_TIME, CaptureTimes
+from colmap_holdout.accuracy.gnss.exif import read_capture_times, read_exif_fixes, with_image_rtk
 from colmap_holdout.accuracy.gnss.positions import SOURCE_EXIF, SOURCE_FILE, SOURCE_POSE_PRIORS, SOURCES, GnssFix
 from colmap_holdout.accuracy.gnss.priors import read_prior_fixes
 from colmap_holdout.accuracy.gnss.textfile import read_file_fixes
@@ -116,3 +117,20 @@ def collect_gnss(request: GnssRequest, names: Sequence[str], known_names: Collec
             found = read_file_fixes(request.gnss_file, known_names, request.crs)
         collection.fixes.update({name: found[name] for name in missing if name in found})
     return collection
+
+
+def capture_times(collection: GnssCollection, image_path: Path | None) -> CaptureTimes:
+    """The capture time of every image with a position: the file's time column, else EXIF.
+
+    The file's times are used when every position came with one (one clock for all);
+    otherwise the EXIF ``DateTimeOriginal`` of the images (already read when the positions
+    came from EXIF, read here for pose priors and files).
+    """
+    fixes = collection.fixes.values()
+    if fixes and all(fix.source == SOURCE_FILE and fix.time_s is not None for fix in fixes):
+        return CaptureTimes({fix.name: fix.time_s for fix in fixes if fix.time_s is not None}, SOURCE_FILE_TIME)
+    known = {fix.name: fix.time_s for fix in fixes if fix.source == SOURCE_EXIF and fix.time_s is not None}
+    unread = [fix.name for fix in fixes if fix.source != SOURCE_EXIF]
+    if unread and image_path is not None and image_path.is_dir():
+        known.update(read_capture_times(image_path, unread))
+    return CaptureTimes(known, SOURCE_EXIF_TIME) if known else CaptureTimes.none()
