@@ -274,8 +274,7 @@ def residual_shapes(names: Sequence[str], vectors: Array, enu: Array, times: Seq
     inliers = ~outliers
     order, order_from, note = capture_order(names, times)
     has_times = order_from == ORDER_TIME
-    seconds = np.array([float(t) for t in times], dtype=np.float64) if has_times and times is not None \
-        else np.arange(len(names), dtype=np.float64)
+    seconds = np.array(times if has_times else range(len(names)), dtype=np.float64)
     ordered_inliers = [i for i in order if inliers[i]]
     autocorr = [lag1_autocorr(vectors[ordered_inliers, axis]) for axis in range(3)] if ordered_inliers else None
     timing, along, speed = timing_fit(vectors, velocities(enu, seconds, order), inliers, has_times)

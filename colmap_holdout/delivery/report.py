@@ -3,7 +3,8 @@
 The page shows the overall verdict beside the caveat, the three findings with their
 evidence, the per-view hold-out errors (log scale, with the mAA thresholds), the camera
 positions in plan view coloured by GNSS residual (in-sample circles, out-of-sample
-triangles, consensus outliers as red crosses), the outliers listed first, the per-view
+triangles, consensus outliers as red crosses), the outliers listed first, the significant
+shapes of the camera residuals (:mod:`colmap_holdout.delivery.shape_plots`), the per-view
 and per-image tables, and the survey statistics of every ``survey_*`` block of the
 alignment (per-axis bias, sigma and RMS; RMSE_H/V/3D, NSSDA 95%, CE90/LE90), as a
 surveyor's quality report lays them out. Every string from the data is escaped with
@@ -19,6 +20,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
+from colmap_holdout.delivery.shape_plots import shape_section
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
@@ -344,6 +346,7 @@ def render_report(document: dict[str, Any]) -> str:
         delivered = a.get("delivered_rmse_m") is not None
         images = [{**row, "sample": "in-sample" if row.get("in_sample") else "out-of-sample"}
                   for row in outliers_first(align.get("images", []), a.get("outliers", []))]
+        out.append(shape_section(align))
         out.append("<h2>Images: GNSS residuals</h2>" + table(
             images, IMAGE_COLUMNS + (DELIVERED_COLUMNS if delivered else ()), NUMERIC | GCP_NUMERIC))
         if delivered:
