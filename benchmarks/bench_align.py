@@ -14,10 +14,13 @@ and GNSS positions from a known similarity plus 0.5 m noise per axis, three of t
 - ``least squares``: the paper's path (the fit on every image, the drop-20% refit, the
   split fit and their residuals);
 - ``consensus``: LO-RANSAC plus the refit rounds; ``cv``: the K-fold CV (K consensus fits);
-- ``added``: :func:`consensus_and_cv` as ``align`` calls it (both, and their survey statistics);
+- ``added``: :func:`consensus_and_cv` as ``align`` calls it (both, their survey statistics and
+  the residual shapes);
+- ``shapes``: :func:`consensus_shapes` alone (runs, autocorrelation, timing offset, dome and
+  the per-image rows), on capture times 2 s apart along the serpentine;
 - ``align``: the whole ``align_workspace`` (model load and GNSS file included).
 
-Target: ``added`` <= 0.5 s at 3,000 images.
+Targets: ``added`` <= 0.5 s and ``shapes`` <= 0.05 s at 3,000 images.
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace, cons
 from colmap_holdout.accuracy.consensus import ConsensusOptions, choose_sigma, consensus_fit
 from colmap_holdout.accuracy.crossval import cross_validate
 from colmap_holdout.accuracy.gnss import GnssFix, LocalFrame
+from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
+from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import fit_similarity, residual_vectors, robust_refit
 from colmap_holdout.holdout.split import hashed_holdout
 from colmap_holdout.io.workspace import load_workspace
@@ -44,6 +49,7 @@ from colmap_holdout.io.workspace import load_workspace
 FRAME = LocalFrame(47.3769, 8.5417, 450.0)
 LINES = 30
 TARGET_S = 0.5
+SHAPES_TARGET_S = 0.05
 
 
 def serpentine_model(root: Path, n_images: int) -> dict[str, np.ndarray]:
@@ -112,13 +118,16 @@ def measure(root: Path, gnss_path: Path, size: int, repeats: int) -> str:
     fixes = [GnssFix(n, 0.0, 0.0, 0.0, "file") for n in names]
     options = ConsensusOptions()
     threshold = choose_sigma(fixes, options).threshold_m
+    consensus = consensus_fit(centres, enu, threshold, options.seed)
+    capture = CaptureTimes({name: 2.0 * index for index, name in enumerate(names)}, "benchmark")
     workspace = load_workspace(root)
     params = AlignParameters(gnss_file=gnss)
     tasks = {
         "lsq": lambda: least_squares_path(centres, enu, train),
         "consensus": lambda: consensus_fit(centres, enu, threshold, options.seed),
         "cv": lambda: cross_validate(centres, enu, names, threshold, options.seed),
-        "added": lambda: consensus_and_cv(centres, enu, names, fixes, options),
+        "added": lambda: consensus_and_cv(centres, enu, names, fixes, options, capture),
+        "shapes": lambda: consensus_shapes(consensus, names, enu, capture),
         "align": lambda: align_workspace(workspace, params),
     }
     times: dict[str, list[float]] = {key: [] for key in tasks}
@@ -128,9 +137,11 @@ def measure(root: Path, gnss_path: Path, size: int, repeats: int) -> str:
     best = {key: min(values) for key, values in times.items()}
     found = align_workspace(workspace, params).summary["n_outliers"]
     verdict = "met" if best["added"] <= TARGET_S else "MISSED"
+    shapes_verdict = "met" if best["shapes"] <= SHAPES_TARGET_S else "MISSED"
     return (f"{size:7d} {best['lsq']:7.4f} {best['consensus']:11.4f} {best['cv']:7.4f} {best['added']:8.4f} "
-            f"{float(np.median(times['added'])):10.4f} {best['added'] / best['lsq']:9.1f} {best['align']:8.3f} "
-            f"{found:8d} {verdict:>7}")
+            f"{float(np.median(times['added'])):10.4f} {best['added'] / best['lsq']:9.1f} {best['shapes']:8.4f} "
+            f"{float(np.median(times['shapes'])):10.4f} {best['align']:8.3f} {found:8d} {verdict:>7} "
+            f"{shapes_verdict:>7}")
 
 
 def main() -> None:
@@ -139,7 +150,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="best of N runs")
     args = parser.parse_args()
     print(f"{'images':>7} {'lsq s':>7} {'consensus s':>11} {'cv s':>7} {'added s':>8} {'added med':>10} "
-          f"{'added/lsq':>9} {'align s':>8} {'outliers':>8} {'target':>7}")
+          f"{'added/lsq':>9} {'shapes s':>8} {'shapes med':>10} {'align s':>8} {'outliers':>8} {'target':>7} "
+          f"{'shapes':>7}")
     with tempfile.TemporaryDirectory() as scratch:
         for size in args.sizes:
             print(measure(Path(scratch) / f"grid{size}", Path(scratch) / f"gnss{size}.txt", size, args.repeats),

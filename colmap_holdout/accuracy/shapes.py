@@ -136,26 +136,29 @@ class ResidualShapes:
         """Per image (input order): its place in capture order, ``along_m``, ``speed_m_s`` and ``rho_m``."""
         place = np.empty(len(self.order), dtype=int)
         place[np.asarray(self.order, dtype=int)] = np.arange(len(self.order))
-        return [{"capture_order": int(place[i]), "along_m": finite_or_none(self.along_m[i]),
-                 "speed_m_s": finite_or_none(self.speed_m_s[i]), "rho_m": finite_or_none(self.rho_m[i])}
-                for i in range(len(self.order))]
+        columns = [finite_or_none(values) for values in (self.along_m, self.speed_m_s, self.rho_m)]
+        return [{"capture_order": p, "along_m": a, "speed_m_s": v, "rho_m": r}
+                for p, a, v, r in zip(place.tolist(), *columns, strict=True)]
 
 
-def finite_or_none(value: float) -> float | None:
-    """A float for JSON, None for NaN."""
-    return float(value) if math.isfinite(value) else None
+def finite_or_none(values: Array) -> list[float | None]:
+    """Floats for JSON, None for NaN."""
+    return [value if math.isfinite(value) else None for value in values.tolist()]
 
 
 def capture_order(names: Sequence[str], times: Sequence[float | None] | None) -> tuple[list[int], str, str | None]:
     """Indices in capture time order (ties by name), or in name order when any time is missing, and a note."""
-    by_name = sorted(range(len(names)), key=lambda i: names[i])
+    by_name = np.argsort(np.asarray(names, dtype=str), kind="stable")
     if times is None:
-        return by_name, ORDER_NAME, "no capture times: images ordered by name"
-    missing = [names[i] for i, t in enumerate(times) if t is None or not math.isfinite(t)]
+        return by_name.tolist(), ORDER_NAME, "no capture times: images ordered by name"
+    seconds = np.array([math.nan if t is None else t for t in times], dtype=np.float64)
+    missing = sorted(names[i] for i in np.flatnonzero(~np.isfinite(seconds)))
     if missing:
-        return by_name, ORDER_NAME, (f"{len(missing)} of {len(names)} images have no capture time "
-                                     f"({', '.join(sorted(missing)[:3])}): images ordered by name")
-    return sorted(by_name, key=lambda i: float(times[i])), ORDER_TIME, None  # type: ignore[arg-type]
+        return by_name.tolist(), ORDER_NAME, (f"{len(missing)} of {len(names)} images have no capture time "
+                                              f"({', '.join(missing[:3])}): images ordered by name")
+    rank = np.empty(len(names), dtype=int)
+    rank[by_name] = np.arange(len(names))
+    return np.lexsort((rank, seconds)).tolist(), ORDER_TIME, None
 
 
 def is_smooth(vectors: Array) -> bool:
@@ -171,7 +174,7 @@ def is_smooth(vectors: Array) -> bool:
 def find_runs(names: Sequence[str], vectors: Array, outliers: NDArray[np.bool_], order: Sequence[int]) -> list[Run]:
     """Every maximal sequence of at least :data:`MIN_RUN` outliers consecutive in ``order``."""
     runs: list[Run] = []
-    flags = [bool(outliers[i]) for i in order] + [False]
+    flags = [*outliers[np.asarray(order, dtype=int)].tolist(), False]
     start = None
     for place, flag in enumerate(flags):
         if flag and start is None:
@@ -237,15 +240,19 @@ def slope_with_intercept(x: Array, y: Array) -> LineFit:
 
 def timing_fit(vectors: Array, velocity: Array, inliers: NDArray[np.bool_],
                has_times: bool) -> tuple[LineFit, Array, Array]:
-    """``along_m = -speed * dt`` over the inliers with a velocity; also every image's along_m and speed."""
+    """``along_m = -speed * dt`` over the inliers with a velocity; also every image's along_m and speed.
+
+    Without capture times there is no velocity: no fit, and NaN for every along_m and speed.
+    """
+    if not has_times:
+        unknown = np.full(len(vectors), np.nan)
+        return LineFit(None, None, 0, "no capture times: the velocity needs them"), unknown, unknown.copy()
     speed = np.linalg.norm(velocity, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         along = np.einsum("ij,ij->i", vectors, velocity) / speed
     along[~(speed > 0)] = np.nan
     usable = inliers & np.isfinite(along)
     n = int(usable.sum())
-    if not has_times:
-        return LineFit(None, None, 0, "no capture times (the velocity needs them)"), along, speed
     if n < MIN_SHAPE_INLIERS:
         return LineFit(None, None, n, f"{n} inliers with a velocity: the timing offset needs "
                                       f"{MIN_SHAPE_INLIERS}"), along, speed
@@ -275,8 +282,9 @@ def residual_shapes(names: Sequence[str], vectors: Array, enu: Array, times: Seq
     order, order_from, note = capture_order(names, times)
     has_times = order_from == ORDER_TIME
     seconds = np.array(times if has_times else range(len(names)), dtype=np.float64)
-    ordered_inliers = [i for i in order if inliers[i]]
-    autocorr = [lag1_autocorr(vectors[ordered_inliers, axis]) for axis in range(3)] if ordered_inliers else None
+    ordered = np.asarray(order, dtype=int)
+    ordered_inliers = ordered[inliers[ordered]]
+    autocorr = [lag1_autocorr(vectors[ordered_inliers, axis]) for axis in range(3)] if len(ordered_inliers) else None
     timing, along, speed = timing_fit(vectors, velocities(enu, seconds, order), inliers, has_times)
     dome, rho_max, rho = dome_fit(vectors, enu, inliers)
     used = inliers & np.isfinite(along)
@@ -355,7 +363,7 @@ def shape_lines(shapes: dict[str, Any] | None) -> list[str]:
         return [f"residual shapes: none ({shapes['reason']})"]
     order = "capture time" if shapes["order_from"] == ORDER_TIME else f"name ({shapes['order_note']})"
     lines = [f"residual shapes, in order of {order}:"]
-    lines += [run_line(run) for run in shapes["runs"]]
+    lines += [run_line(run) for run in shapes["runs"] if not run["smooth"]]  # smooth ones head the outliers
     autocorr = shapes.get("residual_autocorr_enu")
     if autocorr:
         lines.append("lag-1 autocorrelation of the inliers' residuals (E, N, U): "

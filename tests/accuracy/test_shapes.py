@@ -210,8 +210,9 @@ def test_without_times_the_order_is_by_name_and_there_is_no_timing_offset() -> N
     gnss = flight.enu + 0.5 * flight.velocity + noise(len(flight.names), 1.0, 3)
     shapes, _ = shapes_of(flight, gnss, threshold_m=15.0, times=False)
     assert shapes.order_from == ORDER_NAME and shapes.order_note == "no capture times: images ordered by name"
-    assert shapes.timing.slope is None and shapes.timing.reason == "no capture times (the velocity needs them)"
+    assert shapes.timing.slope is None and shapes.timing.reason == "no capture times: the velocity needs them"
     assert shapes.dome.slope is not None  # the dome needs no time
+    assert all(row["along_m"] is None and row["speed_m_s"] is None for row in shapes.rows())
 
 
 def test_capture_order_by_time_then_by_name() -> None:
