@@ -152,7 +152,7 @@ def capture_order(names: Sequence[str], times: Sequence[float | None] | None) ->
     if times is None:
         return by_name.tolist(), ORDER_NAME, "no capture times: images ordered by name"
     seconds = np.array([math.nan if t is None else t for t in times], dtype=np.float64)
-    missing = sorted(names[i] for i in np.flatnonzero(~np.isfinite(seconds)))
+    missing = sorted(names[i] for i in np.flatnonzero(~np.isfinite(seconds)).tolist())
     if missing:
         return by_name.tolist(), ORDER_NAME, (f"{len(missing)} of {len(names)} images have no capture time "
                                               f"({', '.join(missing[:3])}): images ordered by name")
