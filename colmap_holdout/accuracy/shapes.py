@@ -355,6 +355,13 @@ def shape_warnings(shapes: dict[str, Any] | None) -> list[str]:
     return lines
 
 
+def figure_line(name: str, figure: str | None, significant: bool, reason: str | None) -> str:
+    """``name figure: significant`` (or not), or ``name: none (reason)`` without a figure."""
+    if figure is None:
+        return f"{name}: none ({reason})"
+    return f"{name} {figure}: {'significant' if significant else 'not significant'}"
+
+
 def shape_lines(shapes: dict[str, Any] | None) -> list[str]:
     """Every shape figure in words (for align's reading): order, runs, autocorrelation, timing, dome."""
     if not shapes:
@@ -368,16 +375,13 @@ def shape_lines(shapes: dict[str, Any] | None) -> list[str]:
     if autocorr:
         lines.append("lag-1 autocorrelation of the inliers' residuals (E, N, U): "
                      + ", ".join("-" if value is None else f"{value:+.2f}" for value in autocorr))
+    timing = dome = None
     if shapes["timing_offset_s"] is not None:
-        lines.append(f"timing offset {shapes['timing_offset_s']:+.3f} ± {shapes['timing_offset_se_s']:.3f} s over "
-                     f"{shapes['n_timing']} inliers (median speed {shapes['speed_median_m_s']:.1f} m/s): "
-                     + ("significant" if shapes["timing_offset_significant"] else "not significant"))
-    else:
-        lines.append(f"timing offset: none ({shapes['timing_reason']})")
+        timing = (f"{shapes['timing_offset_s']:+.3f} ± {shapes['timing_offset_se_s']:.3f} s over "
+                  f"{shapes['n_timing']} inliers (median speed {shapes['speed_median_m_s']:.1f} m/s)")
     if shapes["dome_m"] is not None:
-        lines.append(f"dome {shapes['dome_m']:+.2f} m at {shapes['dome_rho_max_m']:.0f} m from the centre "
-                     f"(dome_t {shapes['dome_t']:+.1f}) over {shapes['n_dome']} inliers: "
-                     + ("significant" if shapes["dome_significant"] else "not significant"))
-    else:
-        lines.append(f"dome: none ({shapes['dome_reason']})")
+        dome = (f"{shapes['dome_m']:+.2f} m at {shapes['dome_rho_max_m']:.0f} m from the centre "
+                f"(dome_t {shapes['dome_t']:+.1f}) over {shapes['n_dome']} inliers")
+    lines.append(figure_line("timing offset", timing, shapes["timing_offset_significant"], shapes["timing_reason"]))
+    lines.append(figure_line("dome", dome, shapes["dome_significant"], shapes["dome_reason"]))
     return lines + shape_warnings(shapes)
