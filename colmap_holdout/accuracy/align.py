@@ -65,7 +65,7 @@ SAMPLE_OF = {
     **dict.fromkeys(("oos_rmse_m", "oos_median_m", "oos_p90_m", "oos_max_m", "oos_rmse_h_m", "oos_rmse_v_m",
                      "ref_oos_median_centre_err", "ref_oos_median_rot_err_deg"), OUT_OF_SAMPLE),
     **dict.fromkeys(("consensus_rmse_m", "consensus_rmse_h_m", "consensus_rmse_v_m", "consensus_median_m",
-                     "consensus_max_m", "consensus_scale", "survey_consensus"), IN_SAMPLE),
+                     "consensus_max_m", "consensus_scale", "survey_consensus", "shapes"), IN_SAMPLE),
     **dict.fromkeys(("cv_rmse_m", "cv_median_m", "cv_p90_m", "cv_max_m", "cv_rmse_h_m", "cv_rmse_v_m",
                      "cv_rmse_all_m", "survey_cv"), OUT_OF_SAMPLE),
     **dict.fromkeys((f"{what}_{figure}" for what in ("delivered", "gcp_delivered")
