@@ -270,9 +270,10 @@ def evidence_lines(s: dict[str, Any]) -> list[str]:
 def outlier_headline(s: dict[str, Any]) -> str:
     """Every outlier with its residual, worst first, and what it means; a smooth run as one part."""
     runs, alone = smooth_run_parts(s)
-    named = "; ".join([*runs, *([", ".join(f"{name} ({value:.2f} m)" for name, value in alone)
-                                 + f"; for {'each' if len(runs) == 0 else 'each other'}, {OUTLIER_MEANING}"]
-                                if alone else [])])
+    if alone:
+        runs.append(", ".join(f"{name} ({value:.2f} m)" for name, value in alone)
+                    + f"; for {'each other' if runs else 'each'}, {OUTLIER_MEANING}")
+    named = "; ".join(runs)
     return (f"{s['n_outliers']} image(s) more than {s['inlier_threshold_m']:.3g} m from their GNSS position under "
             f"the consensus fit: {named}")
 

@@ -19,7 +19,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss.capture_time import SOURCE_FILE_TIME, parse_exif_datetime, parse_time_field
 from colmap_holdout.accuracy.gnss.exif import read_capture_times
 from colmap_holdout.accuracy.gnss.textfile import parse_rows
-from colmap_holdout.delivery.check import FAIL, external_finding
+from colmap_holdout.delivery.check import FAIL, external_finding, outlier_headline
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace
 
@@ -159,3 +159,19 @@ def test_brighton_exif_capture_times() -> None:
     assert len(times) == 18
     steps = np.diff([times[n] for n in names])
     assert np.all(steps > 0) and math.isclose(float(np.median(steps)), 7.0)  # one shot every 7 s, in name order
+
+
+def test_a_smooth_run_and_another_outlier_in_one_headline() -> None:
+    run = {"first": "a", "last": "c", "count": 3, "names": ["a", "b", "c"], "first_order": 0, "smooth": True,
+           "residual_first_m": 30.0, "residual_last_m": 10.0, "residual_v_first_m": -29.0, "residual_v_last_m": -9.5}
+    summary = {"n_outliers": 4, "inlier_threshold_m": 5.0, "outliers": ["a", "z", "b", "c"],
+               "outlier_residuals_m": [30.0, 20.0, 18.0, 10.0], "shapes": {"runs": [run]}}
+    assert outlier_headline(summary) == (
+        "4 image(s) more than 5 m from their GNSS position under the consensus fit: a smooth run of 3 outliers in "
+        "capture order, a to c, residual 30.0 m to 10.0 m (vertical -29.0 m to -9.5 m): the signature of a GNSS "
+        "fix drifting or still converging after start-up, or of a model bent at that part of the flight; GCPs or "
+        "a barometric altitude tell them apart; z (20.00 m); for each other, the camera or its GNSS tag is wrong "
+        "(the tool cannot tell which)")
+    run["smooth"] = False  # not smooth: every outlier by name, as before
+    assert outlier_headline(summary).endswith(": a (30.00 m), z (20.00 m), b (18.00 m), c (10.00 m); for each, "
+                                              "the camera or its GNSS tag is wrong (the tool cannot tell which)")
