@@ -26,7 +26,7 @@ from colmap_holdout.accuracy.consensus import (
     outlier_note,
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
-from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
+from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
@@ -42,6 +42,7 @@ from colmap_holdout.accuracy.sim3 import (
     robust_refit,
     stats_fields,
 )
+from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M, SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import bounding_box_diagonal
@@ -94,6 +95,9 @@ class AlignParameters:
     checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
     inlier_threshold_m: float | None = None
+    reference_surface: Path | None = None
+    surface_crs: str | None = None
+    surface_radius_m: float = DEFAULT_RADIUS_M
 
     def consensus_options(self) -> ConsensusOptions:
         """sigma, T and the RANSAC seed of the consensus fit."""
@@ -102,7 +106,7 @@ class AlignParameters:
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
         data = dataclasses.asdict(self)
-        for key in ("gnss_file", "reference", "gcps"):
+        for key in ("gnss_file", "reference", "gcps", "reference_surface"):
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
         data["ref_thresholds"] = list(self.ref_thresholds)
@@ -254,6 +258,23 @@ def empty_gnss_summary() -> dict[str, Any]:
     return {**dict.fromkeys(keys), "n_common": 0, "n_oos": 0, "sources": {}, "sources_tried": []}
 
 
+def surface_fields(reconstruction: pycolmap.Reconstruction, alignment: GnssAlignment | None,
+                   params: AlignParameters) -> tuple[dict[str, Any], list[str]]:
+    """``--reference-surface``: the 3D points after the camera similarity, or as delivered with ``--model-frame``."""
+    if alignment is None:
+        raise BadInputError("--reference-surface needs GNSS positions of the cameras (the camera-based similarity)")
+    assert params.reference_surface is not None
+    points = np.array([point.xyz for point in reconstruction.points3D.values()], dtype=np.float64).reshape(-1, 3)
+    if params.model_frame is not None:
+        enu = model_to_local(parse_model_frame(params.model_frame), points, alignment.frame)
+        compared_as = f"as delivered ({params.model_frame}, no fit)"
+    else:
+        enu = alignment.similarity.apply(points)
+        compared_as = "after the camera similarity (in-sample GNSS fit)"
+    return evaluate_surface(params.reference_surface, params.surface_crs, params.surface_radius_m, enu,
+                            alignment.frame, compared_as)
+
+
 def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     """The ``align`` command's computation on a loaded workspace."""
     reconstruction = workspace.reconstruction
@@ -310,7 +331,13 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         for name, row in delivered.rows.items():
             rows[name].update(row)
         notes.append(DELIVERED_NOTE)
+    if params.reference_surface is not None:
+        fields, surface_notes = surface_fields(reconstruction, alignment, params)
+        summary.update(fields)
+        notes += surface_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
+    if params.reference_surface is not None:
+        summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES, DELIVERED if params.model_frame else IN_SAMPLE))
     inputs = {
         "workspace": str(workspace.root),
         "model": str(workspace.scored.path),
@@ -319,6 +346,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         "gnss_file": str(params.gnss_file) if params.gnss_file else None,
         "reference": str(params.reference) if params.reference else None,
         "gcps": str(params.gcps) if params.gcps else None,
+        "reference_surface": str(params.reference_surface) if params.reference_surface else None,
     }
     for row in rows.values():
         row.setdefault("held_out", False)

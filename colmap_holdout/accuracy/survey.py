@@ -154,6 +154,7 @@ SURVEY_TITLES = {
     "survey_delivered": "cameras against GNSS, as delivered (no fit)",
     "survey_consensus": "cameras against GNSS, consensus inliers (after the fitted similarity)",
     "survey_cv": "cameras against GNSS, cross-validated (each image out of sample)",
+    "survey_surface": "3D points against the reference surface (dz only: the E, N and horizontal rows are zero)",
 }
 #: The axis rows of a survey table: label, then the block's mean / sigma / RMSE keys.
 SURVEY_AXES = (("X / E error", "e"), ("Y / N error", "n"), ("Z / U error", "u"))

@@ -19,6 +19,7 @@ from colmap_holdout.commands.options import (
     output_options,
     parse_thresholds,
     split_options,
+    surface_options,
     survey_options,
     workspace_options,
 )
@@ -105,6 +106,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     if summary.get("gcp_rmse_m") is not None:
         lines.append(f"GCPs: RMSE {fmt(summary['gcp_rmse_m'])} m (horizontal {fmt(summary['gcp_rmse_h_m'])} m, "
                      f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
+    if "surface_n" in summary:
+        lines.append(surface_line(summary))
     if summary.get("outliers"):
         style, headline = "red", f"EXTERNAL CHECK: {summary['n_outliers']} image(s) disagree with their GNSS"
     elif summary.get("consensus_reason"):
@@ -125,6 +128,27 @@ def delivered_reading(s: dict[str, Any]) -> list[str]:
     lines.append("the figures below are the shape after a fitted similarity: the fit absorbs any shift, rotation "
                  "or scale of the georeferencing")
     return lines
+
+
+def surface_line(s: dict[str, Any]) -> str:
+    """The reference-surface line of the reading: dz median and spread, and how the points were placed."""
+    return (f"reference surface ({s['surface_kind']}, {escape(s['surface_crs'])}): 3D points minus surface, median "
+            f"{s['surface_dz_median_m']:+.3f} m, NMAD {fmt(s['surface_dz_nmad_m'])} m, RMSE "
+            f"{fmt(s['surface_dz_rmse_m'])} m over {s['surface_n']} points ({s['surface_n_uncovered']} not covered; "
+            f"{s['surface_compared_as']}); a vertical datum mismatch is a constant dz, not removed")
+
+
+def surface_rows(s: dict[str, Any]) -> list[tuple[str, Any]]:
+    """The reference-surface rows of the summary table."""
+    return [
+        ("reference surface", f"{s['surface_file']} ({s['surface_description']})"),
+        ("surface CRS", f"{s['surface_crs']} (from {s['surface_crs_from']})"),
+        ("3D points compared", s["surface_compared_as"]),
+        ("points covered / not covered", f"{s['surface_n']} / {s['surface_n_uncovered']}"),
+        ("dz median / NMAD / RMSE (m)",
+         " / ".join(fmt(s[k]) for k in ("surface_dz_median_m", "surface_dz_nmad_m", "surface_dz_rmse_m"))),
+        ("dz p5 / p95 (m)", f"{fmt(s['surface_dz_p5_m'])} / {fmt(s['surface_dz_p95_m'])}"),
+    ]
 
 
 def render(console: Console, result: Result) -> None:
@@ -178,6 +202,8 @@ def render(console: Console, result: Result) -> None:
             ("reference: thresholds" + (" (from extent)" if s["ref_thresholds_derived"] else ""),
              ", ".join(fmt(t, 3) for t in s["ref_thresholds"])),
         ]
+    if "surface_n" in s:
+        fields += surface_rows(s)
     console.print(key_value_table("absolute accuracy (align)", fields))
     has_gnss = s.get("rmse_m") is not None
     image_columns = IMAGE_COLUMNS if len(s.get("sources") or {}) > 1 else tuple(
@@ -219,13 +245,15 @@ def render(console: Console, result: Result) -> None:
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
 @consensus_options
 @survey_options
+@surface_options
 @split_options
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
           ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-          inlier_threshold: float | None, fraction: float, seed: int, holdout: tuple[str, ...],
+          inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
+          surface_radius: float, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
     """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
@@ -241,7 +269,9 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     consensus fit (K = min(10, n)) puts every image out of sample once. With
     --model-frame, a georeferenced model is also compared as delivered, with no fit (a fit
     absorbs a georeferencing shift). Cameras and GCPs get survey statistics (NSSDA, ASPRS,
-    CE90/LE90). Writes WORKSPACE/holdout_align.json.
+    CE90/LE90). With --reference-surface (LAS/LAZ or GeoTIFF DEM), the 3D points are
+    compared with the surface below them: dz = delivery minus reference height, after the
+    camera similarity (as delivered with --model-frame). Writes WORKSPACE/holdout_align.json.
 
     \b
     Examples:
@@ -254,6 +284,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align aligned/ --model-frame ecef
       colmap-holdout align aligned_enu/ --model-frame enu:46.8426,-91.9946,198.3
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
+      colmap-holdout align project/ --reference-surface lidar.laz --surface-radius 1.0
+      colmap-holdout align project/ --reference-surface dem.tif --surface-crs EPSG:32615
 
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
     """
@@ -263,6 +295,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
         gnss_accuracy_m=gnss_accuracy, inlier_threshold_m=inlier_threshold,
         model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
+        reference_surface=reference_surface, surface_crs=surface_crs, surface_radius_m=surface_radius,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

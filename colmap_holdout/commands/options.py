@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 
 PathType = click.Path(path_type=Path)
@@ -96,6 +97,28 @@ survey_options = compose(
     click.option("--checkpoint-accuracy", "checkpoint_accuracy", metavar="H,V", callback=checkpoint_accuracy_value,
                  help="Survey RMSE (m) of the GCP checkpoints themselves, horizontal and vertical: adds the ASPRS "
                       "product accuracy (product_rmse_h/v) to the GCP survey statistics."),
+)
+
+def surface_crs_value(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
+    """``--surface-crs``, checked before any work (an unknown CRS is one line)."""
+    if text is None:
+        return None
+    from colmap_holdout.accuracy.gnss.frames import parse_crs  # pyproj: only when the option is given
+
+    parse_crs(text, "--surface-crs")
+    return text.strip()
+
+
+surface_options = compose(
+    click.option("--reference-surface", "reference_surface", type=PathType, metavar="FILE",
+                 help="A reference surface below the 3D points: LAS/LAZ point cloud or GeoTIFF DEM (the 'surface' "
+                      "extra). Gives dz = delivery minus reference height, after the camera similarity (or as "
+                      "delivered with --model-frame)."),
+    click.option("--surface-crs", "surface_crs", metavar="CRS", callback=surface_crs_value,
+                 help="CRS of the reference surface, e.g. EPSG:32615 or EPSG:32615+5703 [default: the file's own]."),
+    click.option("--surface-radius", "surface_radius", type=PositiveMetres(), default=DEFAULT_RADIUS_M, show_default=True,
+                 help="A cloud's reference height below a point is the median of its points within this many "
+                      "metres horizontally."),
 )
 
 workspace_options = compose(
