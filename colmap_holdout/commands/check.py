@@ -10,6 +10,7 @@ import click
 
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
+from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
@@ -17,6 +18,7 @@ from colmap_holdout.commands.options import (
     consensus_options,
     output_options,
     split_options,
+    surface_options,
     survey_options,
 )
 from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
@@ -79,6 +81,7 @@ check_options = compose(
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
     consensus_options,
     survey_options,
+    surface_options,
     split_options,
 )
 
@@ -87,7 +90,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                      gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
                      checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int,
                      holdout: tuple[str, ...], holdout_list: Path | None, gnss_accuracy: float | None = None,
-                     inlier_threshold: float | None = None) -> CheckParameters:
+                     inlier_threshold: float | None = None, reference_surface: Path | None = None,
+                     surface_crs: str | None = None, surface_radius: float = DEFAULT_RADIUS_M) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
                            tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
@@ -96,7 +100,9 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
                            holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
                            checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
-                           inlier_threshold_m=inlier_threshold)
+                           inlier_threshold_m=inlier_threshold,
+                           reference_surface=reference_surface.absolute() if reference_surface else None,
+                           surface_crs=surface_crs, surface_radius_m=surface_radius)
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
@@ -265,7 +271,8 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
           model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-          inlier_threshold: float | None, fraction: float,
+          inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
+          surface_radius: float, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
@@ -291,6 +298,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
       colmap-holdout check --sample --tolerance 1.0
       colmap-holdout check project/ --gcps project/gcp_list.txt --tolerance 0.05
       colmap-holdout check aligned/ --model-frame ecef --tolerance 0.1
+      colmap-holdout check project/ --reference-surface lidar.laz --tolerance 0.5
       colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
       colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
 
@@ -299,7 +307,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
-                              inlier_threshold)
+                              inlier_threshold, reference_surface, surface_crs, surface_radius)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

@@ -116,7 +116,8 @@ surface_options = compose(
                       "delivered with --model-frame)."),
     click.option("--surface-crs", "surface_crs", metavar="CRS", callback=surface_crs_value,
                  help="CRS of the reference surface, e.g. EPSG:32615 or EPSG:32615+5703 [default: the file's own]."),
-    click.option("--surface-radius", "surface_radius", type=PositiveMetres(), default=DEFAULT_RADIUS_M, show_default=True,
+    click.option("--surface-radius", "surface_radius", type=PositiveMetres(), default=DEFAULT_RADIUS_M,
+                 show_default=True,
                  help="A cloud's reference height below a point is the median of its points within this many "
                       "metres horizontally."),
 )

@@ -28,7 +28,8 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
            sample: bool, min_registration: float, tolerance: float | None, gnss_source: str | None,
            gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
            checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-           inlier_threshold: float | None, fraction: float, seed: int,
+           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
+           surface_radius: float, fraction: float, seed: int,
            holdout: tuple[str, ...], holdout_list: Path | None, output: Path | None, force: bool,
            quiet: bool) -> None:
     """Write the check of a workspace as one self-contained HTML page.
@@ -49,7 +50,7 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
-                              inlier_threshold)
+                              inlier_threshold, reference_surface, surface_crs, surface_radius)
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)

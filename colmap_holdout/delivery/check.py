@@ -37,6 +37,7 @@ from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
+from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -87,11 +88,14 @@ class CheckParameters:
     checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
     inlier_threshold_m: float | None = None
+    reference_surface: Path | None = None
+    surface_crs: str | None = None
+    surface_radius_m: float = DEFAULT_RADIUS_M
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
         data = dataclasses.asdict(self)
-        for key in ("gnss_file", "gcps"):
+        for key in ("gnss_file", "gcps", "reference_surface"):
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
         data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
@@ -106,7 +110,9 @@ class CheckParameters:
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
                                fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
                                model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy,
-                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m)
+                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m,
+                               reference_surface=self.reference_surface, surface_crs=self.surface_crs,
+                               surface_radius_m=self.surface_radius_m)
 
 
 @dataclass
@@ -404,7 +410,7 @@ def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a loaded workspace."""
     return input_hashes([m.path for m in workspace.models], workspace.database_path,
-                        [params.gnss_file, gcp_file(workspace, params.gcps)])
+                        [params.gnss_file, gcp_file(workspace, params.gcps), params.reference_surface])
 
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
@@ -421,6 +427,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     else:
         if gcps is not None:
             reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
+        if params.reference_surface is not None:
+            reason += (f"; the reference surface {params.reference_surface} cannot be used without the camera-based "
+                       "GNSS similarity")
         findings.append(no_reference_finding(reason, params.tolerance_m))
     verdict = overall_verdict(findings)
     warnings = [f"{f.title}: {w}" for f in findings for w in f.warnings]

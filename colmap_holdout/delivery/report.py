@@ -19,6 +19,8 @@ from typing import Any
 
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
+from colmap_holdout.delivery.surface_map import surface_section
+from colmap_holdout.delivery.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
@@ -26,8 +28,6 @@ OUTPUT_NAME = "holdout_report.html"
 CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'"
 VERDICT_COLOURS = {"PASS": "#1a7f37", "FAIL": "#cf222e", "UNVERIFIED": "#9a6700", "WARNING": "#9a6700",
                    "ERROR": "#cf222e"}
-#: Viridis anchors, low to high residual.
-RAMP = ("#440154", "#3b528b", "#21918c", "#5ec962", "#fde725")
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px auto;max-width:1100px;
 color:#1f2328;padding:0 16px}
@@ -53,15 +53,6 @@ def badge(verdict: str) -> str:
     """A coloured verdict label."""
     colour = VERDICT_COLOURS.get(verdict, "#57606a")
     return f'<span class="badge" style="background:{colour}">{escape(verdict)}</span>'
-
-
-def ramp_colour(t: float) -> str:
-    """The colour at ``t`` in [0, 1] along the viridis anchors (linear in RGB)."""
-    t = min(1.0, max(0.0, t)) * (len(RAMP) - 1)
-    low = min(int(t), len(RAMP) - 2)
-    a, b = RAMP[low], RAMP[low + 1]
-    mix = [round(int(a[i:i + 2], 16) + (int(b[i:i + 2], 16) - int(a[i:i + 2], 16)) * (t - low)) for i in (1, 3, 5)]
-    return "#" + "".join(f"{c:02x}" for c in mix)
 
 
 def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], numeric: frozenset[str],
@@ -196,15 +187,9 @@ def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False) -> str:
         yy = size / 2 - (row["enu_m"][1] - cy) * scale
         inside = low <= x <= high and low <= yy <= high
         parts.append(outlier_marker(min(max(x, low), high), min(max(yy, low), high), row, inside))
-    length = 10 ** math.floor(math.log10(extent / 4)) if extent > 0 else 1
-    parts.append(f'<line x1="{margin}" x2="{margin + length * scale:.1f}" y1="{size - 14}" y2="{size - 14}" '
-                 f'stroke="#1f2328" stroke-width="2"/><text x="{margin}" y="{size - 20}" font-size="11">'
-                 f'{escape(f"{length:g}")} m</text>')
-    parts.append(f'<text x="{margin}" y="16" font-size="11">N &#x2191; (east-north, GNSS frame)</text>')
+    parts.append(scale_bar(extent, scale, size, margin))
     x0 = size + 20
-    for step in range(50):
-        parts.append(f'<rect x="{x0}" y="{60 + (49 - step) * 6}" width="18" height="6" '
-                     f'fill="{ramp_colour(step / 49)}"/>')
+    parts.append(colour_bar(x0))
     if consensus:
         shapes = f'<text x="{x0 + 20}" y="404" font-size="11">inlier (in the consensus fit)</text>'
     else:
@@ -354,6 +339,7 @@ def render_report(document: dict[str, Any]) -> str:
             gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if a.get("gcp_delivered_rmse_m") is not None else ())
             out.append("<h2>Ground-control points (never in the fit)</h2>" + table(
                 a["gcp_points"], gcp_columns, NUMERIC | GCP_NUMERIC))
+        out.append(surface_section(a))
         out.append(survey_section(a))
     models = score.get("summary", {}).get("models", [])
     out.append("<h2>Models in the delivery</h2>" + table(
