@@ -23,12 +23,12 @@ Array = NDArray[np.float64]
 
 def write_dem(path: Path, grid: Array, west: float, north: float, cell: float, crs: str | None,
               nodata: float | None = None) -> Path:
-    """A single-band float GeoTIFF: ``grid[row, col]`` is the cell whose top-left corner is (west + col, north - row)."""
+    """A single-band float GeoTIFF; ``grid[row, col]`` has its top-left corner at (west + col, north - row) cells."""
     import rasterio
-    from rasterio.transform import from_origin
+    from affine import Affine
 
     profile = {"driver": "GTiff", "width": grid.shape[1], "height": grid.shape[0], "count": 1, "dtype": "float64",
-               "transform": from_origin(west, north, cell, cell), "nodata": nodata}
+               "transform": Affine(cell, 0.0, west, 0.0, -cell, north), "nodata": nodata}
     if crs is not None:
         profile["crs"] = crs
     with rasterio.open(path, "w", **profile) as target:

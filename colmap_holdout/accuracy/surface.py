@@ -12,6 +12,7 @@ rasterio are the ``surface`` extra, imported only here.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from numpy.typing import NDArray
 from colmap_holdout.accuracy.gnss.frames import WGS84_3D, LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import survey_statistics
-from colmap_holdout.errors import BadInputError
+from colmap_holdout.errors import BadInputError, describe
 
 if TYPE_CHECKING:
     from pyproj import CRS
@@ -34,6 +35,9 @@ DEFAULT_RADIUS_M = 0.5
 NMAD_FACTOR = 1.4826
 CLOUD_SUFFIXES = (".las", ".laz")
 DEM_SUFFIXES = (".tif", ".tiff")
+#: A LAS header's fields up to the VLR count (header size at 94, point offset at 96, VLR count at 100).
+LAS_HEADER_FIELDS = 104
+VLR_HEADER_BYTES = 54
 EXTRA_HINT = "pip install 'colmap-holdout[surface]'"
 #: At most this many (E, N, dz) points go into the summary for the report's map.
 MAP_POINTS = 3000
@@ -92,15 +96,32 @@ def import_extra(module: str) -> Any:
         raise BadInputError(f"--reference-surface needs {module} (the 'surface' extra): {EXTRA_HINT}") from None
 
 
+def check_las_header(path: Path) -> None:
+    """Bad input when the header's VLR count or point-data offset cannot fit the file.
+
+    laspy reads the VLRs one by one up to the count the header gives, so a corrupt count
+    (up to 2^32) makes it spin instead of failing: these two fields are checked first.
+    """
+    with path.open("rb") as stream:
+        head = stream.read(LAS_HEADER_FIELDS)
+    if len(head) < LAS_HEADER_FIELDS or head[:4] != b"LASF":
+        return  # laspy names what is wrong
+    header_size, offset, n_vlrs = struct.unpack_from("<HII", head, 94)
+    if offset > path.stat().st_size or n_vlrs * VLR_HEADER_BYTES > max(offset - header_size, 0):
+        raise BadInputError(f"--reference-surface {path}: not a readable LAS/LAZ file (corrupt header: {n_vlrs} "
+                            f"VLRs and point data at byte {offset} in a {path.stat().st_size}-byte file)")
+
+
 def read_cloud(path: Path) -> tuple[Array, CRS | None]:
     """(n, 3) x, y, z of a LAS/LAZ file and its CRS (None when it names none)."""
     laspy = import_extra("laspy")
+    check_las_header(path)
     try:
         las = laspy.read(str(path))
         points = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)]).astype(np.float64)
         crs = las.header.parse_crs()
     except (laspy.errors.LaspyException, OSError, ValueError, EOFError) as exc:
-        raise BadInputError(f"--reference-surface {path}: not a readable LAS/LAZ file ({exc})") from None
+        raise BadInputError(f"--reference-surface {path}: not a readable LAS/LAZ file ({describe(exc)})") from None
     return points, crs
 
 
@@ -116,14 +137,21 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
     points = points[np.all(np.isfinite(points), axis=1)]
     if not len(points):
         raise BadInputError(f"--reference-surface {path}: the cloud holds no point")
-    tree = cKDTree(points[:, :2])
     radius = radius_m / unit_factor(crs, 0)
     z_factor = height_factors(crs)[0]
 
     def heights(x: Array, y: Array) -> Array:
-        found = tree.query_ball_point(np.column_stack([x, y]), radius)
-        return np.array([np.median(points[index, 2]) * z_factor if index else np.nan for index in found],
-                        dtype=np.float64)
+        queries = np.column_stack([x, y])
+        finite = np.all(np.isfinite(queries), axis=1)
+        result = np.full(len(queries), np.nan)
+        if not finite.any():
+            return result
+        low, high = queries[finite].min(axis=0) - radius, queries[finite].max(axis=0) + radius
+        near = points[np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]  # the tree holds only these
+        if len(near):
+            found = cKDTree(near[:, :2]).query_ball_point(queries[finite], radius)
+            result[finite] = [np.median(near[index, 2]) * z_factor if index else np.nan for index in found]
+        return result
 
     return ReferenceSurface(path, "cloud", crs, crs_from, heights,
                             f"LAS/LAZ point cloud of {len(points)} points, median height within {radius_m:g} m")
@@ -140,7 +168,7 @@ def read_dem(path: Path) -> tuple[Array, Any, CRS | None]:
             transform = source.transform
             crs = CRS.from_wkt(source.crs.to_wkt()) if source.crs else None
     except (rasterio.errors.RasterioError, OSError, ValueError) as exc:
-        raise BadInputError(f"--reference-surface {path}: not a readable GeoTIFF ({exc})") from None
+        raise BadInputError(f"--reference-surface {path}: not a readable GeoTIFF ({describe(exc)})") from None
     return np.ma.filled(band, np.nan), transform, crs
 
 
@@ -152,13 +180,14 @@ def load_dem(path: Path, given_crs: str | None) -> ReferenceSurface:
     crs, crs_from = surface_crs(path, file_crs, given_crs)
     if not np.isfinite(grid).any():
         raise BadInputError(f"--reference-surface {path}: the DEM holds only nodata")
-    inverse = ~transform
+    a, b, c, d, e, f = tuple((~transform)[:6])  # world x, y to pixel col, row
     z_factor = height_factors(crs)[0]
 
     def heights(x: Array, y: Array) -> Array:
-        col, row = inverse * (np.asarray(x, float), np.asarray(y, float))
+        col = a * np.asarray(x, float) + b * np.asarray(y, float) + c
+        row = d * np.asarray(x, float) + e * np.asarray(y, float) + f
         # cell centres sit at (i + 0.5, j + 0.5) in pixel coordinates
-        coordinates = np.vstack([np.asarray(row) - 0.5, np.asarray(col) - 0.5])
+        coordinates = np.vstack([row - 0.5, col - 0.5])
         return np.asarray(map_coordinates(grid, coordinates, order=1, mode="constant", cval=np.nan),
                           dtype=np.float64) * z_factor
 
@@ -181,12 +210,16 @@ def load_surface(path: Path, given_crs: str | None = None, radius_m: float = DEF
 
 @dataclass(frozen=True)
 class SurfaceComparison:
-    """dz (metres, delivery minus reference) of the covered points, and where they are (local E, N)."""
+    """dz (metres, delivery minus reference; NaN where no reference lies below) of every point, and its E, N."""
 
     dz: Array
     east_north: Array
-    n_uncovered: int
     notes: list[str]
+
+    @property
+    def covered(self) -> NDArray[np.bool_]:
+        """The points with a reference height below them."""
+        return np.isfinite(self.dz)
 
 
 def to_surface_crs(surface: ReferenceSurface, lat: Array, lon: Array, h: Array) -> tuple[Array, Array, Array, str]:
@@ -200,7 +233,7 @@ def to_surface_crs(surface: ReferenceSurface, lat: Array, lon: Array, h: Array) 
                                         errcheck=True)
     except ProjError as exc:
         raise BadInputError(f"--reference-surface {surface.path}: cannot transform the delivery's points to "
-                            f"{surface.crs.name}: {exc}") from None
+                            f"{surface.crs.name}: {describe(exc)}") from None
     return (np.asarray(x, float), np.asarray(y, float), np.asarray(z, float) * height_factors(surface.crs)[1],
             transformer.description or "")
 
@@ -210,8 +243,8 @@ def compare_surface(surface: ReferenceSurface, lat: Array, lon: Array, h: Array,
     """dz of every point the surface covers; no covered point at all is bad input."""
     x, y, z, pipeline = to_surface_crs(surface, lat, lon, h)
     reference = surface.heights(x, y)
-    covered = np.isfinite(reference) & np.isfinite(z)
-    if not covered.any():
+    dz = z - reference
+    if not np.isfinite(dz).any():
         raise BadInputError(f"--reference-surface {surface.path}: none of the delivery's {len(z)} 3D points lies "
                             f"over the surface (is {surface.crs.name} its CRS?)")
     notes = [DATUM_NOTE]
@@ -221,8 +254,7 @@ def compare_surface(surface: ReferenceSurface, lat: Array, lon: Array, h: Array,
     if len(surface.crs.axis_info) <= 2:
         notes.append(f"reference surface: {surface.crs.name} has no vertical axis; the delivery's ellipsoidal "
                      "heights are compared with the surface's heights as they are")
-    return SurfaceComparison(z[covered] - reference[covered], np.asarray(east_north, float)[covered],
-                             int((~covered).sum()), notes)
+    return SurfaceComparison(dz, np.asarray(east_north, float), notes)
 
 
 def nmad(values: Array) -> float:
@@ -230,16 +262,17 @@ def nmad(values: Array) -> float:
     return float(NMAD_FACTOR * np.median(np.abs(values - np.median(values))))
 
 
-def map_sample(comparison: SurfaceComparison) -> list[list[float]]:
+def map_sample(east_north: Array, dz: Array) -> list[list[float]]:
     """Evenly spaced (E, N, dz) rows, at most :data:`MAP_POINTS`, for the report's map."""
-    n = len(comparison.dz)
+    n = len(dz)
     index = np.unique(np.linspace(0, n - 1, min(n, MAP_POINTS)).round().astype(int))
-    return np.column_stack([comparison.east_north[index, :2], comparison.dz[index]]).round(4).tolist()
+    return np.column_stack([east_north[index, :2], dz[index]]).round(4).tolist()
 
 
 def surface_summary(surface: ReferenceSurface, comparison: SurfaceComparison, compared_as: str) -> dict[str, Any]:
     """The ``surface_*`` summary keys and ``survey_surface`` (dz as vertical residuals)."""
-    dz = comparison.dz
+    covered = comparison.covered
+    dz = comparison.dz[covered]
     vertical = np.column_stack([np.zeros_like(dz), np.zeros_like(dz), dz])
     return {
         "surface_file": str(surface.path),
@@ -249,7 +282,7 @@ def surface_summary(surface: ReferenceSurface, comparison: SurfaceComparison, co
         "surface_crs_from": surface.crs_from,
         "surface_compared_as": compared_as,
         "surface_n": len(dz),
-        "surface_n_uncovered": comparison.n_uncovered,
+        "surface_n_uncovered": int((~covered).sum()),
         "surface_dz_median_m": float(np.median(dz)),
         "surface_dz_rmse_m": rms(dz),
         "surface_dz_nmad_m": nmad(dz),
@@ -257,7 +290,7 @@ def surface_summary(surface: ReferenceSurface, comparison: SurfaceComparison, co
         "surface_dz_p95_m": float(np.percentile(dz, 95)),
         "survey_surface": survey_statistics(vertical, None, "3D points against the reference surface (dz only)"
                                             ).to_dict(),
-        "surface_map": map_sample(comparison),
+        "surface_map": map_sample(comparison.east_north[covered], dz),
     }
 
 
