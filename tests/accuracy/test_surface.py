@@ -33,6 +33,7 @@ from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.accuracy.surface import compare_surface, load_surface, nmad
 from colmap_holdout.delivery.surface_map import surface_section
+from colmap_holdout.io.formatting import fmt
 from colmap_holdout.sample import sample_workspace
 
 pytest.importorskip("laspy", reason="the 'surface' extra (laspy[lazrs], rasterio) is not installed")
@@ -176,7 +177,7 @@ def test_the_sample_reads_back_a_flat_surface_offset(tmp_path: Path, capsys: pyt
     assert s["surface_dz_nmad_m"] == pytest.approx(nmad(utm[:, 2]), abs=0.01)
     html = surface_section(s)
     assert html.count("<circle") == len(s["surface_map"]) == len(utm)
-    assert "+7.0" in html or "7.000" in html
+    assert f"median {fmt(s['surface_dz_median_m'])} m" in html and "surface" in html
 
 
 def bad_surface(kind: str, folder: Path) -> Path:
