@@ -104,7 +104,8 @@ def test_las_laz_and_dem_give_the_same_dz(tmp_path: Path) -> None:
     np.testing.assert_allclose(dz["tif"][shared], truth[shared], atol=0.01)  # and each is the true dz
 
 
-def planted_workspace(tmp_path: Path, shift: float, ground: float, delivered: bool) -> tuple[Path, Path, Path]:
+def planted_workspace(tmp_path: Path, shift: float, ground: float, delivered: bool, crs: str = UTM,
+                      metres_per_unit: float = 1.0) -> tuple[Path, Path, Path]:
     """A synthetic workspace whose 3D points sit ``shift`` metres above flat ground at ellipsoidal ``ground``.
 
     With ``delivered`` the model is written in FRAME's ENU metres (``--model-frame enu:...``);
@@ -128,8 +129,9 @@ def planted_workspace(tmp_path: Path, shift: float, ground: float, delivered: bo
             reconstruction.frame(image.frame_id).set_cam_from_world(image.camera_id, moved.inverse())
     reconstruction.write_binary(str(root / "sparse" / "0"))
     gnss = write_gnss_file(tmp_path / "gnss.txt", {n: true_metric(c[None])[0] for n, c in centres.items()})
-    x, y, _ = utm_of(np.median(planted, axis=0)[None])[0]
-    return root, gnss, SURFACE.write_plane(tmp_path / "ground.las", x, y, 200.0, 0.5, ground, UTM)
+    x, y, _ = utm_of(np.median(planted, axis=0)[None], crs=crs)[0]
+    return root, gnss, SURFACE.write_plane(tmp_path / "ground.las", x, y, 200.0 / metres_per_unit,
+                                           0.5 / metres_per_unit, ground / metres_per_unit, crs)
 
 
 @pytest.mark.parametrize("delivered", [False, True], ids=["after-similarity", "as-delivered"])
@@ -237,3 +239,12 @@ def test_surface_crs_option_and_coverage(tmp_path: Path, capsys: pytest.CaptureF
                         "EPSG:32633")  # the neighbouring zone: the surface lies 400 km away
     assert_one_line_error(elsewhere)
     assert "none of the delivery's 300 3D points lies over the surface" in elsewhere.stderr
+
+
+def test_a_surface_in_us_survey_feet_gives_dz_in_metres(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    feet = "+proj=utm +zone=32 +datum=WGS84 +units=us-ft +no_defs"
+    root, gnss, surface = planted_workspace(tmp_path, -2.0, 480.0, False, feet, 1200 / 3937)
+    run = run_cli(capsys, "align", root, "--gnss", gnss, "--reference-surface", surface, "--json", "-")
+    assert run.code == 0, run.stderr
+    s = run.json()["summary"]
+    assert s["surface_n"] == 300 and s["surface_dz_median_m"] == pytest.approx(-2.0, abs=0.005)
