@@ -28,6 +28,8 @@ HEAVY = (
     "dask",          # --dask-scheduler only
     "distributed",
     "pyproj",        # 0.05 s: GNSS frames and CRSs in align/check/report/sweep
+    "laspy",         # --reference-surface only (the surface extra)
+    "rasterio",
 )
 
 #: Heavy modules each command's module may load when imported, and why. None may: every

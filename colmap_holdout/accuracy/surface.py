@@ -70,11 +70,12 @@ def height_factors(crs: CRS) -> tuple[float, float]:
     """Metres per stored height unit of the reference, and of a height pyproj returns in this CRS.
 
     With a vertical axis both are its unit; without one the file's heights are in the
-    horizontal unit (as LAS stores them) and pyproj passes the ellipsoidal height through in metres.
+    horizontal unit of a projected CRS (as LAS stores them), in metres for a geographic
+    one, and pyproj passes the ellipsoidal height through in metres.
     """
     if len(crs.axis_info) > 2:
         return unit_factor(crs, 2), unit_factor(crs, 2)
-    return unit_factor(crs, 0), 1.0
+    return (unit_factor(crs, 0) if crs.is_projected else 1.0), 1.0
 
 
 def surface_crs(path: Path, from_file: CRS | None, given: str | None) -> tuple[CRS, str]:

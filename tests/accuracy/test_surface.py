@@ -248,3 +248,12 @@ def test_a_surface_in_us_survey_feet_gives_dz_in_metres(tmp_path: Path, capsys: 
     assert run.code == 0, run.stderr
     s = run.json()["summary"]
     assert s["surface_n"] == 300 and s["surface_dz_median_m"] == pytest.approx(-2.0, abs=0.005)
+
+
+def test_a_dem_in_degrees_keeps_its_heights_in_metres(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root, gnss, _ = planted_workspace(tmp_path, 1.5, 480.0, delivered=False)
+    dem = SURFACE.write_plane(tmp_path / "wgs84.tif", FRAME.lon0, FRAME.lat0, 0.01, 0.0001, 480.0, "EPSG:4326")
+    run = run_cli(capsys, "align", root, "--gnss", gnss, "--reference-surface", dem, "--json", "-")
+    assert run.code == 0, run.stderr
+    s = run.json()["summary"]
+    assert s["surface_n"] == 300 and s["surface_dz_median_m"] == pytest.approx(1.5, abs=0.005)
