@@ -70,7 +70,7 @@ def main() -> None:
         paths = {kind: script.write_plane(folder / f"ground.{kind}", x0, y0, size, cell, 150.0, CRS, 0.02, -0.01)
                  for kind in ("laz", "tif")}
         print(f"surface: {side} x {side} = {side * side} points at {cell} m ({size:g} m square); "
-              f"LAZ {paths['laz'].stat().st_size / 1e6:.1f} MB, GeoTIFF {paths['tif'].stat().st_size / 1e6:.1f} MB")
+              f"LAZ {paths['laz'].stat().st_size / 1e6:.2f} MB, GeoTIFF {paths['tif'].stat().st_size / 1e6:.2f} MB")
         print(f"{'surface':>8} {'load s':>8} " + " ".join(f"{f'dz {n} s':>12}" for n in args.queries)
               + f" {'total s':>9}")
         for kind, path in paths.items():

@@ -132,9 +132,9 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
 
     points, file_crs = read_cloud(path)
     crs, crs_from = surface_crs(path, file_crs, given_crs)
-    if crs.is_geographic:
-        raise BadInputError(f"--reference-surface {path}: a point cloud in a geographic CRS ({crs.name}) has no "
-                            "horizontal metres; reproject it to a projected CRS")
+    if not crs.is_projected:
+        raise BadInputError(f"--reference-surface {path}: a point cloud needs a projected CRS (easting, northing) "
+                            f"for its horizontal radius, not {crs.name}; reproject it")
     points = points[np.all(np.isfinite(points), axis=1)]
     if not len(points):
         raise BadInputError(f"--reference-surface {path}: the cloud holds no point")

@@ -183,7 +183,7 @@ def test_the_sample_reads_back_a_flat_surface_offset(tmp_path: Path, capsys: pyt
 
 
 def bad_surface(kind: str, folder: Path) -> Path:
-    """A surface file that cannot be used: missing, corrupt, without a CRS, or of an unknown format."""
+    """A surface file that cannot be used: missing, corrupt, without a CRS, of an unknown format, or in degrees."""
     if kind == "missing":
         return folder / "absent.laz"
     if kind == "corrupt-laz":
@@ -192,6 +192,9 @@ def bad_surface(kind: str, folder: Path) -> Path:
     if kind == "corrupt-tif":
         (folder / "corrupt.tif").write_bytes(b"II*\0" + bytes(500))
         return folder / "corrupt.tif"
+    if kind == "geographic-cloud":
+        return SURFACE.write_cloud(folder / "lonlat.laz", np.array([[8.54, 47.37, 480.0], [8.55, 47.38, 480.0]]),
+                                   "EPSG:4326")
     if kind == "no-crs":
         return SURFACE.write_cloud(folder / "nocrs.las", np.array([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]]), None)
     (folder / "ground.xyz").write_text("1 2 3\n")
@@ -204,6 +207,7 @@ def bad_surface(kind: str, folder: Path) -> Path:
     ("corrupt-tif", "corrupt.tif: not a readable GeoTIFF"),
     ("no-crs", "nocrs.las: the file names no CRS; give it with --surface-crs"),
     ("unknown-format", "expected a .las, .laz, .tif or .tiff file"),
+    ("geographic-cloud", "lonlat.laz: a point cloud needs a projected CRS"),
 ])
 def test_bad_surfaces_are_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], kind: str,
                                               message: str) -> None:
