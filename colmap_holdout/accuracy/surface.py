@@ -41,6 +41,8 @@ VLR_HEADER_BYTES = 54
 EXTRA_HINT = "pip install 'colmap-holdout[surface]'"
 #: At most this many (E, N, dz) points go into the summary for the report's map.
 MAP_POINTS = 3000
+#: A cloud's median height is taken over at most this many nearest points at once (exact beyond, one by one).
+NEIGHBOURS = 64
 #: The summary keys the surface figures add (``survey_surface`` aside).
 SURFACE_FIGURES = ("surface_n", "surface_dz_median_m", "surface_dz_rmse_m", "surface_dz_nmad_m", "surface_dz_p5_m",
                    "surface_dz_p95_m", "survey_surface")
@@ -126,6 +128,26 @@ def read_cloud(path: Path) -> tuple[Array, CRS | None]:
     return points, crs
 
 
+def median_within(tree: Any, heights: Array, queries: Array, radius: float) -> Array:
+    """The median height of the tree's points within ``radius`` of each query (NaN with none).
+
+    Vectorised over the nearest :data:`NEIGHBOURS`; a query with that many inside the
+    radius is redone with every point in it, so the answer is exact.
+    """
+    k = min(NEIGHBOURS, len(heights))
+    distances, indices = tree.query(queries, k=k, distance_upper_bound=radius)
+    distances, indices = distances.reshape(len(queries), k), indices.reshape(len(queries), k)
+    inside = np.isfinite(distances)
+    values = np.where(inside, heights[np.minimum(indices, len(heights) - 1)], np.nan)
+    result = np.full(len(queries), np.nan)
+    some = inside.any(axis=1)
+    result[some] = np.nanmedian(values[some], axis=1)
+    if k < len(heights):
+        for row in np.flatnonzero(inside[:, -1]):
+            result[row] = np.median(heights[tree.query_ball_point(queries[row], radius)])
+    return result
+
+
 def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceSurface:
     """A point cloud: the median height of its points within ``radius_m`` horizontally."""
     from scipy.spatial import cKDTree
@@ -150,8 +172,7 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
         low, high = queries[finite].min(axis=0) - radius, queries[finite].max(axis=0) + radius
         near = points[np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]  # the tree holds only these
         if len(near):
-            found = cKDTree(near[:, :2]).query_ball_point(queries[finite], radius)
-            result[finite] = [np.median(near[index, 2]) * z_factor if index else np.nan for index in found]
+            result[finite] = median_within(cKDTree(near[:, :2]), near[:, 2], queries[finite], radius) * z_factor
         return result
 
     return ReferenceSurface(path, "cloud", crs, crs_from, heights,

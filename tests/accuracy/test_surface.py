@@ -31,7 +31,7 @@ from test_align import (
 
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.sim3 import Similarity
-from colmap_holdout.accuracy.surface import compare_surface, load_surface, nmad
+from colmap_holdout.accuracy.surface import NEIGHBOURS, compare_surface, load_surface, median_within, nmad
 from colmap_holdout.delivery.surface_map import surface_section
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.sample import sample_workspace
@@ -261,3 +261,23 @@ def test_a_dem_in_degrees_keeps_its_heights_in_metres(tmp_path: Path, capsys: py
     assert run.code == 0, run.stderr
     s = run.json()["summary"]
     assert s["surface_n"] == 300 and s["surface_dz_median_m"] == pytest.approx(1.5, abs=0.005)
+
+
+@pytest.mark.parametrize("radius", [0.05, 0.2, 0.5])
+def test_the_cloud_median_is_that_of_every_point_within_the_radius(radius: float) -> None:
+    """Against a brute-force median over query_ball_point, sparse (few or none) and dense (above NEIGHBOURS)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(1)
+    xy, z = rng.uniform(0, 10, (20_000, 2)), rng.normal(0, 1, 20_000)
+    queries = rng.uniform(-1, 11, (3000, 2))
+    tree = cKDTree(xy)
+    found = tree.query_ball_point(queries, radius)
+    brute = np.array([np.median(z[index]) if index else np.nan for index in found])
+    got = median_within(tree, z, queries, radius)
+    np.testing.assert_array_equal(np.isfinite(got), np.isfinite(brute))
+    np.testing.assert_array_equal(got[np.isfinite(got)], brute[np.isfinite(brute)])
+    counts = np.array([len(index) for index in found])
+    assert (counts == 0).any() and (counts[(queries >= 0).all(axis=1) & (queries <= 10).all(axis=1)] > 0).any()
+    if radius == 0.5:
+        assert (counts > NEIGHBOURS).sum() > 1000  # the exact fallback is exercised
