@@ -25,7 +25,7 @@ def write_dem(path: Path, grid: Array, west: float, north: float, cell: float, c
               nodata: float | None = None) -> Path:
     """A single-band float GeoTIFF; ``grid[row, col]`` has its top-left corner at (west + col, north - row) cells."""
     import rasterio
-    from affine import Affine
+    from rasterio.transform import Affine
 
     profile = {"driver": "GTiff", "width": grid.shape[1], "height": grid.shape[0], "count": 1, "dtype": "float64",
                "transform": Affine(cell, 0.0, west, 0.0, -cell, north), "nodata": nodata}

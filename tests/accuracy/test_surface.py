@@ -32,6 +32,7 @@ from test_align import (
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.accuracy.surface import NEIGHBOURS, compare_surface, load_surface, median_within, nmad
+from colmap_holdout.delivery.report import render_report
 from colmap_holdout.delivery.surface_map import surface_section
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.sample import sample_workspace
@@ -180,6 +181,7 @@ def test_the_sample_reads_back_a_flat_surface_offset(tmp_path: Path, capsys: pyt
     html = surface_section(s)
     assert html.count("<circle") == len(s["surface_map"]) == len(utm)
     assert f"median {fmt(s['surface_dz_median_m'])} m" in html and "surface" in html
+    assert html in render_report(document)  # the report draws the section
 
 
 def bad_surface(kind: str, folder: Path) -> Path:
