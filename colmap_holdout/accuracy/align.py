@@ -27,9 +27,11 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.points import DepthRequest, depth_fields
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
 from colmap_holdout.accuracy.sim3 import (
     MIN_POINTS,
@@ -94,6 +96,13 @@ class AlignParameters:
     checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
     inlier_threshold_m: float | None = None
+    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
+    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
+    depth_profile: bool = True
+
+    def depth_request(self) -> DepthRequest:
+        """The depth profile's factors, epsilon, on/off and seed."""
+        return DepthRequest(self.depth_factors, self.depth_epsilon, self.depth_profile, self.seed)
 
     def consensus_options(self) -> ConsensusOptions:
         """sigma, T and the RANSAC seed of the consensus fit."""
@@ -106,6 +115,7 @@ class AlignParameters:
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
         data["ref_thresholds"] = list(self.ref_thresholds)
+        data["depth_factors"] = list(self.depth_factors)
         data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
@@ -210,6 +220,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         row = fix_row(fixes[name], enu[index])
         vector = split_vectors[index] if split_vectors is not None else full_vectors[index]
         row.update(residual_fields(vector))
+        row["residual_enu_m"] = vector.tolist()
         row["in_sample"] = bool(split_vectors is None or train[index])
         row["residual_full_fit_m"] = float(np.linalg.norm(full_vectors[index]))
         row["robust_kept"] = bool(robust.kept[index])
@@ -310,6 +321,10 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         for name, row in delivered.rows.items():
             rows[name].update(row)
         notes.append(DELIVERED_NOTE)
+    depth, depth_notes = depth_fields(workspace, alignment.similarity if alignment else None,
+                                      params.depth_request(), alignment.names if alignment else ())
+    summary.update(depth)
+    notes += depth_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     inputs = {
         "workspace": str(workspace.root),

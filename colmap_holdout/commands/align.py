@@ -16,6 +16,7 @@ from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
     consensus_options,
+    depth_options,
     output_options,
     parse_thresholds,
     split_options,
@@ -127,6 +128,33 @@ def delivered_reading(s: dict[str, Any]) -> list[str]:
     return lines
 
 
+def depth_rows(s: dict[str, Any]) -> list[tuple[str, Any]]:
+    """The depth profile, the focal drift and the barometric evidence, as key-value rows."""
+    units = s.get("depth_units", "m")
+    rows: list[tuple[str, Any]] = [("depth profile", s.get("depth_profile_status"))]
+    if s.get("depth_profile_status") != "skipped":
+        rows += [(f"factor {fmt(run['factor'], 4)}: RMS px / rise / depth ({units})",
+                  f"{fmt(run['reproj_rms_px'])} / {fmt(run['rms_rise'])} / {fmt(run['depth_m'])}")
+                 for run in [*s.get("depth_runs", []), *([s["depth_prior_run"]] if "depth_prior_run" in s else [])]]
+        rows += [("reprojection RMS (px), delivered", s.get("reproj_rms_px")),
+                 ("depth_stiffness (mean RMS rise)", s.get("depth_stiffness")),
+                 ("depth_per_focal (slope through k = 1)", s.get("depth_per_focal")),
+                 (f"focal_tolerance (epsilon {fmt(s.get('depth_epsilon'))}, candidate)", s.get("focal_tolerance")),
+                 (f"depth_m (median camera-to-point, {units})", s.get("depth_m")),
+                 (f"depth_uncertainty ({units})", s.get("depth_uncertainty_m")),
+                 (f"depth at the focal prior ({units}) / RMS rise",
+                  f"{fmt(s.get('depth_at_prior_m'))} / {fmt(s.get('rms_rise_at_prior'))}")]
+    rows.append(("focal / prior (px), drift, band",
+                 f"{fmt(s.get('focal_px'))} / {fmt(s.get('focal_prior_px'))}, {fmt(s.get('focal_drift'))}, "
+                 f"{s.get('focal_drift_band')}" if s.get("focal_drift") is not None else s.get("focal_prior_reason")))
+    if s.get("focal_prior_source"):
+        rows.append(("focal prior source", s["focal_prior_source"]))
+    rows.append(("barometric / model camera height (m), ratio",
+                 f"{fmt(s['baro_height_m'])} / {fmt(s['model_height_m'])}, {fmt(s['baro_ratio'])} "
+                 f"({s['baro_n']} images)" if s.get("baro_ratio") is not None else s.get("baro_reason")))
+    return rows
+
+
 def render(console: Console, result: Result) -> None:
     """Summary, per-image table, GCP table, notes, and the reading with the caveat."""
     s = result.summary
@@ -199,6 +227,7 @@ def render(console: Console, result: Result) -> None:
         gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if "gcp_delivered_rmse_m" in s else ())
         console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], gcp_columns))
     print_survey_tables(console, s)
+    console.print(key_value_table("3D points: the depth scale", depth_rows(s)))
     for note in result.notes:
         console.print(f"[bold]note:[/bold] {note}")
     headline, style, lines = reading(s)
@@ -219,13 +248,15 @@ def render(console: Console, result: Result) -> None:
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
 @consensus_options
 @survey_options
+@depth_options
 @split_options
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
           ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-          inlier_threshold: float | None, fraction: float, seed: int, holdout: tuple[str, ...],
+          inlier_threshold: float | None, depth_factors: tuple[float, ...], depth_epsilon: float,
+          no_depth_profile: bool, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
     """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
@@ -241,7 +272,12 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     consensus fit (K = min(10, n)) puts every image out of sample once. With
     --model-frame, a georeferenced model is also compared as delivered, with no fit (a fit
     absorbs a georeferencing shift). Cameras and GCPs get survey statistics (NSSDA, ASPRS,
-    CE90/LE90). Writes WORKSPACE/holdout_align.json.
+    CE90/LE90).
+
+    The depth profile fixes every focal length at each --depth-factors multiple, re-runs
+    bundle adjustment (pycolmap, on copies) and reports how far the depth could move
+    unseen (depth_uncertainty_m), beside the focal drift against the database's EXIF prior
+    and the DJI barometric heights. Writes WORKSPACE/holdout_align.json.
 
     \b
     Examples:
@@ -263,6 +299,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
         gnss_accuracy_m=gnss_accuracy, inlier_threshold_m=inlier_threshold,
         model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
+        depth_factors=depth_factors, depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

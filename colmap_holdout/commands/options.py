@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 
 PathType = click.Path(path_type=Path)
@@ -96,6 +97,29 @@ survey_options = compose(
     click.option("--checkpoint-accuracy", "checkpoint_accuracy", metavar="H,V", callback=checkpoint_accuracy_value,
                  help="Survey RMSE (m) of the GCP checkpoints themselves, horizontal and vertical: adds the ASPRS "
                       "product accuracy (product_rmse_h/v) to the GCP survey statistics."),
+)
+
+def depth_factors_value(context: click.Context, parameter: click.Parameter, text: str | None) -> tuple[float, ...]:
+    """``--depth-factors 0.9,1.1``: positive focal factors other than 1 (the delivered model is k = 1)."""
+    if text is None:
+        return DEFAULT_DEPTH_FACTORS
+    values = parse_thresholds(text)
+    if any(abs(v - 1) < 1e-9 for v in values):
+        raise click.BadParameter(f"a focal factor of 1 is the delivered model itself: {text!r}")
+    return values
+
+
+depth_options = compose(
+    click.option("--depth-factors", "depth_factors", metavar="K1,K2", callback=depth_factors_value,
+                 help="Depth profile: fix every focal length at these multiples of its value and re-run bundle "
+                      "adjustment [default: 0.9,1.1]."),
+    click.option("--depth-epsilon", "depth_epsilon", type=click.FloatRange(min=0, min_open=True),
+                 default=DEFAULT_DEPTH_EPSILON, show_default=True,
+                 help="Depth profile: the reprojection RMS rise the images cannot tell from noise (a candidate "
+                      "constant, not a validated one)."),
+    click.option("--no-depth-profile", "no_depth_profile", is_flag=True,
+                 help="Skip the depth profile (the 3D points are then not assessed unless GCPs or a surface "
+                      "decide them)."),
 )
 
 workspace_options = compose(
