@@ -120,7 +120,8 @@ def focal_values(camera: pycolmap.Camera, params: Sequence[float] | None = None)
     return [float(values[i]) for i in camera.focal_length_idxs()]
 
 
-def with_focal_factors(reconstruction: pycolmap.Reconstruction, factors: Mapping[int, float]) -> pycolmap.Reconstruction:
+def with_focal_factors(reconstruction: pycolmap.Reconstruction,
+                       factors: Mapping[int, float]) -> pycolmap.Reconstruction:
     """A copy of the model with each listed camera's focal lengths (fx and fy alike) multiplied."""
     model = pycolmap.Reconstruction(reconstruction)
     for camera_id, factor in factors.items():
@@ -128,7 +129,7 @@ def with_focal_factors(reconstruction: pycolmap.Reconstruction, factors: Mapping
         params = np.array(camera.params, dtype=np.float64)
         for i in camera.focal_length_idxs():
             params[i] *= factor
-        camera.params = params
+        camera.params = params.tolist()
     return model
 
 
@@ -151,7 +152,7 @@ def adjust_fixed_focal(model: pycolmap.Reconstruction, seed: int, refine_focal: 
     config.fix_gauge(pycolmap.BundleAdjustmentGauge.TWO_CAMS_FROM_WORLD)
     pycolmap.set_random_seed(seed)
     summary = pycolmap.create_default_ceres_bundle_adjuster(options, config, model).solve()
-    ceres = summary.ceres_summary
+    ceres = summary.ceres_summary  # type: ignore[attr-defined]  # a CeresBundleAdjustmentSummary
     iterations = int(ceres.num_successful_steps + ceres.num_unsuccessful_steps)
     return iterations, str(summary.termination_type.name), bool(summary.is_solution_usable())
 

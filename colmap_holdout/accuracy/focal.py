@@ -23,8 +23,7 @@ AMBER = "amber"
 RED = "red"
 #: Upper bounds of |drift| for the green and amber bands (Pix4D's quality report).
 BAND_LIMITS = ((0.05, GREEN), (0.20, AMBER))
-PRIOR_SOURCE = ("database camera prior_focal_length (COLMAP: the EXIF focal length and its camera sensor "
-                "table)")
+PRIOR_SOURCE = "the database camera's prior_focal_length, from the EXIF focal length and COLMAP's sensor table"
 
 
 def drift_band(drift: float) -> str:

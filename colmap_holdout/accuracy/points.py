@@ -71,7 +71,7 @@ def depth_fields(workspace: Workspace, similarity: Similarity | None, request: D
         fields.update(empty_baro("no images folder: no DJI XMP RelativeAltitude"))
     else:
         heights = camera_heights(reconstruction, observations, similarity.apply)
-        fields.update(barometric_evidence(relative_altitudes(workspace.image_path, list(gnss_names)), heights))
+        fields.update(barometric_evidence(relative_altitudes(workspace.image_path, list(gnss_names)), heights.tolist()))
     return fields, notes
 
 

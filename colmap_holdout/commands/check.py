@@ -9,12 +9,14 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
     compose,
     consensus_options,
+    depth_options,
     output_options,
     split_options,
     survey_options,
@@ -58,8 +60,9 @@ if TYPE_CHECKING:
 STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow", "WARNING": "yellow", "ERROR": "red"}
 SUMMARY_COLUMNS = (
     ("workspace", "workspace"), ("verdict", "verdict"), ("completeness", "complete"),
-    ("internal_consistency", "internal"), ("external_accuracy", "external"), ("registration_rate", "reg."),
-    ("confidence", "conf."), ("cv_rmse_m", "CV m"), ("n_outliers", "outl."),
+    ("internal_consistency", "internal"), ("external_accuracy", "external"), ("points_3d", "3D points"),
+    ("registration_rate", "reg."), ("confidence", "conf."), ("cv_rmse_m", "CV m"), ("n_outliers", "outl."),
+    ("depth_uncertainty_m", "depth +-m"),
 )
 
 #: The options that decide a check's verdicts; ``report`` takes them too.
@@ -79,6 +82,7 @@ check_options = compose(
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
     consensus_options,
     survey_options,
+    depth_options,
     split_options,
 )
 
@@ -87,7 +91,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                      gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
                      checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int,
                      holdout: tuple[str, ...], holdout_list: Path | None, gnss_accuracy: float | None = None,
-                     inlier_threshold: float | None = None) -> CheckParameters:
+                     inlier_threshold: float | None = None, depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS,
+                     depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
                            tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
@@ -96,7 +101,8 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
                            holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
                            checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
-                           inlier_threshold_m=inlier_threshold)
+                           inlier_threshold_m=inlier_threshold, depth_factors=depth_factors,
+                           depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile)
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:
@@ -133,7 +139,7 @@ def render_batch(console: Console, rows: list[BatchRow]) -> None:
 
     table = Table(title="check: one row per workspace, worst verdict first", title_justify="left")
     for key, header in SUMMARY_COLUMNS:
-        numeric = key in ("registration_rate", "confidence", "cv_rmse_m", "n_outliers")
+        numeric = key in ("registration_rate", "confidence", "cv_rmse_m", "n_outliers", "depth_uncertainty_m")
         table.add_column(header, justify="right" if numeric else "left", overflow="fold",
                          no_wrap=key != "workspace")
     for row in rows:
@@ -265,11 +271,12 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
           model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-          inlier_threshold: float | None, fraction: float,
-          seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
+          inlier_threshold: float | None, depth_factors: tuple[float, ...], depth_epsilon: float,
+          no_depth_profile: bool, fraction: float, seed: int, holdout: tuple[str, ...], holdout_list: Path | None,
+          workers: int, dask_scheduler: str | None,
           summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
           quiet: bool) -> None:
-    """Three findings per delivery: completeness, internal consistency, external accuracy.
+    """Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.
 
     \b
     Completeness        FAIL below --min-registration or when sparse/ holds several models.
@@ -299,7 +306,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
-                              inlier_threshold)
+                              inlier_threshold, depth_factors, depth_epsilon, no_depth_profile)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

@@ -28,13 +28,14 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
            sample: bool, min_registration: float, tolerance: float | None, gnss_source: str | None,
            gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
            checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
-           inlier_threshold: float | None, fraction: float, seed: int,
+           inlier_threshold: float | None, depth_factors: tuple[float, ...], depth_epsilon: float,
+           no_depth_profile: bool, fraction: float, seed: int,
            holdout: tuple[str, ...], holdout_list: Path | None, output: Path | None, force: bool,
            quiet: bool) -> None:
     """Write the check of a workspace as one self-contained HTML page.
 
     The page needs no network and runs no script: CSS and SVG plots are inline. It shows
-    the verdict and its three findings beside the caveat, the per-view hold-out errors,
+    the verdict and its four findings beside the caveat, the per-view hold-out errors,
     the camera positions coloured by GNSS residual (in-sample and out-of-sample marked
     apart), and the per-view and per-image tables. A WORKSPACE/holdout_check.json with the
     same parameters and matching input hashes is reused; otherwise the check runs (and
@@ -49,7 +50,7 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     """
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
-                              inlier_threshold)
+                              inlier_threshold, depth_factors, depth_epsilon, no_depth_profile)
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)

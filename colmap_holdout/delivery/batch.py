@@ -39,9 +39,10 @@ from colmap_holdout.meta import __version__
 
 #: Joins the outlier names in one CSV cell.
 OUTLIER_SEPARATOR = ";"
-CSV_COLUMNS = ("workspace", "verdict", "completeness", "internal_consistency", "external_accuracy",
+CSV_COLUMNS = ("workspace", "verdict", "completeness", "internal_consistency", "external_accuracy", "points_3d",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
-               "cv_rmse_m", "n_outliers", "outliers", "tolerance_m", "reused", "error", "output")
+               "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
+               "error", "output")
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,7 @@ class BatchRow:
     completeness: str | None = None
     internal_consistency: str | None = None
     external_accuracy: str | None = None
+    points_3d: str | None = None
     registration_rate: float | None = None
     n_models: int | None = None
     confidence: float | None = None
@@ -87,6 +89,8 @@ class BatchRow:
     cv_rmse_m: float | None = None
     n_outliers: int | None = None
     outliers: tuple[str, ...] = ()
+    depth_uncertainty_m: float | None = None
+    focal_drift: float | None = None
     tolerance_m: float | None = None
     reused: bool = False
     error: str | None = None
@@ -166,10 +170,12 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
     findings = s["findings"]
     return BatchRow(workspace=label, verdict=s["verdict"], completeness=findings.get("completeness"),
                     internal_consistency=findings.get("internal_consistency"),
-                    external_accuracy=findings.get("external_accuracy"), registration_rate=s["registration_rate"],
+                    external_accuracy=findings.get("external_accuracy"), points_3d=findings.get("points_3d"),
+                    registration_rate=s["registration_rate"],
                     n_models=s["n_models"], confidence=s["confidence"], loc_rate=s["loc_rate"],
                     oos_rmse_m=s["oos_rmse_m"], gcp_rmse_m=s["gcp_rmse_m"], cv_rmse_m=s.get("cv_rmse_m"),
                     n_outliers=s.get("n_outliers"), outliers=tuple(s.get("outliers") or ()),
+                    depth_uncertainty_m=s.get("depth_uncertainty_m"), focal_drift=s.get("focal_drift"),
                     tolerance_m=s["tolerance_m"],
                     reused=reused, output=str(output) if output is not None else None)
 

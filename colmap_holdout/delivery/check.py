@@ -1,7 +1,8 @@
-"""``check``: three separate findings about a delivery, and one overall verdict.
+"""``check``: four separate findings about a delivery, and one overall verdict.
 
-The paper's lesson, made operational: completeness, internal consistency and external
-accuracy are three different questions, and a perfect internal score certifies nothing.
+The paper's lesson, made operational: completeness, internal consistency, the accuracy of
+the cameras and that of the 3D points are different questions, and a perfect internal
+score certifies nothing.
 
 - **Completeness**: the registration rate, the number of models and the share of the
   registered images that sit in the scored model. FAIL below ``min_registration`` or when
@@ -9,18 +10,22 @@ accuracy are three different questions, and a perfect internal score certifies n
 - **Internal consistency**: the hold-out score (:func:`colmap_holdout.holdout.score.score_workspace`).
   No evaluable score is a FAIL; a confidence below 1.0 or a held-out view that failed is a
   fragmentation WARNING; otherwise PASS, worded "internally consistent", never "accurate".
-- **External accuracy**: from :func:`colmap_holdout.accuracy.align.align_workspace`. FAIL
-  whenever the consensus fit finds an outlier (a camera or its GNSS tag is wrong; each is
-  named with its residual) or finds no consensus at all. Otherwise the cross-validation
+- **External accuracy** (the cameras): from :func:`colmap_holdout.accuracy.align.align_workspace`.
+  FAIL whenever the consensus fit finds an outlier (a camera or its GNSS tag is wrong; each
+  is named with its residual) or finds no consensus at all. Otherwise the cross-validation
   RMSE over every consensus inlier (``cv_rmse_m``), or with ``--model-frame`` the RMSE of
-  the model as delivered (no fit), and the GCP RMSE (as delivered with ``--model-frame``)
-  when a GCP file is given or found, against a tolerance in metres. PASS within it, FAIL
+  the model as delivered (no fit), against a tolerance in metres. PASS within it, FAIL
   beyond it, UNVERIFIED without any external reference. The hold-out split's 2-4 image
   ``oos_rmse_m`` is evidence only.
+- **3D points**: the GCP checkpoints (as delivered with ``--model-frame``) and a reference
+  surface (``surface_dz_*``) decide: PASS within the tolerance, FAIL beyond it. Without
+  them the depth profile decides: PASS when ``depth_uncertainty_m`` is within the
+  tolerance, otherwise UNVERIFIED (the images and camera GNSS leave the depth free).
+  A red focal drift and a barometric ratio off by more than 5% are warnings.
 
 Overall: FAIL if any finding fails, otherwise UNVERIFIED if any finding could not be
-verified (no external reference; no database to count registrations against), otherwise
-PASS. Warnings never turn a verdict into a pass or a fail; they are listed beside it.
+verified (no external reference; no database to count registrations against; the depth
+scale unverified), otherwise PASS. Warnings never turn a verdict into a pass or a fail; they are listed beside it.
 """
 
 from __future__ import annotations
@@ -34,8 +39,10 @@ from typing import Any
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
@@ -64,9 +71,15 @@ OUTPUT_NAME = "holdout_check.json"
 COMPLETENESS = "completeness"
 INTERNAL = "internal_consistency"
 EXTERNAL = "external_accuracy"
+POINTS = "points_3d"
 #: Align summary fields the check summary carries (batch rows read them).
-CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers")
-FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy"}
+CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
+                      "focal_drift_band", "baro_ratio")
+FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy",
+                  POINTS: "3D points"}
+#: What would settle an unverified depth scale.
+SETTLE_DEPTH = ("to settle it: GCP checkpoints (--gcps), a reference surface, oblique images or a second "
+                "flight altitude")
 
 
 @dataclass(frozen=True)
@@ -87,6 +100,9 @@ class CheckParameters:
     checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
     inlier_threshold_m: float | None = None
+    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
+    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
+    depth_profile: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -94,6 +110,7 @@ class CheckParameters:
         for key in ("gnss_file", "gcps"):
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
+        data["depth_factors"] = list(self.depth_factors)
         data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
@@ -106,12 +123,14 @@ class CheckParameters:
         return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
                                fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
                                model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy,
-                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m)
+                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m,
+                               depth_factors=self.depth_factors, depth_epsilon=self.depth_epsilon,
+                               depth_profile=self.depth_profile)
 
 
 @dataclass
 class Finding:
-    """One of the three answers: a verdict, a one-line headline, its evidence and any warnings."""
+    """One of the four answers: a verdict, a one-line headline, its evidence and any warnings."""
 
     name: str
     verdict: str
@@ -275,14 +294,14 @@ def outlier_headline(s: dict[str, Any]) -> str:
 
 
 def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = True) -> Finding:
-    """Outliers fail; otherwise the CV (or as-delivered) GNSS RMSE and the GCP RMSE against the tolerance.
+    """The cameras: outliers fail; otherwise the CV (or as-delivered) GNSS RMSE against the tolerance.
 
-    In-sample numbers and the hold-out split's few out-of-sample images are evidence only.
+    In-sample numbers and the hold-out split's few out-of-sample images are evidence only;
+    the GCP checkpoints are judged by the 3D-points finding.
     """
     s = align.summary
     judged = judged_figure(s)
-    measured = [figure for figure in ((judged[1], judged[2]) if judged else None, judged_gcp_figure(s))
-                if figure is not None]
+    measured = [(judged[1], judged[2])] if judged else []
     delivered = s.get("delivered_rmse_m") is not None
     sample_of = {"cv_rmse_m": "out_of_sample", "consensus_rmse_m": "in_sample", "oos_rmse_m": "out_of_sample",
                  "in_sample_rmse_m": "in_sample", "gcp_rmse_m": "independent_points"}
@@ -318,7 +337,7 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
                        f"{s['consensus_reason']} (never a pass)", lines, evidence, warnings)
     if not measured:
         reason = s.get("cv_reason") or "no GNSS figure"
-        return Finding(EXTERNAL, UNVERIFIED, f"no out-of-sample GNSS figure ({reason}), and no GCP was evaluated",
+        return Finding(EXTERNAL, UNVERIFIED, f"no out-of-sample GNSS figure of the cameras ({reason})",
                        lines, evidence, warnings)
     beyond = [(label, value) for label, value in measured if value > tolerance_m]
     if beyond:
@@ -326,9 +345,100 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
         return Finding(EXTERNAL, FAIL, f"beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     worst = max(value for _, value in measured)
-    return Finding(EXTERNAL, PASS, f"within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
+    return Finding(EXTERNAL, PASS, f"cameras within tolerance: {worst:.3f} m <= {tolerance_m:g} m against "
                    f"the external reference ({'as delivered' if delivered else 'out-of-sample'}; judged: "
                    f"{'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
+
+
+def surface_figures(s: dict[str, Any]) -> list[tuple[str, float]]:
+    """A reference surface's |median dz| and NMAD of dz (``surface_*`` of ``align``), when one was given."""
+    if s.get("surface_n") is None or s.get("surface_dz_median_m") is None:
+        return []
+    where = f"the reference surface ({s['surface_n']} points)"
+    return [(f"|median dz| against {where}", abs(s["surface_dz_median_m"])),
+            (f"NMAD of dz against {where}", s["surface_dz_nmad_m"])]
+
+
+def depth_line(s: dict[str, Any]) -> str | None:
+    """What the depth profile says, in one line (None when it did not run)."""
+    status = s.get("depth_profile_status")
+    if status == "skipped":
+        return "depth scale: not assessed (--no-depth-profile)"
+    if s.get("depth_uncertainty_m") is None:
+        return "depth scale: the depth profile gave no figure (a refit failed): not assessed" if status else None
+    return (f"the images and camera GNSS fix the depth scale only to +-{s['depth_uncertainty_m']:.2f} "
+            f"{s.get('depth_units', 'm')} (depth {s['depth_m']:.2f} {s.get('depth_units', 'm')}, depth_per_focal "
+            f"{s['depth_per_focal']:.3f}, depth_stiffness {s['depth_stiffness']:.4f}, focal tolerance "
+            f"{s['focal_tolerance']:.3f})")
+
+
+def evidence_of_points(s: dict[str, Any]) -> list[str]:
+    """The focal drift and the barometric heights: evidence beside the verdict, never one."""
+    lines = []
+    if s.get("focal_drift") is not None:
+        lines.append(f"focal drift {s['focal_drift']:+.3f} ({s['focal_drift_band']}): {s['focal_px']:.1f} px against "
+                     f"the prior {s['focal_prior_px']:.1f} px ({s['focal_prior_source']})")
+    if s.get("depth_at_prior_m") is not None:
+        lines.append(f"at the focal prior the depth is {s['depth_at_prior_m']:.2f} {s.get('depth_units', 'm')} "
+                     f"(reprojection RMS {s['rms_rise_at_prior']:+.2%})")
+    if s.get("baro_ratio") is not None:
+        lines.append(f"barometric height {s['baro_height_m']:.1f} m (median DJI RelativeAltitude, {s['baro_n']} "
+                     f"images), model camera height {s['model_height_m']:.1f} m: ratio {s['baro_ratio']:.3f} "
+                     "(assumes a take-off at the level of the ground below; evidence, never a verdict)")
+    return lines
+
+
+def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
+    """The 3D points: GCP checkpoints and a reference surface decide; else the depth uncertainty may pass.
+
+    A pure function of the align summary. Without checkpoints or a surface, the finding is
+    PASS only when the metric ``depth_uncertainty_m`` is within the tolerance; it is never
+    raised by a failed or skipped profile.
+    """
+    gcp = judged_gcp_figure(s)
+    measured = ([gcp] if gcp is not None else []) + surface_figures(s)
+    uncertainty = s.get("depth_uncertainty_m") if s.get("depth_units", "m") == "m" else None
+    evidence: dict[str, Any] = {
+        "tolerance_m": tolerance_m, "gcp_rmse_m": s.get("gcp_rmse_m"),
+        "gcp_delivered_rmse_m": s.get("gcp_delivered_rmse_m"),
+        **{key: s.get(key) for key in ("surface_n", "surface_dz_median_m", "surface_dz_rmse_m", "surface_dz_nmad_m",
+                                       "surface_dz_p5_m", "surface_dz_p95_m", "surface_n_uncovered")},
+        **{key: s.get(key) for key in ("depth_profile_status", "depth_stiffness", "depth_per_focal",
+                                       "focal_tolerance", "depth_m", "depth_units", "depth_uncertainty_m",
+                                       "depth_at_prior_m", "focal_drift", "focal_drift_band", "focal_prior_px",
+                                       "focal_prior_source", "baro_height_m", "model_height_m", "baro_ratio")}}
+    lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value in measured]
+    line = depth_line(s)
+    lines += ([line] if line else []) + evidence_of_points(s)
+    warnings = depth_warnings(s)
+    beyond = [(label, value) for label, value in measured if value > tolerance_m]
+    if beyond:
+        worst = max(value for _, value in beyond)
+        return Finding(POINTS, FAIL, f"3D points beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
+                       f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
+    if measured:
+        worst = max(value for _, value in measured)
+        return Finding(POINTS, PASS, f"3D points verified within tolerance: {worst:.3f} m <= {tolerance_m:g} m "
+                       f"({'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
+    if uncertainty is not None and uncertainty <= tolerance_m:
+        return Finding(POINTS, PASS, f"the images and camera GNSS fix the depth scale to +-{uncertainty:.2f} m, "
+                       f"within the tolerance {tolerance_m:g} m", lines, evidence, warnings)
+    if s.get("depth_profile_status") == "skipped":
+        headline = "not assessed (--no-depth-profile), and no GCP checkpoint or reference surface"
+    elif uncertainty is None:
+        headline = "the depth scale is not assessed (no metric depth profile), and no GCP checkpoint or reference " \
+                   "surface"
+    else:
+        headline = (f"the images and camera GNSS fix the depth scale only to +-{uncertainty:.2f} m "
+                    f"(tolerance {tolerance_m:g} m)")
+    lines.append(SETTLE_DEPTH)
+    return Finding(POINTS, UNVERIFIED, f"{headline}; {SETTLE_DEPTH}", lines, evidence, warnings)
+
+
+def no_points_finding(reason: str) -> Finding:
+    """The 3D points when there is no alignment at all (no camera GNSS)."""
+    return Finding(POINTS, UNVERIFIED, f"not assessed: {reason}; {SETTLE_DEPTH}", [SETTLE_DEPTH],
+                   {"reason": reason, "depth_uncertainty_m": None})
 
 
 def overall_verdict(findings: Sequence[Finding]) -> str:
@@ -350,7 +460,8 @@ def overall_headline(verdict: str, findings: Sequence[Finding]) -> str:
     if verdict == UNVERIFIED:
         unverified = ", ".join(f.title.lower() for f in findings if f.verdict == UNVERIFIED)
         return f"unverified findings: {unverified}{suffix}"
-    return "complete, internally consistent, and within tolerance of the external reference" + suffix
+    return ("complete, internally consistent, and the cameras and 3D points within tolerance of the external "
+            "reference" + suffix)
 
 
 def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
@@ -408,7 +519,7 @@ def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str,
 
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
-    """The three findings and the overall verdict of one loaded workspace."""
+    """The four findings and the overall verdict of one loaded workspace."""
     score = score_workspace(workspace, params.score_parameters(), progress)
     findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
     gcps = gcp_file(workspace, params.gcps)
@@ -418,10 +529,12 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     if reason is None:
         align = align_workspace(workspace, params.align_parameters(gcps))
         findings.append(external_finding(align, params.tolerance_m, params.tolerance_given))
+        findings.append(points_finding(align.summary, params.tolerance_m))
     else:
         if gcps is not None:
             reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
         findings.append(no_reference_finding(reason, params.tolerance_m))
+        findings.append(no_points_finding(reason))
     verdict = overall_verdict(findings)
     warnings = [f"{f.title}: {w}" for f in findings for w in f.warnings]
     warnings += [f"{f.title}: {f.headline}" for f in findings if f.verdict == WARNING]
