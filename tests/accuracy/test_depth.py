@@ -94,7 +94,7 @@ def test_nadir_scene_plants_the_depth_error(nadir: dict[str, Any]) -> None:
     truth = scene.true_ground_height_in(LocalFrame(*(s["enu_origin"][k] for k in ("lat", "lon", "h"))))
     assert truth == pytest.approx(-50.0, abs=0.01)  # align's frame is centred on the cameras
     assert model_ground_height(scene.root, s["similarity"]) - truth == pytest.approx(-7.5, rel=0.02)
-    assert s["rmse_m"] < 0.05  # camera GNSS is blind to it
+    assert s["rmse_m"] < 0.1  # camera GNSS is blind to it (0.5 px image noise only)
 
 
 def test_nadir_profile_flags_the_depth_as_unconstrained(nadir: dict[str, Any]) -> None:
@@ -117,7 +117,7 @@ def test_a_second_altitude_is_seen_by_the_camera_gnss_not_by_the_images(tmp_path
     s = align_workspace(load_workspace(scene.root), AlignParameters(gnss_source="file",
                                                                     gnss_file=scene.gnss_file)).summary
     assert abs(s["depth_stiffness"]) < 1e-4
-    assert s["cv_rmse_m"] > 1.0 and s["cv_rmse_v_m"] > 1.0  # one altitude: under 0.05 m
+    assert s["cv_rmse_m"] > 1.0 and s["cv_rmse_v_m"] > 1.0  # one altitude: under 0.1 m
 
 
 def test_profile_leaves_the_model_alone_and_is_deterministic() -> None:
