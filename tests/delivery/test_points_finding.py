@@ -1,0 +1,101 @@
+"""The "3D points" finding: a pure function of the align summary (hand-made summaries, then the sample)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from helpers import run_cli
+
+from colmap_holdout.delivery.check import FAIL, PASS, POINTS, UNVERIFIED, WARNING, points_finding
+
+#: The sample's depth profile as align reports it (rounded), with no checkpoint and no surface.
+DEPTH = {"depth_profile_status": "ok", "depth_stiffness": 0.0042, "depth_per_focal": 0.764, "focal_tolerance": 0.155,
+         "depth_m": 50.9, "depth_units": "m", "depth_uncertainty_m": 6.02, "depth_at_prior_m": 41.2,
+         "rms_rise_at_prior": 0.0197, "focal_px": 2776.1, "focal_prior_px": 2121.3, "focal_drift": 0.309,
+         "focal_drift_band": "red", "focal_prior_source": "the database camera's prior_focal_length",
+         "baro_n": 18, "baro_height_m": 40.1, "model_height_m": 45.8, "baro_ratio": 1.143}
+#: A reference surface 10 m above the points, tightly (the issue's OpenDroneMap comparison).
+SURFACE_LOW = {"surface_n": 2046, "surface_dz_median_m": -10.0, "surface_dz_rmse_m": 10.01,
+               "surface_dz_nmad_m": 0.26, "surface_dz_p5_m": -10.4, "surface_dz_p95_m": -9.6, "surface_n_uncovered": 22}
+SURFACE_GOOD = {**SURFACE_LOW, "surface_dz_median_m": 0.04, "surface_dz_rmse_m": 0.3, "surface_dz_p5_m": -0.4,
+                "surface_dz_p95_m": 0.4}
+
+
+def test_without_a_reference_the_depth_uncertainty_decides() -> None:
+    unverified = points_finding(DEPTH, 1.0)
+    assert unverified.name == POINTS and unverified.verdict == UNVERIFIED
+    assert "the images and camera GNSS fix the depth scale only to +-6.02 m" in unverified.headline
+    assert all(way in unverified.headline for way in ("GCP checkpoints", "reference surface", "oblique images",
+                                                       "second flight altitude"))
+    passed = points_finding(DEPTH, 12.0)
+    assert passed.verdict == PASS and "+-6.02 m, within the tolerance 12 m" in passed.headline
+    assert points_finding({**DEPTH, "depth_uncertainty_m": 0.99}, 1.0).verdict == PASS
+    assert points_finding({**DEPTH, "depth_uncertainty_m": 1.01}, 1.0).verdict == UNVERIFIED
+
+
+def test_warnings_red_focal_drift_and_barometer_off_by_more_than_5_percent() -> None:
+    warnings = points_finding(DEPTH, 12.0).warnings
+    assert len(warnings) == 2
+    assert "focal drift +0.309 (red" in warnings[0] and "barometric ratio 1.143" in warnings[1]
+    calm = {**DEPTH, "focal_drift": 0.04, "focal_drift_band": "green", "baro_ratio": 1.04}
+    assert points_finding(calm, 12.0).warnings == []
+    assert points_finding(calm, 12.0).verdict == PASS  # warnings never change the verdict
+
+
+def test_a_reference_surface_decides_both_ways() -> None:
+    low = points_finding({**DEPTH, **SURFACE_LOW}, 12.0)  # the depth profile alone would pass at 12 m
+    assert low.verdict == PASS  # |median dz| 10 m and NMAD 0.26 m are within 12 m
+    failed = points_finding({**DEPTH, **SURFACE_LOW}, 1.0)
+    assert failed.verdict == FAIL and "10.000 m > 1 m" in failed.headline and "median dz" in failed.headline
+    assert failed.evidence["surface_dz_median_m"] == -10.0 and failed.evidence["surface_n_uncovered"] == 22
+    good = points_finding({**DEPTH, **SURFACE_GOOD}, 1.0)  # the surface verifies what the profile could not
+    assert good.verdict == PASS and "verified" in good.headline
+    spread = points_finding({**DEPTH, **SURFACE_GOOD, "surface_dz_nmad_m": 1.5}, 1.0)
+    assert spread.verdict == FAIL and "NMAD" in spread.headline
+
+
+def test_gcp_checkpoints_decide_and_a_failure_wins() -> None:
+    gcps = {"gcp_rmse_m": 0.3, "n_gcps_triangulated": 5}
+    assert points_finding({**DEPTH, **gcps}, 1.0).verdict == PASS
+    assert points_finding({**DEPTH, **gcps, "gcp_rmse_m": 2.5}, 1.0).verdict == FAIL
+    assert points_finding({**DEPTH, **gcps, **SURFACE_LOW}, 1.0).verdict == FAIL  # GCPs fine, surface not
+    delivered = {**DEPTH, **gcps, "gcp_delivered_rmse_m": 3.0, "delivered_frame": "ecef"}
+    assert points_finding(delivered, 1.0).verdict == FAIL  # as delivered when --model-frame is given
+
+
+@pytest.mark.parametrize("change", [{"depth_profile_status": "skipped", "depth_uncertainty_m": None},
+                                    {"depth_profile_status": "failed", "depth_uncertainty_m": None},
+                                    {"depth_units": "model units", "depth_uncertainty_m": 0.001}])
+def test_no_metric_profile_is_never_a_pass(change: dict[str, Any]) -> None:
+    finding = points_finding({**DEPTH, **change}, 100.0)
+    assert finding.verdict == UNVERIFIED
+    if change.get("depth_profile_status") == "skipped":
+        assert "not assessed" in finding.headline
+    gcps = {"gcp_rmse_m": 0.3, "n_gcps_triangulated": 5}
+    assert points_finding({**DEPTH, **change, **gcps}, 1.0).verdict == PASS  # checkpoints still decide
+
+
+def test_no_warning_verdict() -> None:
+    assert points_finding(DEPTH, 1.0).verdict != WARNING
+
+
+def test_check_sample_is_unverified_then_passes_at_12_m(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    run = run_cli(capsys, "check", "--sample")
+    assert run.code == 5, run.stderr
+    document = json.loads((tmp_path / "holdout_check.json").read_text())
+    s = document["summary"]
+    assert s["verdict"] == UNVERIFIED and s["findings"] == {
+        "completeness": PASS, "internal_consistency": PASS, "external_accuracy": PASS, "points_3d": UNVERIFIED}
+    points = document["findings"][3]
+    assert points["title"] == "3D points" and "fix the depth scale only to +-" in points["headline"]
+    assert 3 < s["depth_uncertainty_m"] < 10 and s["focal_drift"] == pytest.approx(0.309, abs=0.001)
+    assert "fix the depth scale only to" in " ".join(run.stdout.split())
+    loose = run_cli(capsys, "check", "--sample", "--tolerance", "12", "--json", "-", "-q")
+    assert loose.code == 0 and loose.json()["summary"]["verdict"] == PASS
+    skipped = run_cli(capsys, "check", "--sample", "--tolerance", "12", "--no-depth-profile", "--json", "-", "-q")
+    assert skipped.code == 5 and "not assessed" in skipped.json()["findings"][3]["headline"]
