@@ -1,12 +1,15 @@
 """``report``: a check as one self-contained HTML page (inline CSS and SVG, no scripts, no network).
 
-The page shows the overall verdict beside the caveat, the three findings with their
-evidence, the per-view hold-out errors (log scale, with the mAA thresholds), the camera
-positions in plan view coloured by GNSS residual (in-sample circles, out-of-sample
-triangles, consensus outliers as red crosses), the outliers listed first, the per-view
-and per-image tables, and the survey statistics of every ``survey_*`` block of the
-alignment (per-axis bias, sigma and RMS; RMSE_H/V/3D, NSSDA 95%, CE90/LE90), as a
-surveyor's quality report lays them out. Every string from the data is escaped with
+The page shows the overall verdict beside the caveat (once per page), the four findings
+with their evidence, the per-view hold-out errors (log scale, with the mAA thresholds),
+the camera positions in plan view coloured by GNSS residual (in-sample circles,
+out-of-sample triangles, consensus outliers as red crosses), the camera residuals as
+east-north arrows coloured by up, the depth profile (focal factor against the
+reprojection RMS rise and the depth, the focal prior marked), the focal drift and the
+barometric heights, the outliers listed first, the per-view and per-image tables, and the
+survey statistics of every ``survey_*`` block of the alignment (per-axis bias, sigma and
+RMS; RMSE_H/V/3D, NSSDA 95%, CE90/LE90), as a surveyor's quality report lays them out.
+Every string from the data is escaped with
 :func:`html.escape`; a Content-Security-Policy forbids anything but inline styles.
 """
 
@@ -85,7 +88,7 @@ def finding_card(finding: dict[str, Any]) -> str:
     return (f'<div class="finding"><h3>{escape(finding["title"])} {badge(finding["verdict"])}</h3>'
             f'<div>{escape(finding["headline"])}</div><ul>{items}</ul>'
             + (f'<div class="small">warnings:</div><ul class="small">{warnings}</ul>' if warnings else "")
-            + f'<div class="small caveat">{escape(finding["caveat"])}</div></div>')
+            + "</div>")
 
 
 def error_plot(views: Sequence[dict[str, Any]], thresholds: Sequence[float]) -> str:
@@ -221,6 +224,141 @@ def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False) -> str:
     return "".join(parts)
 
 
+def depth_points(summary: dict[str, Any]) -> list[tuple[float, float, float, str]]:
+    """(focal factor, RMS rise, depth, kind) of the delivered model, each factor run and the run at the prior."""
+    points = [(1.0, 0.0, float(summary["depth_m"]), "delivered")]
+    for run in summary.get("depth_runs", []):
+        if run.get("rms_rise") is not None and run.get("depth_m") is not None:
+            points.append((float(run["factor"]), float(run["rms_rise"]), float(run["depth_m"]), "factor"))
+    prior = summary.get("depth_prior_run")
+    if prior and prior.get("rms_rise") is not None and prior.get("depth_m") is not None:
+        points.append((float(prior["factor"]), float(prior["rms_rise"]), float(prior["depth_m"]), "prior"))
+    return sorted(points)
+
+
+def profile_panel(points: Sequence[tuple[float, float, float, str]], value: int, label: str, x0: float) -> str:
+    """One panel of the depth profile: focal factor against one figure (1: RMS rise in %, 2: depth)."""
+    width, height, left, bottom, top = 340, 240, 56, 36, 16
+    xs = [p[0] for p in points]
+    ys = [float(p[value]) * (100 if value == 1 else 1) for p in points]
+    x_low, x_high = min(xs) - 0.02, max(xs) + 0.02
+    y_low, y_high = min(ys), max(ys)
+    pad = (y_high - y_low) * 0.1 or max(abs(y_high) * 0.1, 0.1)
+    y_low, y_high = y_low - pad, y_high + pad
+
+    def sx(v: float) -> float:
+        return x0 + left + (width - left - 10) * (v - x_low) / (x_high - x_low)
+
+    def sy(v: float) -> float:
+        return top + (height - top - bottom) * (1 - (v - y_low) / (y_high - y_low))
+
+    parts = [f'<line x1="{x0 + left}" x2="{x0 + width - 10}" y1="{height - bottom}" y2="{height - bottom}" '
+             'stroke="#57606a"/>',
+             f'<line x1="{x0 + left}" x2="{x0 + left}" y1="{top}" y2="{height - bottom}" stroke="#57606a"/>',
+             '<polyline fill="none" stroke="#21918c" stroke-width="2" points="'
+             + " ".join(f"{sx(x):.1f},{sy(y):.1f}" for x, y in zip(xs, ys, strict=True)) + '"/>']
+    for (x, _, _, kind), y in zip(points, ys, strict=True):
+        colour = {"delivered": "#1f2328", "factor": "#21918c", "prior": "#cf222e"}[kind]
+        parts.append(f'<circle cx="{sx(x):.1f}" cy="{sy(y):.1f}" r="5" fill="{colour}"><title>'
+                     f'{escape(kind)}: focal factor {x:.3f}, {escape(label)} {y:.4g}</title></circle>')
+        if kind == "prior":
+            parts.append(f'<text x="{sx(x) + 7:.1f}" y="{sy(y) - 6:.1f}" font-size="11" fill="#cf222e">prior</text>')
+    for v in (y_low + pad, y_high - pad):
+        parts.append(f'<text x="{x0 + left - 4}" y="{sy(v) + 4:.1f}" font-size="10" text-anchor="end">'
+                     f'{escape(f"{v:.3g}")}</text>')
+    for v in sorted(set(xs)):
+        parts.append(f'<text x="{sx(v):.1f}" y="{height - bottom + 14}" font-size="10" text-anchor="middle">'
+                     f'{escape(f"{v:.2f}")}</text>')
+    parts.append(f'<text x="{x0 + left + (width - left) / 2:.0f}" y="{height - 4}" font-size="11" '
+                 f'text-anchor="middle">focal factor k</text><text x="{x0 + 12}" y="{top + (height - bottom) / 2:.0f}" '
+                 f'font-size="11" text-anchor="middle" transform="rotate(-90 {x0 + 12} '
+                 f'{top + (height - bottom) / 2:.0f})">{escape(label)}</text>')
+    return "".join(parts)
+
+
+def depth_plot(summary: dict[str, Any]) -> str:
+    """The depth profile: focal factor against the reprojection RMS rise and against the depth; prior in red."""
+    points = depth_points(summary)
+    units = summary.get("depth_units", "m")
+    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="700" height="240" role="img" '
+            f'aria-label="depth profile">{profile_panel(points, 1, "reprojection RMS rise (%)", 0)}'
+            f'{profile_panel(points, 2, f"depth below the cameras ({units})", 350)}</svg>')
+
+
+def points_section(align: dict[str, Any]) -> str:
+    """The 3D points: the depth profile plot, the focal drift and the barometric line."""
+    s = align.get("summary", {})
+    out = ['<h2 id="points">3D points: the depth scale</h2>']
+    if s.get("depth_profile_status") == "ok" and s.get("depth_m") is not None:
+        out.append(f'<p class="small">Each focal length fixed at k times its value, bundle adjustment re-run on a '
+                   f'copy (pycolmap). depth_stiffness {cell(s.get("depth_stiffness"))}, depth_per_focal '
+                   f'{cell(s.get("depth_per_focal"))}, focal tolerance {cell(s.get("focal_tolerance"))} (epsilon '
+                   f'{cell(s.get("depth_epsilon"))}, a candidate constant): the depth is fixed only to '
+                   f'+-{cell(s.get("depth_uncertainty_m"))} {escape(str(s.get("depth_units")))}. Black: the delivered '
+                   'model; red: the run at the focal prior.</p>')
+        out.append(depth_plot(s))
+    else:
+        out.append(f'<p class="small">Depth profile: {escape(str(s.get("depth_profile_status")))} (not '
+                   'assessed).</p>')
+    if s.get("focal_drift") is not None:
+        drift = f"{s['focal_drift']:+.3f}"
+        out.append(f'<p id="focal-drift">Focal drift: {escape(drift)} '
+                   f'({escape(str(s["focal_drift_band"]))}; Pix4D bands: green below 5%, amber 5-20%, red above '
+                   f'20%): {cell(s["focal_px"])} px against the prior {cell(s["focal_prior_px"])} px, '
+                   f'{escape(str(s["focal_prior_source"]))}.</p>')
+    else:
+        out.append(f'<p id="focal-drift" class="small">Focal drift: {escape(str(s.get("focal_prior_reason")))}.</p>')
+    if s.get("baro_ratio") is not None:
+        out.append(f'<p id="baro">Barometer: {cell(s["baro_height_m"])} m (median DJI RelativeAltitude over '
+                   f'{s["baro_n"]} images); the model puts the cameras {cell(s["model_height_m"])} m above their '
+                   f'ground: ratio {cell(s["baro_ratio"])}. {escape(str(s.get("baro_assumption")))}.</p>')
+    else:
+        out.append(f'<p id="baro" class="small">Barometer: {escape(str(s.get("baro_reason")))}.</p>')
+    return "".join(out)
+
+
+def residual_arrows(images: Sequence[dict[str, Any]]) -> str:
+    """Camera GNSS residuals as arrows (east, north) at each camera, coloured by the up component."""
+    placed = [row for row in images if row.get("enu_m") is not None and row.get("residual_enu_m") is not None
+              and not row.get("outlier")]
+    if not placed:
+        return '<p class="small">No GNSS residuals: no arrows.</p>'
+    size, margin, bar_w = 520, 50, 190
+    east = [row["enu_m"][0] for row in placed]
+    north = [row["enu_m"][1] for row in placed]
+    extent = max(max(east) - min(east), max(north) - min(north), 1e-9)
+    scale = (size - 2 * margin) / extent
+    cx, cy = (max(east) + min(east)) / 2, (max(north) + min(north)) / 2
+    longest = max(math.hypot(row["residual_enu_m"][0], row["residual_enu_m"][1]) for row in placed) or 1.0
+    stretch = 0.12 * (size - 2 * margin) / longest  # pixels per metre of residual
+    ups = [row["residual_enu_m"][2] for row in placed]
+    bound = max(abs(min(ups)), abs(max(ups)), 1e-9)
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{size + bar_w}" height="{size}" role="img" '
+             'aria-label="camera residual arrows">',
+             '<defs><marker id="head" markerWidth="6" markerHeight="6" refX="5" refY="3" orient="auto">'
+             '<path d="M0,0 L6,3 L0,6 z" fill="#1f2328"/></marker></defs>']
+    for row in placed:
+        e, n, u = row["residual_enu_m"]
+        x = size / 2 + (row["enu_m"][0] - cx) * scale
+        y = size / 2 - (row["enu_m"][1] - cy) * scale
+        colour = ramp_colour((u + bound) / (2 * bound))
+        label = f'{escape(str(row["name"]))}: E {e:+.3f} m, N {n:+.3f} m, U {u:+.3f} m'
+        parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="{colour}" stroke="#fff"><title>{label}</title>'
+                     f'</circle><line x1="{x:.1f}" y1="{y:.1f}" x2="{x + e * stretch:.1f}" y2="{y - n * stretch:.1f}" '
+                     f'stroke="{colour}" stroke-width="2.5" marker-end="url(#head)"><title>{label}</title></line>')
+    parts.append(f'<text x="{margin}" y="16" font-size="11">N &#x2191;; an arrow of {escape(f"{longest:.3g}")} m '
+                 f'is {0.12 * (size - 2 * margin):.0f} px long (camera spacing to scale: '
+                 f'{escape(f"{extent:.3g}")} m across)</text>')
+    x0 = size + 20
+    for step in range(50):
+        parts.append(f'<rect x="{x0}" y="{60 + (49 - step) * 6}" width="18" height="6" '
+                     f'fill="{ramp_colour(step / 49)}"/>')
+    parts.append(f'<text x="{x0 + 24}" y="68" font-size="11">U {escape(f"{bound:+.3g}")} m</text>'
+                 f'<text x="{x0 + 24}" y="358" font-size="11">U {escape(f"{-bound:+.3g}")} m</text>'
+                 f'<text x="{x0}" y="48" font-size="11">up residual</text></svg>')
+    return "".join(parts)
+
+
 VIEW_COLUMNS = (("name", "view"), ("n_trusted", "trusted"), ("n_inliers", "inliers"), ("localized", "localised"),
                 ("rot_err_deg", "rot (deg)"), ("dir_err_deg", "dir (deg)"), ("err_deg", "err (deg)"),
                 ("centre_offset", "centre offset"), ("reason", "reason"))
@@ -338,6 +476,14 @@ def render_report(document: dict[str, Any]) -> str:
         out.append(plan_plot(align.get("images", [])))
     else:
         out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')
+    if align is not None and align.get("summary", {}).get("rmse_m") is not None:
+        out.append("<h2>Camera residuals: east-north arrows, coloured by up</h2>")
+        out.append('<p class="small">Residuals of the similarity fitted on the retained images (model minus GNSS); '
+                   'consensus outliers are left out. A coherent pattern (all arrows outward, one colour) is a '
+                   'distortion the fit could not absorb.</p>')
+        out.append(residual_arrows(align.get("images", [])))
+    if align is not None:
+        out.append(points_section(align))
     out.append("<h2>Held-out views</h2>" + table(views, VIEW_COLUMNS, NUMERIC))
     if align is not None:
         a = align.get("summary", {})
@@ -368,5 +514,5 @@ def render_report(document: dict[str, Any]) -> str:
             ("pycolmap", tool.get("pycolmap")), ("schema", document.get("schema_version"))]
     out.append('<h2>Inputs</h2><table class="meta">' + "".join(
         f"<tr><td>{escape(k)}</td><td>{cell(v)}</td></tr>" for k, v in meta) + "</table>")
-    out.append(f'<p class="caveat">{escape(document.get("caveat", CAVEAT))}</p></body></html>\n')
+    out.append("</body></html>\n")
     return "\n".join(out)
