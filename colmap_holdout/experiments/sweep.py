@@ -225,7 +225,8 @@ class SweepParameters:
     def align_parameters(self, level: float) -> AlignParameters:
         """The alignment's parameters at one level: the score's split, so out-of-sample means the same images."""
         score = self.score_parameters(level)
-        return AlignParameters(fraction=score.fraction, seed=score.seed, reference=self.reference)
+        return AlignParameters(fraction=score.fraction, seed=score.seed, reference=self.reference,
+                               depth_profile=False)  # a sweep records camera figures only
 
     def remap_parameters(self) -> RemapParameters:
         """The mapper's parameters of every mapped level."""

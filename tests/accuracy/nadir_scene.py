@@ -32,6 +32,7 @@ FOCAL_PX = 1000.0
 WIDTH, HEIGHT = 1000, 750
 NOISE_PX = 0.5
 GROUND_HALF_WIDTH_M = 45.0
+SPACING_M = 10.0
 #: Nadir: the camera's z axis points down (world -z), x east, y south.
 NADIR = np.diag([1.0, -1.0, -1.0])
 
@@ -68,16 +69,18 @@ class NadirScene:
         return float(frame.enu(lat, lon, h)[0, 2])
 
 
-def grid_centres(altitude: float, spacing: float = 10.0, count: int = 4) -> np.ndarray:
-    """A ``count`` x ``count`` grid of camera centres at one altitude, centred on the origin."""
-    offsets = (np.arange(count) - (count - 1) / 2) * spacing
-    return np.array([[x, y, altitude] for y in offsets for x in offsets], dtype=np.float64)
+def grid_centres(altitude: float, spacing: float = SPACING_M, grid: tuple[int, int] = (4, 4)) -> np.ndarray:
+    """A ``columns`` x ``rows`` grid of camera centres at one altitude, centred on the origin."""
+    columns, rows = grid
+    xs = (np.arange(columns) - (columns - 1) / 2) * spacing
+    ys = (np.arange(rows) - (rows - 1) / 2) * spacing
+    return np.array([[x, y, altitude] for y in ys for x in xs], dtype=np.float64)
 
 
-def ground_points(count: int, seed: int) -> np.ndarray:
-    """Points spread uniformly on the flat ground (height 0)."""
+def ground_points(count: int, seed: int, half_widths: tuple[float, float] = (GROUND_HALF_WIDTH_M,) * 2) -> np.ndarray:
+    """Points spread uniformly on the flat ground (height 0) over +-half widths east and north."""
     rng = np.random.default_rng(seed)
-    xy = rng.uniform(-GROUND_HALF_WIDTH_M, GROUND_HALF_WIDTH_M, size=(count, 2))
+    xy = rng.uniform(-1.0, 1.0, size=(count, 2)) * np.asarray(half_widths)
     return np.column_stack([xy, np.zeros(count)])
 
 
@@ -138,7 +141,7 @@ def write_gnss(path: Path, names: Sequence[str], centres: np.ndarray) -> Path:
 
 
 def build_nadir_scene(root: Path, altitudes: Sequence[float] = (50.0,), focal_factor: float = 1.15,
-                      num_points: int = 600, seed: int = 0) -> NadirScene:
+                      num_points: int = 600, seed: int = 0, grid: tuple[int, int] = (4, 4)) -> NadirScene:
     """Write the workspace of a nadir scene: the model with its focal length ``focal_factor`` off, and GNSS.
 
     The model starts from the nadir ambiguity (heights stretched about the first altitude,
@@ -146,8 +149,11 @@ def build_nadir_scene(root: Path, altitudes: Sequence[float] = (50.0,), focal_fa
     optimum with the focal length fixed. Several ``altitudes`` fly the same grid at each:
     the images still cannot see the error, but the camera GNSS heights then can.
     """
-    centres = np.vstack([grid_centres(altitude) for altitude in altitudes])
-    delivered = true_reconstruction(centres, ground_points(num_points, seed), seed, focal_factor, altitudes[0])
+    centres = np.vstack([grid_centres(altitude, grid=grid) for altitude in altitudes])
+    margin = GROUND_HALF_WIDTH_M - 1.5 * SPACING_M  # beyond the 4 x 4 grid's half extent
+    half_widths = (grid[0] - 1) * SPACING_M / 2 + margin, (grid[1] - 1) * SPACING_M / 2 + margin
+    points = ground_points(num_points, seed, half_widths)
+    delivered = true_reconstruction(centres, points, seed, focal_factor, altitudes[0])
     adjust_fixed_focal(delivered, seed)  # the noisy scene at its optimum, at the delivered focal length
     root.mkdir(parents=True, exist_ok=True)
     (root / "sparse" / "0").mkdir(parents=True, exist_ok=True)

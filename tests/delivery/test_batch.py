@@ -34,21 +34,24 @@ def test_twenty_workspaces_one_broken(capsys: pytest.CaptureFixture[str], tmp_pa
     folders = sample_copies(tmp_path / "deliveries", 20)
     (folders[7] / "sparse" / "0" / "images.bin").write_bytes(b"not a model")
     summary = tmp_path / "summary.csv"
-    run = run_cli(capsys, "check", str(tmp_path / "deliveries" / "ws*"), "--workers", "2", "--summary", summary)
+    run = run_cli(capsys, "check", str(tmp_path / "deliveries" / "ws*"), "--workers", "2", "--summary", summary,
+                  "--no-depth-profile")  # the 3D points are then not assessed: UNVERIFIED
     assert run.code == 1, run.stderr  # a broken workspace counts as FAIL for the batch
-    assert "batch verdict: FAIL (1 ERROR, 19 PASS)" in run.stdout
+    assert "batch verdict: FAIL (1 ERROR, 19 UNVERIFIED)" in run.stdout
     rows = list(csv.DictReader(io.StringIO(summary.read_text())))
     assert len(rows) == 20
     assert rows[0]["verdict"] == "ERROR" and rows[0]["workspace"].endswith("ws07")
     assert "corrupt model file" in rows[0]["error"] and "images.bin" in rows[0]["error"]
-    assert [r["verdict"] for r in rows[1:]] == ["PASS"] * 19
+    assert [r["verdict"] for r in rows[1:]] == ["UNVERIFIED"] * 19
     assert [r["workspace"] for r in rows[1:]] == sorted(r["workspace"] for r in rows[1:])
     for row in rows[1:]:
         assert float(row["oos_rmse_m"]) == pytest.approx(0.5480519940529013, abs=1e-6)
         assert float(row["cv_rmse_m"]) == pytest.approx(0.49265475249482116, abs=1e-6)
         assert row["n_outliers"] == "0" and row["outliers"] == ""
         assert float(row["confidence"]) == 1.0 and row["error"] == ""
-        assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "PASS"
+        assert row["external_accuracy"] == "PASS" and row["points_3d"] == "UNVERIFIED"
+        assert row["depth_uncertainty_m"] == "" and float(row["focal_drift"]) == pytest.approx(0.309, abs=0.001)
+        assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "UNVERIFIED"
     assert not (folders[7] / "holdout_check.json").exists()
 
 
@@ -56,12 +59,12 @@ def test_from_file_skip_done_and_json(capsys: pytest.CaptureFixture[str], tmp_pa
     folders = sample_copies(tmp_path, 3)
     listing = tmp_path / "list.txt"
     listing.write_text("# deliveries\nws00\nws01  # second\n" + f"{folders[2]}\nws00\nmissing_ws\n")
-    first = run_cli(capsys, "check", "--from-file", listing, "--json", "-")
+    first = run_cli(capsys, "check", "--from-file", listing, "--tolerance", "12", "--json", "-")
     assert first.code == 1
     document = first.json()
-    assert document["summary"]["counts"] == {"ERROR": 1, "PASS": 3}
+    assert document["summary"]["counts"] == {"ERROR": 1, "PASS": 3}  # the depth fixed to +-6 m, within 12 m
     assert document["workspaces"][0]["error"].startswith("workspace not found")
-    again = run_cli(capsys, "check", "--from-file", listing, "--skip-done", "--json", "-")
+    again = run_cli(capsys, "check", "--from-file", listing, "--tolerance", "12", "--skip-done", "--json", "-")
     reused = [row["reused"] for row in again.json()["workspaces"] if row["verdict"] == "PASS"]
     assert reused == [True, True, True]
     assert again.json()["workspaces"][1:] == [dict(row, reused=True) for row in document["workspaces"][1:]]

@@ -83,22 +83,25 @@ def write_gnss_file(root: Path, bend_m: float = 0.0) -> Path:
 
 def test_sample_passes_with_tolerance_stated_and_caveat(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """At 12 m the depth profile's +-6 m verifies the 3D points; at the default 1 m it cannot (tests/delivery/
+    test_points_finding.py)."""
     monkeypatch.chdir(tmp_path)
-    run = run_cli(capsys, "check", "--sample")
+    run = run_cli(capsys, "check", "--sample", "--tolerance", "12")
     assert run.code == 0, run.stderr
-    assert "CHECK: PASS (tolerance 1 m)" in run.stdout
-    assert "the default: set --tolerance" in run.stdout
+    assert "CHECK: PASS (tolerance 12 m)" in run.stdout
     assert "internally consistent" in run.stdout and "accurate" not in run.stdout.replace("accuracy", "")
     assert " ".join(CAVEAT.split()[:8]) in " ".join(run.stdout.split())
     document = json.loads((tmp_path / "holdout_check.json").read_text())
     s = document["summary"]
     assert s["verdict"] == PASS and s["findings"] == {"completeness": PASS, "internal_consistency": PASS,
-                                                      "external_accuracy": PASS}
-    assert s["tolerance_m"] == 1.0 and s["confidence"] == 1.0 and s["registration_rate"] == 1.0
+                                                      "external_accuracy": PASS, "points_3d": PASS}
+    assert s["tolerance_m"] == 12.0 and s["confidence"] == 1.0 and s["registration_rate"] == 1.0
     assert s["oos_rmse_m"] == pytest.approx(SAMPLE_OOS_RMSE_M, abs=1e-6)
     assert document["align"]["summary"]["n_oos"] == 2 and len(document["score"]["views"]) == 2
     assert all(finding["caveat"] == CAVEAT for finding in document["findings"])
     assert document["caveat"] == CAVEAT
+    default = run_cli(capsys, "check", "--sample", "--json", "-", "-q")
+    assert default.code == 5 and "the default: set --tolerance" in " ".join(default.json()["findings"][2]["lines"])
 
 
 def test_sample_beyond_a_tight_tolerance_fails(capsys: pytest.CaptureFixture[str]) -> None:
@@ -113,7 +116,8 @@ def test_sample_beyond_a_tight_tolerance_fails(capsys: pytest.CaptureFixture[str
     assert "cross-validation RMSE over 18 images" in external["headline"]
     assert external["evidence"]["judged"] == "cv_rmse_m"
     between = run_cli(capsys, "check", "--sample", "--tolerance", "0.5", "--json", "-")  # the split alone failed it
-    assert between.code == 0 and between.json()["summary"]["oos_rmse_m"] > 0.5
+    assert between.code == 5 and between.json()["summary"]["oos_rmse_m"] > 0.5  # 3D points: UNVERIFIED
+    assert between.json()["summary"]["findings"]["external_accuracy"] == PASS
     assert "colmap-holdout: error: check: FAIL" in run.stderr
 
 
@@ -124,7 +128,7 @@ def test_no_gnss_is_unverified_not_an_error(capsys: pytest.CaptureFixture[str],
     assert run.code == 5, run.stderr
     document = json.loads((root / "holdout_check.json").read_text())
     assert document["summary"]["findings"] == {"completeness": PASS, "internal_consistency": PASS,
-                                               "external_accuracy": UNVERIFIED}
+                                               "external_accuracy": UNVERIFIED, "points_3d": UNVERIFIED}
     assert document["summary"]["verdict"] == UNVERIFIED and document["align"] is None
     assert "only 0 of 20 registered images have a GNSS position" in document["findings"][2]["headline"]
     assert "CHECK: UNVERIFIED" in run.stdout
@@ -201,17 +205,17 @@ def test_failed_views_warn_and_no_evaluable_view_fails(synthetic_workspace: Call
 
 def test_skip_done_reuses_until_an_input_changes(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     root = copy_sample(tmp_path / "ws")
-    first = run_cli(capsys, "check", root, "--skip-done")
+    first = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "12")
     assert first.code == 0 and "wrote" in first.stdout
     written = (root / "holdout_check.json").stat().st_mtime_ns
-    again = run_cli(capsys, "check", root, "--skip-done")
+    again = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "12")
     assert again.code == 0 and "reused" in again.stdout
     assert (root / "holdout_check.json").stat().st_mtime_ns == written
     other = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "0.45")  # other parameters: rerun
     assert other.code == 1 and "reused" not in other.stdout
-    run_cli(capsys, "check", root)
+    run_cli(capsys, "check", root, "--tolerance", "12")
     edit_model(root, lambda r: rotate_stored_pose(r, "DJI_0020.JPG", [0.0, 0.0, 0.0]))  # rewritten: new bytes
-    changed = run_cli(capsys, "check", root, "--skip-done")
+    changed = run_cli(capsys, "check", root, "--skip-done", "--tolerance", "12")
     assert changed.code == 0 and "reused" not in changed.stdout
 
 
@@ -244,9 +248,12 @@ def test_gcp_file_in_the_workspace_is_an_external_reference(tmp_path: Path) -> N
     assert loose.inputs["gcps"] == str(root / "gcp_list.txt")
     assert loose.summary["gcp_rmse_m"] == pytest.approx(expected, abs=1e-6) and expected == pytest.approx(0.0630, 1e-3)
     assert loose.summary["oos_rmse_m"] < 1e-6 and loose.rows[2]["verdict"] == PASS
+    assert loose.rows[3]["finding"] == "points_3d" and loose.rows[3]["verdict"] == PASS  # the checkpoints verify them
     assert loose.summary["verdict"] == UNVERIFIED  # no database: completeness cannot be verified
     tight = check_workspace(workspace, CheckParameters(gnss_file=gnss, tolerance_m=0.05, tolerance_given=True))
-    assert tight.rows[2]["verdict"] == FAIL and "GCP RMSE over 4 points" in tight.rows[2]["headline"]
+    assert tight.rows[2]["verdict"] == PASS  # the cameras fit exactly: external accuracy judges them alone
+    assert tight.rows[3]["verdict"] == FAIL and "GCP RMSE over 4 points" in tight.rows[3]["headline"]
     assert tight.summary["verdict"] == FAIL
     blind = check_workspace(workspace, CheckParameters())  # GCPs, but no camera GNSS to carry them
     assert blind.rows[2]["verdict"] == UNVERIFIED and "cannot be used without" in blind.rows[2]["headline"]
+    assert blind.rows[3]["verdict"] == UNVERIFIED

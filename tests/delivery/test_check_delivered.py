@@ -23,7 +23,7 @@ def copies(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def test_check_fails_the_shifted_delivery_only_as_delivered(copies: dict[str, Path], tmp_path: Path,
                                                             capsys: pytest.CaptureFixture[str]) -> None:
     fitted = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--output", tmp_path / "fitted.json")
-    assert fitted.code == 0, fitted.stderr  # the fitted check alone cannot see the shift
+    assert fitted.code == 5, fitted.stderr  # the fitted check alone cannot see the shift (3D points: UNVERIFIED)
     document = json.loads((tmp_path / "fitted.json").read_text())
     assert document["summary"]["findings"]["external_accuracy"] == "PASS"
     assert document["summary"]["delivered_rmse_m"] is None
@@ -58,13 +58,13 @@ def test_skip_done_keeps_the_model_frame_apart(copies: dict[str, Path], tmp_path
     shutil.copytree(copies["ecef"], root)
     options = ("--tolerance", "1", "--model-frame", "ECEF", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
     first = run_cli(capsys, "check", root, *options)
-    assert first.code == 0 and "wrote" in first.stdout, first.stderr
+    assert first.code == 5 and "wrote" in first.stdout, first.stderr
     parameters = json.loads((root / "holdout_check.json").read_text())["parameters"]
     assert parameters["model_frame"] == "ecef" and parameters["checkpoint_accuracy"] == [0.02, 0.03]
     again = run_cli(capsys, "check", root, *options)
-    assert again.code == 0 and "reused" in again.stdout
+    assert again.code == 5 and "reused" in again.stdout
     fitted = run_cli(capsys, "check", root, "--tolerance", "1", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
-    assert fitted.code == 0 and "reused" not in fitted.stdout
+    assert fitted.code == 5 and "reused" not in fitted.stdout
     assert json.loads((root / "holdout_check.json").read_text())["summary"]["delivered_rmse_m"] is None
 
 
@@ -105,9 +105,9 @@ def test_check_judges_gcps_as_delivered(copies: dict[str, Path], tmp_path: Path,
                   "--json", "-")
     assert run.code == 1, run.stderr
     document = run.json()
-    external = next(f for f in document["findings"] if f["finding"] == "external_accuracy")
-    gcp_line = next(line for line in external["lines"] if line.startswith("GCP RMSE as delivered (ecef, no fit)"))
+    points = next(f for f in document["findings"] if f["finding"] == "points_3d")  # the checkpoints judge the points
+    gcp_line = next(line for line in points["lines"] if line.startswith("GCP RMSE as delivered (ecef, no fit)"))
     assert float(gcp_line.split(": ")[-1].removesuffix(" m")) == pytest.approx(3.0, abs=0.05)
-    assert external["evidence"]["gcp_delivered_rmse_m"] == pytest.approx(3.0, abs=0.05)
+    assert points["evidence"]["gcp_delivered_rmse_m"] == pytest.approx(3.0, abs=0.05) and points["verdict"] == "FAIL"
     survey = document["align"]["summary"]
     assert {"survey_gcp", "survey_gcp_delivered", "survey_delivered"} <= set(survey)

@@ -40,7 +40,10 @@ def test_page_is_self_contained_and_escaped(capsys: pytest.CaptureFixture[str], 
     assert "https://" not in page and "<link" not in page and "@import" not in page
     assert 'odd &lt;b&gt;&amp;&quot;name' in page and 'odd <b>&"name' not in page
     assert '<div id="verdict" class="verdict" style="background:#cf222e">FAIL</div>' in page
-    assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 2
+    assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 4  # hold-out, plan, arrows, depth profile
+    assert page.count(" ".join(CAVEAT.split()[:6])) == 1  # the caveat once per page, not once per finding card
+    assert page.count("<marker") == 1 and page.count("marker-end") == 18  # one residual arrow per camera
+    assert "Focal drift: +0.309 (red" in page and ">prior</text>" in page
     assert page.count("<polygon") == 2 + 1  # two held-out images, one legend symbol
     again = run_cli(capsys, "report", root, "--output", root / OUTPUT_NAME)
     assert again.code == 2 and "--force" in again.stderr
@@ -61,14 +64,14 @@ def test_page_without_gnss(capsys: pytest.CaptureFixture[str], synthetic_workspa
 def test_chromium_renders_the_verdict_without_console_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                                              monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert run_cli(capsys, "report", "--sample").code == 0
+    assert run_cli(capsys, "report", "--sample", "--tolerance", "12").code == 0
     url = (tmp_path / OUTPUT_NAME).as_uri()
     dom = chromium("--dump-dom", url)
     assert dom.returncode == 0, dom.stderr[-2000:]
     assert re.search(r'<div id="verdict"[^>]*>PASS</div>', dom.stdout)
-    assert "complete, internally consistent, and within tolerance" in dom.stdout
-    assert "tolerance 1 m" in dom.stdout and CAVEAT.split(":")[0] in dom.stdout
-    assert dom.stdout.count("<svg") == 2 and "DJI_0019.JPG" in dom.stdout
+    assert "complete, internally consistent, and the cameras and 3D points within tolerance" in dom.stdout
+    assert "tolerance 12 m" in dom.stdout and CAVEAT.split(":")[0] in dom.stdout
+    assert dom.stdout.count("<svg") == 4 and "DJI_0019.JPG" in dom.stdout
     console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line
                or "Refused to" in line or "net::ERR" in line]
     assert console == []
