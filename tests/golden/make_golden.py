@@ -45,10 +45,22 @@ PRODUCED_IN = {
 }
 
 
+#: Figures of bundle adjustments (the depth profile), which differ in the last bits across CPUs.
+BA_FIGURE = re.compile(r'"((?:depth_|rms_rise|reproj_rms_px|focal_tolerance|focal_factor_at_prior|model_height_m|'
+                       r'baro_ratio)[a-z_]*)":\s*(-?[0-9][0-9.eE+-]*)')
+BA_ITERATIONS = re.compile(r'"iterations":\s*[0-9]+')
+
+
+def rounded(match: re.Match[str]) -> str:
+    """A bundle-adjustment figure to 4 significant digits."""
+    return f'"{match.group(1)}": {float(match.group(2)):.4g}'
+
+
 def normalise(text: str, workspace: Path, scratch: Path) -> str:
-    """Replace the run's own folders with placeholders."""
+    """Replace the run's own folders with placeholders; round the bundle-adjustment figures."""
     for folder, name in ((scratch, "<out>"), (workspace, "<ws>")):
         text = text.replace(str(folder.resolve()), name).replace(str(folder), name)
+    text = BA_ITERATIONS.sub('"iterations": 0', BA_FIGURE.sub(rounded, text))
     return re.sub(r'"(elapsed|seconds)[a-z_]*":\s*[0-9.eE+-]+', r'"\1": 0', text)
 
 
