@@ -133,9 +133,12 @@ def depth_rows(s: dict[str, Any]) -> list[tuple[str, Any]]:
     units = s.get("depth_units", "m")
     rows: list[tuple[str, Any]] = [("depth profile", s.get("depth_profile_status"))]
     if s.get("depth_profile_status") != "skipped":
-        rows += [(f"factor {fmt(run['factor'], 4)}: RMS px / rise / depth ({units})",
+        runs = [(f"k {fmt(run['factor'], 4)}", run) for run in s.get("depth_runs", [])]
+        if "depth_prior_run" in s:
+            runs.append((f"at the prior, k {fmt(s['depth_prior_run']['factor'], 4)}", s["depth_prior_run"]))
+        rows += [(f"{label}: RMS px / rise / depth ({units})",
                   f"{fmt(run['reproj_rms_px'])} / {fmt(run['rms_rise'])} / {fmt(run['depth_m'])}")
-                 for run in [*s.get("depth_runs", []), *([s["depth_prior_run"]] if "depth_prior_run" in s else [])]]
+                 for label, run in runs]
         rows += [("reprojection RMS (px), delivered", s.get("reproj_rms_px")),
                  ("depth_stiffness (mean RMS rise)", s.get("depth_stiffness")),
                  ("depth_per_focal (slope through k = 1)", s.get("depth_per_focal")),

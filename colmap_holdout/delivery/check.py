@@ -431,13 +431,12 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
     else:
         headline = (f"the images and camera GNSS fix the depth scale only to +-{uncertainty:.2f} m "
                     f"(tolerance {tolerance_m:g} m)")
-    lines.append(SETTLE_DEPTH)
     return Finding(POINTS, UNVERIFIED, f"{headline}; {SETTLE_DEPTH}", lines, evidence, warnings)
 
 
 def no_points_finding(reason: str) -> Finding:
     """The 3D points when there is no alignment at all (no camera GNSS)."""
-    return Finding(POINTS, UNVERIFIED, f"not assessed: {reason}; {SETTLE_DEPTH}", [SETTLE_DEPTH],
+    return Finding(POINTS, UNVERIFIED, f"not assessed: {reason}; {SETTLE_DEPTH}", [],
                    {"reason": reason, "depth_uncertainty_m": None})
 
 
@@ -451,14 +450,19 @@ def overall_verdict(findings: Sequence[Finding]) -> str:
     return PASS
 
 
+def lowered(title: str) -> str:
+    """A finding's title inside a sentence ("External accuracy" -> "external accuracy"; "3D points" stays)."""
+    return title[:1].lower() + title[1:]
+
+
 def overall_headline(verdict: str, findings: Sequence[Finding]) -> str:
     """The overall verdict explained in words (without the verdict itself)."""
     if verdict == FAIL:
-        return "failing findings: " + ", ".join(f.title.lower() for f in findings if f.verdict == FAIL)
+        return "failing findings: " + ", ".join(lowered(f.title) for f in findings if f.verdict == FAIL)
     warned = [f for f in findings if f.verdict == WARNING]
-    suffix = f"; warning on {', '.join(f.title.lower() for f in warned)}" if warned else ""
+    suffix = f"; warning on {', '.join(lowered(f.title) for f in warned)}" if warned else ""
     if verdict == UNVERIFIED:
-        unverified = ", ".join(f.title.lower() for f in findings if f.verdict == UNVERIFIED)
+        unverified = ", ".join(lowered(f.title) for f in findings if f.verdict == UNVERIFIED)
         return f"unverified findings: {unverified}{suffix}"
     return ("complete, internally consistent, and the cameras and 3D points within tolerance of the external "
             "reference" + suffix)
