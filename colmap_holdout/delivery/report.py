@@ -22,6 +22,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
+from colmap_holdout.delivery.check import evidence_of_points
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 
@@ -300,20 +301,14 @@ def points_section(align: dict[str, Any]) -> str:
     else:
         out.append(f'<p class="small">Depth profile: {escape(str(s.get("depth_profile_status")))} (not '
                    'assessed).</p>')
-    if s.get("focal_drift") is not None:
-        drift = f"{s['focal_drift']:+.3f}"
-        out.append(f'<p id="focal-drift">Focal drift: {escape(drift)} '
-                   f'({escape(str(s["focal_drift_band"]))}; Pix4D bands: green below 5%, amber 5-20%, red above '
-                   f'20%): {cell(s["focal_px"])} px against the prior {cell(s["focal_prior_px"])} px, '
-                   f'{escape(str(s["focal_prior_source"]))}.</p>')
-    else:
-        out.append(f'<p id="focal-drift" class="small">Focal drift: {escape(str(s.get("focal_prior_reason")))}.</p>')
-    if s.get("baro_ratio") is not None:
-        out.append(f'<p id="baro">Barometer: {cell(s["baro_height_m"])} m (median DJI RelativeAltitude over '
-                   f'{s["baro_n"]} images); the model puts the cameras {cell(s["model_height_m"])} m above their '
-                   f'ground: ratio {cell(s["baro_ratio"])}. {escape(str(s.get("baro_assumption")))}.</p>')
-    else:
-        out.append(f'<p id="baro" class="small">Barometer: {escape(str(s.get("baro_reason")))}.</p>')
+    evidence = evidence_of_points(s)
+    if s.get("focal_drift") is None:
+        evidence.append(f"focal drift: {s.get('focal_prior_reason')}")
+    if s.get("baro_ratio") is None:
+        evidence.append(f"barometer: {s.get('baro_reason')}")
+    out.append('<ul id="points-evidence">' + "".join(f"<li>{escape(line)}</li>" for line in evidence) + "</ul>")
+    out.append('<p class="small">Focal drift bands (Pix4D): green below 5%, amber 5-20%, red above 20%. '
+               f'{escape(str(s.get("baro_assumption") or ""))}</p>')
     return "".join(out)
 
 

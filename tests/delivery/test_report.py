@@ -43,7 +43,7 @@ def test_page_is_self_contained_and_escaped(capsys: pytest.CaptureFixture[str], 
     assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 4  # hold-out, plan, arrows, depth profile
     assert page.count(" ".join(CAVEAT.split()[:6])) == 1  # the caveat once per page, not once per finding card
     assert page.count("<marker") == 1 and page.count("marker-end") == 18  # one residual arrow per camera
-    assert "Focal drift: +0.309 (red" in page and ">prior</text>" in page
+    assert "focal drift +0.309 (red)" in page and ">prior</text>" in page
     assert page.count("<polygon") == 2 + 1  # two held-out images, one legend symbol
     again = run_cli(capsys, "report", root, "--output", root / OUTPUT_NAME)
     assert again.code == 2 and "--force" in again.stderr
