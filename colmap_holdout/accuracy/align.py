@@ -27,10 +27,12 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times
+from colmap_holdout.accuracy.points import DepthRequest, depth_fields
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
 from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import (
@@ -100,6 +102,13 @@ class AlignParameters:
     reference_surface: Path | None = None
     surface_crs: str | None = None
     surface_radius_m: float = DEFAULT_RADIUS_M
+    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
+    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
+    depth_profile: bool = True
+
+    def depth_request(self) -> DepthRequest:
+        """The depth profile's factors, epsilon, on/off and seed."""
+        return DepthRequest(self.depth_factors, self.depth_epsilon, self.depth_profile, self.seed)
 
     def consensus_options(self) -> ConsensusOptions:
         """sigma, T and the RANSAC seed of the consensus fit."""
@@ -112,6 +121,7 @@ class AlignParameters:
             data[key] = str(data[key]) if data[key] is not None else None
         data["holdout"] = list(self.holdout)
         data["ref_thresholds"] = list(self.ref_thresholds)
+        data["depth_factors"] = list(self.depth_factors)
         data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
         return data
 
@@ -221,6 +231,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         row = fix_row(fixes[name], enu[index])
         vector = split_vectors[index] if split_vectors is not None else full_vectors[index]
         row.update(residual_fields(vector))
+        row["residual_enu_m"] = vector.tolist()
         row["in_sample"] = bool(split_vectors is None or train[index])
         row["residual_full_fit_m"] = float(np.linalg.norm(full_vectors[index]))
         row["robust_kept"] = bool(robust.kept[index])
@@ -342,6 +353,10 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         fields, surface_notes = surface_fields(reconstruction, alignment, params)
         summary.update(fields)
         notes += surface_notes
+    depth, depth_notes = depth_fields(workspace, alignment.similarity if alignment else None,
+                                      params.depth_request(), alignment.names if alignment else ())
+    summary.update(depth)
+    notes += depth_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     if params.reference_surface is not None:
         summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES, DELIVERED if params.model_frame else IN_SAMPLE))

@@ -22,11 +22,15 @@ HERE = Path(__file__).resolve().parent
 OUTPUTS = HERE / "outputs"
 
 #: (output file name, command arguments); {ws} is the sample copy, {out} the scratch folder.
+#: ``align`` and ``check`` skip the depth profile: its bundle adjustments stop after a number of
+#: iterations that can differ by one across CPUs, which no float tolerance absorbs. The profile's
+#: figures are tested as properties instead (``tests/accuracy/test_depth.py``).
 RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("score.json", ("score", "{ws}", "--output", "{out}/score.json", "-q")),
     ("score_no_barrier.json", ("score", "{ws}", "--no-barrier", "--output", "{out}/score_no_barrier.json", "-q")),
-    ("align.json", ("align", "{ws}", "--output", "{out}/align.json", "-q")),
-    ("check.json", ("check", "{ws}", "--tolerance", "10", "--output", "{out}/check.json", "-q")),
+    ("align.json", ("align", "{ws}", "--no-depth-profile", "--output", "{out}/align.json", "-q")),
+    ("check.json", ("check", "{ws}", "--tolerance", "10", "--no-depth-profile", "--output", "{out}/check.json",
+                    "-q")),
     ("stability.json", ("remap", "{ws}", "--train-only", "--threads", "1", "-o", "{out}/remapped", "-q")),
     ("subsample.json", ("subsample", "{ws}", "--every", "2", "-o", "{out}/sub", "-q")),
     ("corrupt.json", ("corrupt", "{ws}", "--fraction", "0.3", "--seed", "5", "-o", "{out}/cor", "-q")),
