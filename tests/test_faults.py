@@ -24,7 +24,7 @@ from conftest import synthetic_reconstruction
 from helpers import run_cli
 from test_align import TRUE_SCALE, true_metric, write_gnss_file
 
-from colmap_holdout.accuracy import align, sim3
+from colmap_holdout.accuracy import align, depth, points, sim3
 from colmap_holdout.accuracy.gnss import frames
 from colmap_holdout.db import copy as db_copy
 from colmap_holdout.delivery import check
@@ -342,12 +342,22 @@ def score_all_views_fail(mp: pytest.MonkeyPatch, _: Path) -> None:
     mp.setattr(relocalize.pycolmap, "estimate_and_refine_absolute_pose", lambda *a, **k: None)
 
 
+def depth_refit_unusable(mp: pytest.MonkeyPatch, _: Path) -> None:
+    """Every bundle adjustment of the depth profile ends with an unusable solution."""
+    mp.setattr(depth, "adjust_fixed_focal", lambda model, seed, refine_focal=False: (0, "FAILURE", False))
+
+
+def depth_profile_internal_error(mp: pytest.MonkeyPatch, _: Path) -> None:
+    mp.setattr(points, "depth_profile", raising(RuntimeError("profile bug")))
+
+
 def check_database_vanishes(_: pytest.MonkeyPatch, root: Path) -> None:
     (root / "database.db").unlink()
 
 
 @pytest.mark.parametrize("fault", [score_internal_error, align_internal_error, score_all_views_fail,
-                                   check_database_vanishes], ids=lambda f: f.__name__)
+                                   check_database_vanishes, depth_refit_unusable, depth_profile_internal_error],
+                         ids=lambda f: f.__name__)
 def test_check_faults_never_pass(fault: Fault, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
                                  tmp_path: Path) -> None:
     from conftest import copy_workspace
@@ -355,10 +365,11 @@ def test_check_faults_never_pass(fault: Fault, monkeypatch: pytest.MonkeyPatch, 
     from colmap_holdout.sample import sample_workspace
 
     root = copy_workspace(sample_workspace(), tmp_path / "ws")
-    assert run_cli(capsys, "check", root, "-q").code == 0  # the truth: PASS
+    # the truth: PASS at 12 m, where the depth profile's +-6 m fixes the sample's 3D points (1 m: UNVERIFIED)
+    assert run_cli(capsys, "check", root, "--tolerance", "12", "-q").code == 0
     with monkeypatch.context() as mp:
         fault(mp, root)
-        run = run_cli(capsys, "check", root, "-q")
+        run = run_cli(capsys, "check", root, "--tolerance", "12", "-q")
     assert run.code != 0, run.stderr  # FAIL (1), UNVERIFIED (5) or an error: never PASS
     result = root / "holdout_check.json"
     if result.exists():
@@ -367,4 +378,5 @@ def test_check_faults_never_pass(fault: Fault, monkeypatch: pytest.MonkeyPatch, 
 
 HARNESS_AND_CHECK = [f for _, f in HARNESS_FAULTS] + [mapper_returns_nothing, score_internal_error,
                                                        align_internal_error, score_all_views_fail,
-                                                       check_database_vanishes]
+                                                       check_database_vanishes, depth_refit_unusable,
+                                                       depth_profile_internal_error]

@@ -42,7 +42,7 @@ def test_every_planted_shape_is_drawn_and_named(tmp_path: Path) -> None:
     assert section.count('fill="#cf222e"') == 6 + 5 + 6
     assert section.count("stroke-dasharray") == 2  # the fitted lines of the timing offset and the dome
     page = render_report(document)
-    assert page.count("<svg") == 2 + 3 and '<h2 id="shapes">' in page
+    assert section in page and '<h2 id="shapes">' in page
 
 
 def test_a_clean_flight_draws_no_shape(tmp_path: Path) -> None:
