@@ -27,8 +27,9 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
-from colmap_holdout.accuracy.gcps import evaluate_gcps, parse_gcp_list
+from colmap_holdout.accuracy.gcps import evaluate_gcps, gcp_list_for
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
+from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
 from colmap_holdout.accuracy.gnss.sources import available_sources
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
 from colmap_holdout.accuracy.sim3 import (
@@ -260,9 +261,9 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     names = workspace.registered_names
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
     request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
-                          parse_crs(params.crs) if params.crs else None)
+                          parse_crs(params.crs) if params.crs else None, delivered_fixes(workspace.delivery))
     known = set(names) | set(workspace.database_images or [])
-    notes: list[str] = []
+    notes: list[str] = list(workspace.delivery.notes) if workspace.delivery else []
     alignment: GnssAlignment | None = None
     collection = collect_gnss(request, names, known)
     if collection.fixes or params.reference is None or params.gnss_source is not None:
@@ -291,19 +292,21 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         summary.update(ref_summary)
         for name, row in ref_rows.items():
             rows[name].update(row)
-    if params.gcps is not None:
+    gcp_list = gcp_list_for(params.gcps, workspace.delivery)
+    if gcp_list is not None:
         if alignment is None:
             raise BadInputError("--gcps needs GNSS positions of the cameras (the camera-based similarity)")
-        gcp_summary, gcp_rows = evaluate_gcps(reconstruction, parse_gcp_list(params.gcps), alignment.similarity,
+        gcp_summary, gcp_rows = evaluate_gcps(reconstruction, gcp_list, alignment.similarity,
                                               alignment.frame, params.seed, params.checkpoint_accuracy)
         summary.update(gcp_summary)
         summary["gcp_points"] = gcp_rows
         notes.append(GCP_NOTE)
-    if params.model_frame is not None:
+    model_frame = params.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
+    if model_frame is not None:
         if alignment is None:
             raise BadInputError("--model-frame needs GNSS positions of the cameras to compare the delivery with")
-        delivered = deliver(params.model_frame, alignment.names, alignment.centres, alignment.enu, alignment.frame,
-                            summary.get("gcp_points"), params.checkpoint_accuracy)
+        delivered = deliver(model_frame, alignment.names, alignment.centres, alignment.enu, alignment.frame,
+                            summary.get("gcp_points"), params.checkpoint_accuracy, params.model_frame is not None)
         summary.update(delivered.summary)
         if delivered.gcp_points is not None:
             summary["gcp_points"] = delivered.gcp_points
@@ -314,6 +317,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     inputs = {
         "workspace": str(workspace.root),
         "model": str(workspace.scored.path),
+        **workspace.source_inputs(),
         "database": str(workspace.database_path) if workspace.database_path else None,
         "image_path": str(workspace.image_path) if workspace.image_path else None,
         "gnss_file": str(params.gnss_file) if params.gnss_file else None,

@@ -148,10 +148,15 @@ class Delivered:
 
 
 def delivered_cameras(frame: ModelFrame, names: list[str], centres: Array, reference: Array,
-                      local: LocalFrame) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
-    """Camera centres as delivered against their GNSS positions (ENU metres of ``local``)."""
+                      local: LocalFrame, declared: bool = True) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """Camera centres as delivered against their GNSS positions (ENU metres of ``local``).
+
+    A frame the user declared (``--model-frame``) that plainly does not fit is bad input; a
+    frame the delivery itself declares (an OpenSfM reference) is judged as it is.
+    """
     delivered = model_to_local(frame, centres, local)
-    check_fit(frame, delivered, reference)
+    if declared:
+        check_fit(frame, delivered, reference)
     vectors = delivered - reference
     summary = {"delivered_frame": frame.label, "n_delivered": len(names), **delivered_fields("delivered_", vectors),
                "delivered_scale": fit_similarity(delivered, reference, "as-delivered similarity").scale,
@@ -179,10 +184,14 @@ def delivered_gcps(frame: ModelFrame, gcp_points: list[dict[str, Any]], local: L
 
 def deliver(frame_text: str, names: list[str], centres: Array, reference: Array, local: LocalFrame,
             gcp_points: list[dict[str, Any]] | None,
-            checkpoint_accuracy: tuple[float, float] | None) -> Delivered:
-    """Everything ``--model-frame`` adds to ``align``: cameras, and GCPs when there are some."""
+            checkpoint_accuracy: tuple[float, float] | None, declared: bool = True) -> Delivered:
+    """Everything ``--model-frame`` adds to ``align``: cameras, and GCPs when there are some.
+
+    ``declared`` is False for the frame an OpenSfM delivery names (its reference), not the user.
+    """
     frame = parse_model_frame(frame_text)
-    summary, rows = delivered_cameras(frame, names, centres, reference, local)
+    summary, rows = delivered_cameras(frame, names, centres, reference, local, declared)
+    summary["delivered_frame_from"] = "--model-frame" if declared else "the delivery's reference_lla"
     if gcp_points is not None:
         gcp_summary, gcp_points = delivered_gcps(frame, gcp_points, local, checkpoint_accuracy)
         summary.update(gcp_summary)

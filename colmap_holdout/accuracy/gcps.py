@@ -27,6 +27,7 @@ from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs, to_wgs84
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.delivered import Delivery
 from colmap_holdout.io.workspace import registered_images
 
 if TYPE_CHECKING:
@@ -101,6 +102,20 @@ def parse_gcp_list(path: Path) -> GcpList:
     if not observations:
         raise BadInputError(f"--gcps {path} holds no observation")
     return GcpList(crs, observations)
+
+
+def delivered_gcp_list(delivery: Delivery | None) -> GcpList | None:
+    """OpenSfM's ``ground_control_points.json`` (WGS84 lon, lat, h) as a :class:`GcpList`; None without one."""
+    if delivery is None or not delivery.gcps:
+        return None
+    observations = [GcpObservation(0, gcp.lon, gcp.lat, gcp.h, x, y, image, gcp.name)
+                    for gcp in delivery.gcps for image, x, y in gcp.observations]
+    return GcpList(parse_crs("EPSG:4979", "ground_control_points.json"), observations) if observations else None
+
+
+def gcp_list_for(path: Path | None, delivery: Delivery | None) -> GcpList | None:
+    """``--gcps FILE`` when given, else the delivery's ``ground_control_points.json``, else None."""
+    return parse_gcp_list(path) if path is not None else delivered_gcp_list(delivery)
 
 
 def triangulate(reconstruction: pycolmap.Reconstruction, observations: list[GcpObservation],

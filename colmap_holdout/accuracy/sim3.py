@@ -61,10 +61,31 @@ def fit_similarity(source: Array, target: Array, what: str = "similarity fit") -
     if not spread[0] > 0 or spread[1] <= 1e-9 * spread[0]:
         raise BadInputError(f"{what}: the points are coincident or collinear; the similarity is undetermined")
     sim = pycolmap.estimate_sim3d(src, tgt)
+    if sim is None and len(src) == MIN_POINTS:
+        return fit_three_off_origin(src, tgt, what)
     if sim is None:
         raise BadInputError(f"{what}: the similarity estimate failed (degenerate points)")
     return Similarity(float(sim.scale), np.asarray(sim.rotation.matrix(), dtype=np.float64),
                       np.asarray(sim.translation, dtype=np.float64).reshape(3))
+
+
+def fit_three_off_origin(src: Array, tgt: Array, what: str) -> Similarity:
+    """The fit of exactly three pairs, moved off the origin first.
+
+    COLMAP's estimator returns nothing for three points whose plane holds the origin (as
+    when the median GNSS position, the local frame's origin, is one of them). Shifting
+    each set along its plane's normal and shifting back gives the same least-squares fit.
+    """
+    def shift(points: Array) -> Array:
+        normal = np.linalg.svd(points - points.mean(axis=0))[2][2]
+        return normal * (1.0 + float(np.abs(points).max()))
+    a, b = shift(src), shift(tgt)
+    sim = pycolmap.estimate_sim3d(src + a, tgt + b)
+    if sim is None:
+        raise BadInputError(f"{what}: the similarity estimate failed (degenerate points)")
+    rotation = np.asarray(sim.rotation.matrix(), dtype=np.float64)
+    translation = np.asarray(sim.translation, dtype=np.float64).reshape(3) + float(sim.scale) * rotation @ a - b
+    return Similarity(float(sim.scale), rotation, translation)
 
 
 def residual_vectors(similarity: Similarity, source: Array, target: Array) -> Array:

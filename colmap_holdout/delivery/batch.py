@@ -31,6 +31,7 @@ from colmap_holdout.delivery.check import (
     input_hashes,
 )
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
+from colmap_holdout.io.opensfm_files import locate_delivery
 from colmap_holdout.io.output import write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_ERROR, Result
@@ -39,7 +40,7 @@ from colmap_holdout.meta import __version__
 
 #: Joins the outlier names in one CSV cell.
 OUTLIER_SEPARATOR = ";"
-CSV_COLUMNS = ("workspace", "verdict", "completeness", "internal_consistency", "external_accuracy",
+CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consistency", "external_accuracy",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "tolerance_m", "reused", "error", "output")
 
@@ -75,6 +76,7 @@ class BatchRow:
 
     workspace: str
     verdict: str
+    format: str | None = None  # colmap, opensfm or odm
     completeness: str | None = None
     internal_consistency: str | None = None
     external_accuracy: str | None = None
@@ -134,6 +136,10 @@ def expand_workspaces(arguments: Sequence[str | Path], from_file: Path | None = 
 
 def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a workspace on disk, found the way :func:`load_workspace` finds its files."""
+    layout = locate_delivery(target.workspace, target.input_path)
+    if layout is not None:
+        gcps = params.gcps if params.gcps is not None else layout.root / GCP_FILE_NAME
+        return input_hashes([], None, [*layout.files(), params.gnss_file, gcps])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
@@ -164,7 +170,8 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
     """A summary row from a check document."""
     s = document["summary"]
     findings = s["findings"]
-    return BatchRow(workspace=label, verdict=s["verdict"], completeness=findings.get("completeness"),
+    return BatchRow(workspace=label, verdict=s["verdict"], format=document.get("inputs", {}).get("format"),
+                    completeness=findings.get("completeness"),
                     internal_consistency=findings.get("internal_consistency"),
                     external_accuracy=findings.get("external_accuracy"), registration_rate=s["registration_rate"],
                     n_models=s["n_models"], confidence=s["confidence"], loc_rate=s["loc_rate"],

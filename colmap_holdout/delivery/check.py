@@ -402,9 +402,11 @@ def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
 
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
-    """The input hashes of a loaded workspace."""
-    return input_hashes([m.path for m in workspace.models], workspace.database_path,
-                        [params.gnss_file, gcp_file(workspace, params.gcps)])
+    """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
+    extra = [params.gnss_file, gcp_file(workspace, params.gcps)]
+    if workspace.delivery is not None:
+        return input_hashes([], None, [*workspace.delivery.files, *extra])
+    return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)
 
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:

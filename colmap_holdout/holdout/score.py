@@ -101,15 +101,21 @@ def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observa
 
 def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str], params: ScoreParameters,
                      progress: Progress | None = None, model_path: Path | None = None,
-                     threads: int = 1) -> HoldoutEvaluation:
+                     threads: int = 1, tables: tuple[Observations, PointTable] | None = None) -> HoldoutEvaluation:
     """Re-localise every held-out view against the trusted points (or all its points, leaked).
 
     Views run on ``threads`` threads (pycolmap releases the GIL); each view's RANSAC seed
     depends only on its name, so the result does not depend on the thread count.
     """
     by_name = registered_images(reconstruction)
+    retained = len(by_name) - len(held_out)
+    if retained <= params.tau:
+        reason = (f"too few retained images ({retained}) for tau = {params.tau}: the hold-out needs more retained "
+                  "images than tau, or every trusted point is seen by all of them")
+        return HoldoutEvaluation(list(held_out), 0, [ViewResult.failure(name, 0, reason) for name in held_out],
+                                 camera_extent(reconstruction))
     held_out_ids = [by_name[name].image_id for name in held_out]
-    observations, points = load_tables(reconstruction, model_path)
+    observations, points = tables if tables is not None else load_tables(reconstruction, model_path)
     trusted: PointIds | None
     if params.barrier:
         trusted = trusted_point_ids(observations, held_out_ids, params.tau)
@@ -186,16 +192,18 @@ def gate_summary(confidence: float | None, min_confidence: float) -> dict[str, A
 
 
 def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreParameters,
-                         progress: Progress | None = None, model_path: Path | None = None,
-                         threads: int = 1) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
+                         progress: Progress | None = None, model_path: Path | None = None, threads: int = 1,
+                         tables: tuple[Observations, PointTable] | None = None,
+                         ) -> tuple[str, dict[str, Any], list[dict[str, Any]]]:
     """Split, evaluate and summarise one reconstruction: status, summary and per-view rows.
 
     ``model_path``, the folder the reconstruction was read from, lets its ``images.bin``
-    be decoded directly (fast); without it pycolmap's objects are walked.
+    be decoded directly (fast); without it pycolmap's objects are walked. ``tables``, when
+    given (an OpenSfM delivery's), are the observations and points themselves.
     """
     names = registered_names(reconstruction)
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads)
+    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads, tables)
     status, summary = summarise(evaluation, params)
     summary["n_registered"] = len(names)
     return status, summary, view_rows(evaluation)
@@ -205,7 +213,7 @@ def score_workspace(workspace: Workspace, params: ScoreParameters,
                     progress: Progress | None = None, threads: int = 1) -> Result:
     """The ``score`` command's computation on a loaded workspace."""
     status, summary, rows = score_reconstruction(workspace.reconstruction, params, progress,
-                                                 workspace.scored.path, threads)
+                                                 workspace.scored.path, threads, workspace.observation_tables())
     summary["registration_rate"] = workspace.registration_rate
     summary["n_database_images"] = len(workspace.database_images) if workspace.database_images is not None else None
     summary["n_models"] = len(workspace.models)
@@ -216,10 +224,11 @@ def score_workspace(workspace: Workspace, params: ScoreParameters,
     ]
     if params.min_confidence is not None:
         summary["gate"] = gate_summary(summary["confidence"], params.min_confidence)
-    notes = [] if params.barrier else [LEAKED_NOTE]
+    notes = (list(workspace.delivery.notes) if workspace.delivery else []) + ([] if params.barrier else [LEAKED_NOTE])
     inputs = {
         "workspace": str(workspace.root),
         "model": str(workspace.scored.path),
+        **workspace.source_inputs(),
         "database": str(workspace.database_path) if workspace.database_path else None,
     }
     return Result("score", inputs, params.to_dict(), status, summary, "views", rows, notes)

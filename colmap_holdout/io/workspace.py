@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pycolmap
 
 from colmap_holdout.db import image_names
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.delivered import FORMAT_COLMAP, Delivery
 from colmap_holdout.io.model_files import check_binary_counts, find_model_folders, model_format
+from colmap_holdout.io.observations import Observations, PointTable
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,27 @@ class Workspace:
     scored: ModelSummary
     reconstruction: pycolmap.Reconstruction
     database_images: list[str] | None
+    delivery: Delivery | None = None  # an OpenSfM dataset's or ODM project's extras (None: COLMAP)
+
+    @property
+    def format(self) -> str:
+        """``colmap``, ``opensfm`` or ``odm``."""
+        return self.delivery.format if self.delivery is not None else FORMAT_COLMAP
+
+    def source_inputs(self) -> dict[str, Any]:
+        """The JSON ``inputs`` entries naming the format and, for a delivery, the files read."""
+        if self.delivery is None:
+            return {"format": FORMAT_COLMAP}
+        return {"format": self.delivery.format, "files": self.delivery.listed_files(self.root)}
+
+    def observation_tables(self) -> tuple[Observations, PointTable] | None:
+        """A delivery's observations and points (bad input without tracks.csv); None for COLMAP (read on demand)."""
+        if self.delivery is None:
+            return None
+        if self.delivery.tables is None:
+            raise BadInputError(f"no tracks.csv beside {self.delivery.reconstruction_file}: score needs the "
+                                "observations (align runs on the cameras alone)")
+        return self.delivery.tables
 
     @property
     def registered_names(self) -> list[str]:
@@ -118,7 +142,17 @@ def discover_models(workspace: Path | None, input_path: Path | None) -> tuple[Pa
 
 def load_workspace(workspace: Path | None = None, *, input_path: Path | None = None,
                    database_path: Path | None = None, image_path: Path | None = None) -> Workspace:
-    """Load every model, pick the scored one, and read the database's image list if there is one."""
+    """Load every model, pick the scored one, and read the database's image list if there is one.
+
+    An OpenSfM dataset, an ODM project or a reconstruction JSON as ``--input_path`` is read
+    by :mod:`colmap_holdout.io.opensfm` into the same workspace (with no database).
+    """
+    from colmap_holdout.io.opensfm import load_delivery  # it builds on this module
+    from colmap_holdout.io.opensfm_files import locate_delivery
+
+    layout = locate_delivery(workspace, input_path)
+    if layout is not None:
+        return load_delivery(layout, image_path)
     root, folders = discover_models(workspace, input_path)
     if database_path is None and workspace is not None and (workspace / "database.db").is_file():
         database_path = workspace / "database.db"

@@ -10,8 +10,10 @@ from colmap_holdout.errors import BadInputError
 SOURCE_POSE_PRIORS = "pose_priors"
 SOURCE_EXIF = "exif"
 SOURCE_FILE = "file"
+#: An OpenSfM dataset's or ODM project's own positions (``exif/*.exif`` or ``gps_position``).
+SOURCE_OPENSFM = "opensfm"
 #: Preference order when ``--gnss-source`` is not given.
-SOURCES = (SOURCE_POSE_PRIORS, SOURCE_EXIF, SOURCE_FILE)
+SOURCES = (SOURCE_OPENSFM, SOURCE_POSE_PRIORS, SOURCE_EXIF, SOURCE_FILE)
 
 #: DJI ``RtkFlag`` values: 50 is a fixed solution, 34 float, 16 single-point, 0 none.
 RTK_FIXED = 50

@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from colmap_holdout.accuracy.gnss.exif import read_exif_fixes, with_image_rtk
-from colmap_holdout.accuracy.gnss.positions import SOURCE_EXIF, SOURCE_FILE, SOURCE_POSE_PRIORS, SOURCES, GnssFix
+from colmap_holdout.accuracy.gnss.positions import (
+    SOURCE_EXIF,
+    SOURCE_FILE,
+    SOURCE_OPENSFM,
+    SOURCE_POSE_PRIORS,
+    SOURCES,
+    GnssFix,
+)
 from colmap_holdout.accuracy.gnss.priors import read_prior_fixes
 from colmap_holdout.accuracy.gnss.textfile import read_file_fixes
 from colmap_holdout.errors import BadInputError
@@ -27,6 +34,7 @@ class GnssRequest:
     image_path: Path | None = None
     gnss_file: Path | None = None
     crs: CRS | None = None
+    delivered: Mapping[str, GnssFix] = field(default_factory=dict)  # an OpenSfM/ODM delivery's own positions
 
 
 @dataclass
@@ -61,6 +69,9 @@ def check_request(request: GnssRequest) -> None:
         raise BadInputError("--gnss-source file needs --gnss FILE")
     if request.source == SOURCE_POSE_PRIORS and request.database_path is None:
         raise BadInputError("--gnss-source pose_priors needs a database (WORKSPACE/database.db or --database_path)")
+    if request.source == SOURCE_OPENSFM and not request.delivered:
+        raise BadInputError("--gnss-source opensfm needs an OpenSfM dataset or ODM project with exif/*.exif or "
+                            "gps_position")
     if request.source == SOURCE_EXIF and (request.image_path is None or not request.image_path.is_dir()):
         raise BadInputError("--gnss-source exif needs the images folder (WORKSPACE/images or --image_path)")
 
@@ -69,7 +80,7 @@ def available_sources(request: GnssRequest) -> list[str]:
     """The sources to try, in order."""
     if request.source is not None:
         return [request.source]
-    chain = []
+    chain = [SOURCE_OPENSFM] if request.delivered else []
     if request.database_path is not None:
         chain.append(SOURCE_POSE_PRIORS)
     if request.image_path is not None and request.image_path.is_dir():
@@ -88,7 +99,9 @@ def collect_gnss(request: GnssRequest, names: Sequence[str], known_names: Collec
         if not missing:
             break
         collection.tried.append(source)
-        if source == SOURCE_POSE_PRIORS:
+        if source == SOURCE_OPENSFM:
+            found = dict(request.delivered)
+        elif source == SOURCE_POSE_PRIORS:
             assert request.database_path is not None
             priors = read_prior_fixes(request.database_path, missing)
             found = priors.fixes

@@ -1,0 +1,242 @@
+"""An OpenSfM dataset or OpenDroneMap project as a :class:`Workspace` (SPEC "OpenSfM and
+OpenDroneMap deliveries").
+
+The scored component becomes a pycolmap reconstruction holding its cameras and posed images
+(``rotation`` is the angle-axis of world-to-camera, ``translation`` is t), and the
+observation and point tables that ``score`` reads, built from ``tracks.csv`` in COLMAP
+pixels. The 3D points live in those tables, not as pycolmap objects: nothing downstream
+needs them there, and building a million track elements one by one would cost more than
+reading the files. GNSS positions (``exif/*.exif``, else ``gps_position``) and GCPs
+(``ground_control_points.json``) travel in :class:`Delivery` for ``align``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pycolmap
+
+from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.delivered import DeliveredGcp, DeliveredPosition, Delivery
+from colmap_holdout.io.observations import Observations, PointTable, grouped, sorted_table
+from colmap_holdout.io.opensfm_cameras import colmap_camera, opensfm_size
+from colmap_holdout.io.opensfm_files import (
+    GCP_JSON_NAME,
+    IMAGE_SUFFIXES,
+    REFERENCE_NAME,
+    TRACKS_NAME,
+    DeliveryLayout,
+    lla_of,
+    read_components,
+    read_json,
+    read_tracks,
+)
+from colmap_holdout.io.workspace import ModelSummary, Workspace, choose_scored
+
+PROJECTED_NOTE = ("ODM project without opensfm/reconstruction.topocentric.json: read the projected "
+                  "reconstruction.json, whose linearised transform leaves position-dependent scale errors of up to "
+                  "metres (ODM PR 1851); its gps_position is not used (it stays topocentric) and there is no "
+                  "as-delivered figure")
+
+
+def vector3(value: Any, where: str) -> np.ndarray:
+    """Three finite floats, or bad input."""
+    try:
+        vector = np.asarray(value, dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        raise BadInputError(f"{where}: expected three numbers") from None
+    if not np.all(np.isfinite(vector)):
+        raise BadInputError(f"{where}: not finite")
+    return vector
+
+
+def check_rig_instances(component: dict[str, Any], path: Path) -> None:
+    """Single-shot instances of an identity rig camera (what OpenSfM writes for every shot) are plain
+    shots; any real rig instance is bad input, naming the feature."""
+    rig_cameras = component.get("rig_cameras") or {}
+    for key, instance in (component.get("rig_instances") or {}).items():
+        shots = instance.get("rig_camera_ids", {}) if isinstance(instance, dict) else {}
+        offsets = [rig_cameras.get(camera, {}) for camera in shots.values()]
+        trivial = len(shots) == 1 and all(
+            np.allclose(vector3(o.get(name, [0, 0, 0]), f"{path}: rig camera"), 0.0, atol=1e-12)
+            for o in offsets for name in ("rotation", "translation"))
+        if not trivial:
+            raise BadInputError(f"{path}: rig instance {key!r} ({len(shots)} shots) is a multi-camera rig; "
+                                "rig instances are not supported yet")
+
+
+def build_cameras(component: dict[str, Any], path: Path) -> dict[str, pycolmap.Camera]:
+    """The component's cameras, numbered from 1 in file order."""
+    return {key: colmap_camera(number, key, obj, path)
+            for number, (key, obj) in enumerate(component["cameras"].items(), start=1)}
+
+
+def build_reconstruction(component: dict[str, Any], cameras: dict[str, pycolmap.Camera],
+                         path: Path) -> pycolmap.Reconstruction:
+    """Cameras and posed images; image ids from 1 in name order."""
+    reconstruction = pycolmap.Reconstruction()
+    for each in cameras.values():
+        reconstruction.add_camera_with_trivial_rig(each)
+    for image_id, name in enumerate(sorted(component["shots"]), start=1):
+        shot = component["shots"][name]
+        if not isinstance(shot, dict):
+            raise BadInputError(f"{path}: shot {name!r} is not an object")
+        camera = cameras.get(str(shot.get("camera")))
+        if camera is None:
+            raise BadInputError(f"{path}: shot {name!r} uses camera {shot.get('camera')!r}, which the "
+                                "reconstruction does not hold")
+        rotation = vector3(shot.get("rotation"), f"{path}: shot {name!r} rotation")
+        translation = vector3(shot.get("translation"), f"{path}: shot {name!r} translation")
+        pose = pycolmap.Rigid3d(pycolmap.Rotation3d(rotation), translation)
+        image = pycolmap.Image(name=name, camera_id=camera.camera_id, image_id=image_id)
+        reconstruction.add_image_with_trivial_frame(image, pose)
+    return reconstruction
+
+
+def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], PointTable]:
+    """Point ids (from 1, in file order) by OpenSfM key, and their positions."""
+    points = component.get("points") or {}
+    try:
+        xyz = np.array([p["coordinates"] for p in points.values()], dtype=np.float64).reshape(-1, 3)
+    except (TypeError, KeyError, ValueError):
+        raise BadInputError(f"{path}: a point has no three coordinates") from None
+    ids = np.arange(1, len(points) + 1, dtype=np.int64)
+    return dict(zip(points, ids.tolist(), strict=True)), sorted_table(ids, xyz)
+
+
+def observation_table(tracks_path: Path, reconstruction: pycolmap.Reconstruction,
+                      point_ids: dict[str, int]) -> Observations:
+    """The tracks of the component's points in its images, in COLMAP pixels, grouped by image."""
+    rows = read_tracks(tracks_path)
+    by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+    image_of = np.array([by_name[n].image_id if n in by_name else -1 for n in rows.image_names], dtype=np.int64)
+    point_of = np.array([point_ids.get(t, -1) for t in rows.track_ids], dtype=np.int64)
+    image_ids = image_of[rows.image_codes] if len(image_of) else np.zeros(0, np.int64)
+    points = point_of[rows.track_codes] if len(point_of) else np.zeros(0, np.int64)
+    kept = (image_ids >= 0) & (points >= 0)
+    image_ids, points, xy = image_ids[kept], points[kept], rows.xy[kept]
+    width = np.zeros(len(by_name) + 1)
+    height = np.zeros(len(by_name) + 1)
+    size = np.ones(len(by_name) + 1)
+    for image in by_name.values():
+        camera = reconstruction.camera(image.camera_id)
+        width[image.image_id], height[image.image_id], size[image.image_id] = (
+            camera.width, camera.height, opensfm_size(camera))
+    pixels = xy * size[image_ids, None] + np.stack([width[image_ids], height[image_ids]], axis=1) / 2
+    order = np.argsort(image_ids, kind="stable")
+    present, counts = np.unique(image_ids[order], return_counts=True)
+    return grouped(present.tolist(), counts, points[order], pixels[order])
+
+
+def read_reference(layout: DeliveryLayout, component: dict[str, Any]) -> tuple[float, float, float] | None:
+    """``reference_lla.json``, else the component's own ``reference_lla``, else None."""
+    path = layout.optional(REFERENCE_NAME)
+    if path is not None:
+        return lla_of(read_json(path), str(path))
+    if "reference_lla" in component:
+        return lla_of(component["reference_lla"], f"{layout.reconstruction}: reference_lla")
+    return None
+
+
+def exif_position(layout: DeliveryLayout, name: str) -> DeliveredPosition | None:
+    """``exif/NAME.exif``'s ``gps`` (latitude, longitude, altitude, dop), when it has a position."""
+    path = layout.dataset / "exif" / f"{name}.exif"
+    if not path.is_file():
+        return None
+    data = read_json(path)
+    gps = data.get("gps") if isinstance(data, dict) else None
+    if not isinstance(gps, dict) or "latitude" not in gps or "longitude" not in gps:
+        return None
+    lla = lla_of(gps, str(path))
+    dop = gps.get("dop")
+    sigma = float(dop) if isinstance(dop, (int, float)) and np.isfinite(dop) and dop > 0 else None
+    return DeliveredPosition(name, f"exif/{name}.exif", lla=lla, sigma_m=sigma)
+
+
+def shot_position(name: str, shot: dict[str, Any], path: Path) -> DeliveredPosition | None:
+    """The shot's topocentric ``gps_position`` with its ``gps_dop``."""
+    if "gps_position" not in shot:
+        return None
+    enu = vector3(shot["gps_position"], f"{path}: shot {name!r} gps_position")
+    dop = shot.get("gps_dop")
+    sigma = float(dop) if isinstance(dop, (int, float)) and np.isfinite(dop) and dop > 0 else None
+    return DeliveredPosition(name, "gps_position", topocentric=(float(enu[0]), float(enu[1]), float(enu[2])),
+                             sigma_m=sigma)
+
+
+def delivered_positions(layout: DeliveryLayout, component: dict[str, Any],
+                        topocentric: bool) -> tuple[DeliveredPosition, ...]:
+    """Per shot: its exif/ position, else (in a topocentric model) its gps_position."""
+    found = []
+    for name in sorted(component["shots"]):
+        position = exif_position(layout, name)
+        if position is None and topocentric:
+            position = shot_position(name, component["shots"][name], layout.reconstruction)
+        if position is not None:
+            found.append(position)
+    return tuple(found)
+
+
+def delivered_gcps(layout: DeliveryLayout, reconstruction: pycolmap.Reconstruction) -> tuple[DeliveredGcp, ...]:
+    """The surveyed points of ``ground_control_points.json`` with their observations in COLMAP pixels."""
+    path = layout.optional(GCP_JSON_NAME)
+    if path is None:
+        return ()
+    data = read_json(path)
+    points = data.get("points") if isinstance(data, dict) else None
+    if not isinstance(points, list):
+        raise BadInputError(f"{path}: expected an object with a list of points")
+    cameras = {reconstruction.image(i).name: reconstruction.camera(reconstruction.image(i).camera_id)
+               for i in reconstruction.reg_image_ids()}
+    gcps = []
+    for index, point in enumerate(points):
+        if not isinstance(point, dict) or "position" not in point:
+            continue  # a point without a survey position is a tie point
+        lat, lon, h = lla_of(point["position"], f"{path}: point {index}")
+        seen = []
+        for observation in point.get("observations") or []:
+            camera = cameras.get(str(observation.get("shot_id"))) if isinstance(observation, dict) else None
+            if camera is None:
+                continue
+            x, y = vector3([*observation.get("projection", [])[:2], 0.0], f"{path}: point {index} projection")[:2]
+            size = opensfm_size(camera)
+            seen.append((str(observation["shot_id"]), x * size + camera.width / 2, y * size + camera.height / 2))
+        gcps.append(DeliveredGcp(str(point.get("id", index)), lat, lon, h, tuple(seen)))
+    return tuple(gcps)
+
+
+def image_names(layout: DeliveryLayout) -> list[str] | None:
+    """The images of the capture (the "database images" of completeness): ``images/``, else ``exif/``."""
+    if layout.image_path is not None and layout.image_path.is_dir():
+        return sorted(p.name for p in layout.image_path.iterdir()
+                      if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES)
+    exif = layout.exif_files
+    return [p.name[: -len(".exif")] for p in exif] or None
+
+
+def load_delivery(layout: DeliveryLayout, image_path: Path | None = None) -> Workspace:
+    """Read the delivery's components and build the workspace of the largest (by shots)."""
+    components = read_components(layout.reconstruction)
+    summaries = [ModelSummary(index, layout.reconstruction, len(c["shots"]), len(c.get("points") or {}))
+                 for index, c in enumerate(components)]
+    scored = choose_scored(summaries)
+    if scored.n_registered == 0:
+        raise BadInputError(f"the reconstruction has no shots: {layout.reconstruction}")
+    component = components[scored.index]
+    check_rig_instances(component, layout.reconstruction)
+    reconstruction = build_reconstruction(component, build_cameras(component, layout.reconstruction),
+                                          layout.reconstruction)
+    point_ids, points = point_table(component, layout.reconstruction)
+    tracks = layout.optional(TRACKS_NAME)
+    tables = (observation_table(tracks, reconstruction, point_ids), points) if tracks is not None else None
+    reference = read_reference(layout, component)
+    topocentric = not layout.projected and reference is not None
+    notes = (PROJECTED_NOTE,) if layout.projected else ()
+    delivery = Delivery(layout.format, layout.reconstruction, tuple(layout.files()), reference, topocentric,
+                        delivered_positions(layout, component, topocentric), delivered_gcps(layout, reconstruction),
+                        notes, tables)
+    images = image_path or layout.image_path
+    return Workspace(layout.root, None, images if images is not None and images.is_dir() else None, summaries,
+                     scored, reconstruction, image_names(layout), delivery)
