@@ -28,9 +28,8 @@ from colmap_holdout.accuracy.consensus import (
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver
 from colmap_holdout.accuracy.gcps import evaluate_gcps, gcp_list_for
-from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, GnssRequest, LocalFrame, collect_gnss, parse_crs
-from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
-from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
+from colmap_holdout.accuracy.gnss.sources import available_sources, workspace_request
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
 from colmap_holdout.accuracy.sim3 import (
     MIN_POINTS,
@@ -260,8 +259,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     reconstruction = workspace.reconstruction
     names = workspace.registered_names
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
-                          parse_crs(params.crs) if params.crs else None, delivered_fixes(workspace.delivery))
+    request = workspace_request(workspace, params.gnss_source, params.gnss_file, params.crs)
     known = set(names) | set(workspace.database_images or [])
     notes: list[str] = list(workspace.delivery.notes) if workspace.delivery else []
     alignment: GnssAlignment | None = None

@@ -17,6 +17,7 @@ from colmap_holdout.commands.subsample import new_workspace_options
 from colmap_holdout.db.copy import check_destination
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
 from colmap_holdout.io.model_files import model_format
+from colmap_holdout.io.opensfm_files import reject_without_database
 from colmap_holdout.io.result import STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace
 from colmap_holdout.remap.mapping import MAPPERS, colmap_log_level
@@ -39,6 +40,8 @@ def has_model(workspace: Path | None, input_path: Path | None, sample: bool) -> 
 def remap_input(workspace: Path | None, input_path: Path | None, database_path: Path | None,
                 image_path: Path | None, sample: bool) -> RemapInput:
     """The database to map, the model to compare with (if any) and the images (if any)."""
+    if database_path is None:
+        reject_without_database(workspace, "remap")
     reference: Workspace | None = None
     if has_model(workspace, input_path, sample):
         reference = load_from_options(workspace, input_path, database_path, image_path, sample)

@@ -34,8 +34,8 @@ from typing import Any
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
-from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
-from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.gnss import collect_gnss
+from colmap_holdout.accuracy.gnss.sources import available_sources, workspace_request
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
@@ -363,8 +363,7 @@ def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
 
 def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | None:
     """Why no GNSS alignment is possible (None when one is): absence is UNVERIFIED, not an error."""
-    request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
-                          parse_crs(params.crs) if params.crs else None)
+    request = workspace_request(workspace, params.gnss_source, params.gnss_file, params.crs)
     if not available_sources(request):
         return "no GNSS source (no database, no images folder, no --gnss file)"
     names = workspace.registered_names

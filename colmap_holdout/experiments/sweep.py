@@ -50,6 +50,7 @@ from colmap_holdout.harness.degrade import (
 )
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.io.opensfm_files import reject_without_database
 from colmap_holdout.io.output import fsync_folder, fsync_tree, write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -281,6 +282,7 @@ class SweepInput:
 def resolve_input(mode: str, workspace: Path | None, input_path: Path | None, database_path: Path | None,
                   image_path: Path | None) -> SweepInput:
     """Check that the input has what the mode needs (a database to degrade, or a model to re-score)."""
+    reject_without_database(workspace, "sweep")
     if mode in MAPPED_MODES:
         source = Source.resolve(workspace, database_path)
         images = image_path

@@ -29,6 +29,7 @@ from colmap_holdout.db.tables import (
     verified_pair_ids,
 )
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.opensfm_files import reject_without_database
 from colmap_holdout.io.output import write_json_atomic
 from colmap_holdout.io.result import STATUS_OK, Result
 
@@ -46,8 +47,9 @@ class Source:
 
     @classmethod
     def resolve(cls, workspace: Path | None, database_path: Path | None) -> Source:
-        """``--database_path`` if given, else ``WORKSPACE/database.db``."""
+        """``--database_path`` if given, else ``WORKSPACE/database.db`` (an OpenSfM/ODM folder has none)."""
         if database_path is None:
+            reject_without_database(workspace, "this command")
             if workspace is None:
                 raise BadInputError("give a WORKSPACE folder or --database_path")
             if not workspace.is_dir():

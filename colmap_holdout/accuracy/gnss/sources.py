@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
 from colmap_holdout.accuracy.gnss.exif import read_exif_fixes, with_image_rtk
+from colmap_holdout.accuracy.gnss.frames import parse_crs
 from colmap_holdout.accuracy.gnss.positions import (
     SOURCE_EXIF,
     SOURCE_FILE,
@@ -20,6 +22,7 @@ from colmap_holdout.accuracy.gnss.positions import (
 from colmap_holdout.accuracy.gnss.priors import read_prior_fixes
 from colmap_holdout.accuracy.gnss.textfile import read_file_fixes
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.workspace import Workspace
 
 if TYPE_CHECKING:
     from pyproj import CRS
@@ -55,6 +58,13 @@ class GnssCollection:
         if not counts:
             return None
         return next(iter(counts)) if len(counts) == 1 else "mixed"
+
+
+def workspace_request(workspace: Workspace, source: str | None, gnss_file: Path | None,
+                      crs: str | None) -> GnssRequest:
+    """The sources a loaded workspace offers: its database, images, a file, and a delivery's own positions."""
+    return GnssRequest(source, workspace.database_path, workspace.image_path, gnss_file,
+                       parse_crs(crs) if crs else None, delivered_fixes(workspace.delivery))
 
 
 def check_request(request: GnssRequest) -> None:
