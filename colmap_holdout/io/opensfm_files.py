@@ -10,6 +10,7 @@ byte strings that numpy converts at once.
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -160,58 +161,68 @@ class TrackRows:
     xy: NDArray[np.float64]
 
 
-def field_bytes(raw: NDArray[np.uint8], starts: NDArray[np.int64], ends: NDArray[np.int64]) -> NDArray[np.bytes_]:
-    """The byte ranges ``[starts, ends)`` of ``raw`` as one fixed-width byte-string array."""
-    width = max(int((ends - starts).max()), 1) if len(starts) else 1
-    index = starts[:, None] + np.arange(width)
-    inside = index < ends[:, None]
-    chars = np.where(inside, raw[np.where(inside, index, 0)], 0).astype(np.uint8)
-    return np.ascontiguousarray(chars).view(f"S{width}").reshape(-1)
+def short_line(lines: list[bytes], columns: int, path: Path, version: bytes) -> BadInputError:
+    """The error for the first line whose column count is wrong (the slow path, after a failed parse)."""
+    for number, line in enumerate(lines, start=2):
+        found = line.count(b"\t") + 1
+        if found != columns:
+            kind = "too few" if found < columns else "too many"
+            return BadInputError(f"{path} line {number}: {kind} columns ({found}, expected {columns} for "
+                                 f"{version.decode()})")
+    return BadInputError(f"{path}: a field is not a number where one is expected")
 
 
-def numbers(column: NDArray[np.bytes_], path: Path, name: str, first_line: int) -> NDArray[np.float64]:
-    """A byte-string column as floats; a field that is not a number is bad input with its line."""
-    try:
-        return column.astype(np.float64)
-    except ValueError:
-        for row, text in enumerate(column):
-            try:
-                float(text)
-            except ValueError:
-                raise BadInputError(f"{path} line {first_line + row}: {name} {text.decode(errors='replace')!r} "
-                                    "is not a number") from None
-        raise
+def codes(column: NDArray[Any]) -> tuple[list[str], NDArray[np.intp]]:
+    """Distinct values of a column (as text) and each row's index into them.
+
+    Integers (OpenSfM's track ids) take one integer sort; byte strings (image names, which
+    come in runs) are compared with their neighbours and only the runs' first rows decoded.
+    """
+    if column.dtype.kind == "i":
+        unique, inverse = np.unique(column, return_inverse=True)
+        return [str(int(v)) for v in unique], inverse.reshape(-1)
+    starts = np.flatnonzero(np.concatenate([[True], column[1:] != column[:-1]]))
+    index: dict[bytes, int] = {}
+    run_code = np.array([index.setdefault(bytes(column[k]), len(index)) for k in starts], dtype=np.intp)
+    return ([text.decode("utf-8", errors="replace") for text in index],
+            np.repeat(run_code, np.diff(np.append(starts, len(column)))))
+
+
+def parse_table(body: bytes, width: int) -> NDArray[Any]:
+    """Image, track, x, y of every line in one C pass: integer track ids when they all are, else text."""
+    for track in ("i8", f"S{width}"):
+        fields = [("image", f"S{width}"), ("track", track), ("x", "f8"), ("y", "f8")]
+        try:
+            return np.loadtxt(io.BytesIO(body), delimiter="\t", usecols=(0, 1, 3, 4), dtype=fields, ndmin=1,
+                              encoding=None, comments=None)
+        except ValueError:
+            continue
+    raise ValueError("tracks.csv does not parse")
 
 
 def read_tracks(path: Path) -> TrackRows:
-    """Parse tracks.csv (OpenSfM v1 or v2, tab-separated); a short line is bad input with its number."""
+    """Parse tracks.csv (OpenSfM v1 or v2, tab-separated) in one numpy pass; a bad line is bad input with its number."""
     try:
         data = path.read_bytes().replace(b"\r", b"")
     except OSError as exc:
         raise BadInputError(f"cannot read {path}: {exc}") from exc
     header, _, body = data.partition(b"\n")
-    columns = TRACKS_COLUMNS.get(header.strip())
+    version = header.strip()
+    columns = TRACKS_COLUMNS.get(version)
     if columns is None:
         raise BadInputError(f"{path}: unknown tracks format {header[:40].decode(errors='replace')!r} "
                             "(expected OPENSFM_TRACKS_VERSION_v1 or _v2)")
     body = body.rstrip(b"\n")
-    raw = np.frombuffer(body, dtype=np.uint8)
-    newlines = np.flatnonzero(raw == 10)
-    starts = np.concatenate([[0], newlines + 1]).astype(np.int64) if len(raw) else np.zeros(0, np.int64)
-    ends = np.concatenate([newlines, [len(raw)]]).astype(np.int64) if len(raw) else np.zeros(0, np.int64)
-    tabs = np.flatnonzero(raw == 9)
-    per_line = np.searchsorted(tabs, ends) - np.searchsorted(tabs, starts)
-    bad = np.flatnonzero(per_line != columns - 1)
-    if len(bad):
-        line = int(bad[0])
-        kind = "too few" if per_line[line] < columns - 1 else "too many"
-        raise BadInputError(f"{path} line {line + 2}: {kind} columns ({per_line[line] + 1}, expected {columns} "
-                            f"for {header.strip().decode()})")
-    field_start = np.concatenate([starts[:, None], tabs.reshape(-1, columns - 1) + 1], axis=1)
-    field_end = np.concatenate([tabs.reshape(-1, columns - 1), ends[:, None]], axis=1)
-    image_names, image_codes = np.unique(field_bytes(raw, field_start[:, 0], field_end[:, 0]), return_inverse=True)
-    track_ids, track_codes = np.unique(field_bytes(raw, field_start[:, 1], field_end[:, 1]), return_inverse=True)
-    xy = np.stack([numbers(field_bytes(raw, field_start[:, k], field_end[:, k]), path, name, 2)
-                   for k, name in ((3, "x"), (4, "y"))], axis=1)
-    return TrackRows([n.decode("utf-8", errors="replace") for n in image_names], image_codes.reshape(-1),
-                     [t.decode("utf-8", errors="replace") for t in track_ids], track_codes.reshape(-1), xy)
+    if not body:
+        return TrackRows([], np.zeros(0, np.intp), [], np.zeros(0, np.intp), np.zeros((0, 2)))
+    newlines = np.flatnonzero(np.frombuffer(body, dtype=np.uint8) == 10)
+    width = int(np.diff(newlines, prepend=-1, append=len(body)).max())
+    try:
+        table = parse_table(body, width)
+    except ValueError:
+        raise short_line(body.split(b"\n"), columns, path, version) from None
+    if len(table) and body.count(b"\t") != len(table) * (columns - 1):
+        raise short_line(body.split(b"\n"), columns, path, version)
+    image_names, image_codes = codes(table["image"])
+    track_ids, track_codes = codes(table["track"])
+    return TrackRows(image_names, image_codes, track_ids, track_codes, np.column_stack([table["x"], table["y"]]))
