@@ -100,7 +100,8 @@ def main() -> None:
         floor = min(best["floor (json.load + np.loadtxt)"], best["floor (json.load + numpy split)"])
         read_ratio = best["read (load_workspace)"] / floor
         score_ratio = best["score opensfm"] / best["score colmap"]
-        print(f"read / floor          = {read_ratio:.2f}  (target <= {TARGET}: {'met' if read_ratio <= TARGET else 'NOT met'})")
+        print(f"read / floor           = {read_ratio:.2f}  (target <= {TARGET}: "
+              f"{'met' if read_ratio <= TARGET else 'NOT met'})")
         print(f"score opensfm / colmap = {score_ratio:.2f}  (target <= {TARGET}: "
               f"{'met' if score_ratio <= TARGET else 'NOT met'})")
 

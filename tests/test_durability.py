@@ -161,7 +161,7 @@ def test_the_batch_summary_csv_and_each_check_are_durable(recorder: Recorder,
     workspace = synthetic_workspace().resolve()
     summary = (tmp_path / "summary.csv").resolve()
     assert run_cli(capsys, "check", workspace, "--summary", summary, "-q").code == 5
-    assert summary.read_text().startswith("workspace,verdict,")
+    assert summary.read_text().startswith("workspace,format,verdict,")
     recorder.assert_durable_file(summary)
     recorder.assert_durable_file(workspace / "holdout_check.json")
     assert recorder.replaced_onto(summary)[0] > recorder.replaced_onto(workspace / "holdout_check.json")[0]

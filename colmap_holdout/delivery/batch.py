@@ -31,6 +31,7 @@ from colmap_holdout.delivery.check import (
     input_hashes,
 )
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
+from colmap_holdout.io.delivered import FORMAT_COLMAP
 from colmap_holdout.io.opensfm_files import locate_delivery
 from colmap_holdout.io.output import write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
@@ -207,7 +208,7 @@ def run_check_job(job: CheckJob) -> BatchRow:
 def failed_row(target: Target, params: CheckParameters, message: str) -> BatchRow:
     """The row of a workspace that could not be checked (its stale result is replaced)."""
     replace_stale_result(target, params, message)
-    return error_row(target.label, message)
+    return error_row(target.label, message, target_format(target))
 
 
 def failure_message(exc: Exception) -> str:
@@ -227,16 +228,25 @@ def replace_stale_result(target: Target, params: CheckParameters, message: str) 
         write_json_atomic(target.destination, record.to_dict())
 
 
-def error_row(label: str, message: str) -> BatchRow:
+def target_format(target: Target) -> str | None:
+    """``colmap``, ``opensfm`` or ``odm`` as the files on disk say; None when they cannot tell."""
+    try:
+        layout = locate_delivery(target.workspace, target.input_path)
+    except HoldoutError:
+        return None
+    return layout.format if layout is not None else FORMAT_COLMAP
+
+
+def error_row(label: str, message: str, format: str | None = None) -> BatchRow:
     """The one row of a workspace that could not be checked."""
-    return BatchRow(workspace=label, verdict=ERROR, error=message.replace("\n", " "))
+    return BatchRow(workspace=label, verdict=ERROR, format=format, error=message.replace("\n", " "))
 
 
 def row_of(job: CheckJob, outcome: TaskOutcome[BatchRow]) -> BatchRow:
     """The row of a finished job; a job lost by its executor is an error row."""
     if outcome.value is not None:
         return outcome.value
-    return error_row(job.target.label, outcome.error or "the job returned nothing")
+    return error_row(job.target.label, outcome.error or "the job returned nothing", target_format(job.target))
 
 
 def screen_done(jobs: Sequence[CheckJob], threads: int) -> dict[int, BatchRow | None]:

@@ -17,6 +17,7 @@ from opensfm_writer import write_dataset, write_odm_project
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.io.opensfm_cameras import colmap_camera
@@ -86,6 +87,7 @@ def test_berlin_align_runs_on_its_gps(capsys: pytest.CaptureFixture[str], tmp_pa
     document = run.json()
     s = document["summary"]
     assert s["source"] == "opensfm" and s["n_common"] == 3
+    assert s["gnss_sigma_m"] == 5.0  # the shots' gps_dop
     assert s["delivered_frame"] == "enu:52.51896296296295,13.400376851851851,0.0"
     assert s["delivered_rmse_m"] > 1.0  # the example was never aligned to its phone GPS (scale 2.07)
     assert document["inputs"]["format"] == "opensfm"
@@ -282,3 +284,31 @@ def test_batch_mixes_odm_projects_and_colmap_workspaces(capsys: pytest.CaptureFi
     run_cli(capsys, "check", "--from-file", listing, "--summary", summary, "--force", "--skip-done", "-q")
     reused = {line.split(",")[0]: ",True," in line for line in summary.read_text().splitlines()[1:]}
     assert reused == {str(project): False, str(colmap): True}
+
+
+def test_input_path_names_a_reconstruction_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    reconstruction = load_workspace(sample_workspace()).reconstruction
+    project = write_odm_project(reconstruction, tmp_path / "project", sample_gnss())
+    json_file = project / "opensfm" / "reconstruction.topocentric.json"
+    workspace = load_workspace(input_path=json_file)
+    assert workspace.format == "odm" and workspace.root == project and len(workspace.registered_names) == 18
+    run = run_cli(capsys, "score", "--input_path", json_file, "-q")
+    assert run.code == 0, run.stderr
+    assert json.loads((project / "holdout_score.json").read_text())["inputs"]["format"] == "odm"
+
+
+def test_completeness_counts_exif_names_without_images(tmp_path: Path) -> None:
+    reconstruction = load_workspace(sample_workspace()).reconstruction
+    gnss = sample_gnss()
+    gnss["never_registered.jpg"] = next(iter(gnss.values()))
+    write_dataset(reconstruction, tmp_path / "d", gnss)
+    exif = tmp_path / "d" / "exif" / "DJI_0018.JPG.exif"
+    data = json.loads(exif.read_text())
+    data["gps"]["dop"] = 2.5
+    exif.write_text(json.dumps(data))
+    workspace = load_workspace(tmp_path / "d")
+    assert workspace.database_images is not None and len(workspace.database_images) == 19
+    assert workspace.registration_rate == 18 / 19
+    fixes = delivered_fixes(workspace.delivery)
+    assert fixes["DJI_0018.JPG"].std_m == (2.5, 2.5, 2.5) and fixes["DJI_0019.JPG"].std_m is None
+    assert fixes["DJI_0018.JPG"].detail == "exif/DJI_0018.JPG.exif"
