@@ -5,7 +5,8 @@
 
 The model is the synthetic strip (``synthetic_strip.py``: 3,000 images, 1M observations by
 default), written once as COLMAP binary files and once as an OpenSfM dataset by the test-only
-writer (``tests/io/opensfm_writer.py``). Timed in interleaved rounds, best round kept:
+writer (``tests/io/opensfm_writer.py``) as a ``perspective`` camera with no distortion, which
+reads back as SIMPLE_RADIAL (k = 0); the COLMAP copy gets that camera too. Timed in interleaved rounds, best round kept:
 
 - ``floor``: ``json.load`` of reconstruction.json plus one vectorised numpy parse of
   tracks.csv (``np.loadtxt`` of its numeric columns, the faster of the two numpy parses tried);
@@ -33,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pycolmap
 from synthetic_strip import strip_reconstruction
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "io"))
@@ -77,6 +79,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as scratch:
         root = Path(scratch)
         reconstruction = strip_reconstruction(args.images, args.obs_per_image)
+        camera = reconstruction.cameras[1]  # the camera the reader gives back for a k1 = k2 = 0 perspective
+        camera.model, camera.params = pycolmap.CameraModelId.SIMPLE_RADIAL, [*camera.params[[0, 2, 3]], 0.0]
         (root / "colmap" / "sparse" / "0").mkdir(parents=True)
         reconstruction.write_binary(str(root / "colmap" / "sparse" / "0"))
         gnss = {reconstruction.image(i).name: (47.0 + 1e-5 * i, 8.0, 500.0) for i in reconstruction.reg_image_ids()}

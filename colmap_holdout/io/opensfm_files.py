@@ -50,7 +50,7 @@ class DeliveryLayout:
     def exif_files(self) -> list[Path]:
         """``exif/*.exif``, sorted."""
         folder = self.dataset / "exif"
-        return sorted(folder.glob("*.exif")) if folder.is_dir() else []
+        return [folder / name for name in sorted(p.name for p in folder.glob("*.exif"))] if folder.is_dir() else []
 
     def optional(self, name: str) -> Path | None:
         """``dataset/name`` when it is a file."""
