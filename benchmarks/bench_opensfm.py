@@ -25,6 +25,7 @@ without the load).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import tempfile
@@ -64,6 +65,8 @@ def floor_split(dataset: Path) -> Any:
 
 
 def timed(run: Callable[[], Any]) -> float:
+    """Seconds of one call, after collecting the garbage the previous part left."""
+    gc.collect()
     start = time.perf_counter()
     run()
     return time.perf_counter() - start
