@@ -58,8 +58,9 @@ class Delivery:
 
     def listed_files(self, root: Path) -> list[str]:
         """The files read, relative to ``root``, with the ``exif/`` files counted in one entry."""
-        exif = [p for p in self.files if p.parent.name == "exif" and p.suffix == ".exif"]
-        listed = [relative(p, root) for p in self.files if p not in exif]
+        is_exif = [p.parent.name == "exif" and p.suffix == ".exif" for p in self.files]
+        exif = [p for p, flag in zip(self.files, is_exif, strict=True) if flag]
+        listed = [relative(p, root) for p, flag in zip(self.files, is_exif, strict=True) if not flag]
         if exif:
             listed.append(f"{relative(exif[0].parent, root)}/*.exif ({len(exif)} files)")
         return listed
