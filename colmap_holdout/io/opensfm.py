@@ -109,8 +109,8 @@ def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], 
 def observation_table(tracks_path: Path, reconstruction: pycolmap.Reconstruction,
                       point_ids: dict[str, int]) -> Observations:
     """The tracks of the component's points in its images, in COLMAP pixels, grouped by image."""
-    rows = read_tracks(tracks_path)
     by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+    rows = read_tracks(tracks_path, max(len(name.encode()) for name in by_name) + 1)
     image_of = np.array([by_name[n].image_id if n in by_name else -1 for n in rows.image_names], dtype=np.int64)
     point_of = np.array([point_ids.get(t, -1) for t in rows.track_ids], dtype=np.int64)
     image_ids = image_of[rows.image_codes] if len(image_of) else np.zeros(0, np.int64)

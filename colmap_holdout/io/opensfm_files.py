@@ -188,10 +188,10 @@ def codes(column: NDArray[Any]) -> tuple[list[str], NDArray[np.intp]]:
             np.repeat(run_code, np.diff(np.append(starts, len(column)))))
 
 
-def parse_table(body: bytes, width: int) -> NDArray[Any]:
+def parse_table(body: bytes, width: int, name_width: int) -> NDArray[Any]:
     """Image, track, x, y of every line in one C pass: integer track ids when they all are, else text."""
     for track in ("i8", f"S{width}"):
-        fields = [("image", f"S{width}"), ("track", track), ("x", "f8"), ("y", "f8")]
+        fields = [("image", f"S{name_width}"), ("track", track), ("x", "f8"), ("y", "f8")]
         try:
             return np.loadtxt(io.BytesIO(body), delimiter="\t", usecols=(0, 1, 3, 4), dtype=fields, ndmin=1,
                               encoding=None, comments=None)
@@ -200,8 +200,12 @@ def parse_table(body: bytes, width: int) -> NDArray[Any]:
     raise ValueError("tracks.csv does not parse")
 
 
-def read_tracks(path: Path) -> TrackRows:
-    """Parse tracks.csv (OpenSfM v1 or v2, tab-separated) in one numpy pass; a bad line is bad input with its number."""
+def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
+    """Parse tracks.csv (OpenSfM v1 or v2, tab-separated) in one numpy pass; a bad line is bad input with its number.
+
+    ``name_width`` (bytes) may cut the image names short: one more byte than the longest name
+    looked for keeps every longer name distinct from all of those.
+    """
     try:
         data = path.read_bytes().replace(b"\r", b"")
     except OSError as exc:
@@ -218,7 +222,7 @@ def read_tracks(path: Path) -> TrackRows:
     newlines = np.flatnonzero(np.frombuffer(body, dtype=np.uint8) == 10)
     width = int(np.diff(newlines, prepend=-1, append=len(body)).max())
     try:
-        table = parse_table(body, width)
+        table = parse_table(body, width, min(width, name_width) if name_width else width)
     except ValueError:
         raise short_line(body.split(b"\n"), columns, path, version) from None
     if len(table) and body.count(b"\t") != len(table) * (columns - 1):
