@@ -31,6 +31,8 @@ from colmap_holdout.delivery.check import (
     input_hashes,
 )
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
+from colmap_holdout.io.delivered import FORMAT_COLMAP
+from colmap_holdout.io.opensfm_files import locate_delivery
 from colmap_holdout.io.output import write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_ERROR, Result
@@ -39,7 +41,8 @@ from colmap_holdout.meta import __version__
 
 #: Joins the outlier names in one CSV cell.
 OUTLIER_SEPARATOR = ";"
-CSV_COLUMNS = ("workspace", "verdict", "completeness", "internal_consistency", "external_accuracy", "points_3d",
+CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consistency", "external_accuracy",
+               "points_3d",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
                "error", "output")
@@ -76,6 +79,7 @@ class BatchRow:
 
     workspace: str
     verdict: str
+    format: str | None = None  # colmap, opensfm or odm
     completeness: str | None = None
     internal_consistency: str | None = None
     external_accuracy: str | None = None
@@ -138,6 +142,10 @@ def expand_workspaces(arguments: Sequence[str | Path], from_file: Path | None = 
 
 def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a workspace on disk, found the way :func:`load_workspace` finds its files."""
+    layout = locate_delivery(target.workspace, target.input_path)
+    if layout is not None:
+        gcps = params.gcps if params.gcps is not None else layout.root / GCP_FILE_NAME
+        return input_hashes([], None, [*layout.files(), params.gnss_file, gcps])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
@@ -168,7 +176,8 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
     """A summary row from a check document."""
     s = document["summary"]
     findings = s["findings"]
-    return BatchRow(workspace=label, verdict=s["verdict"], completeness=findings.get("completeness"),
+    return BatchRow(workspace=label, verdict=s["verdict"], format=document.get("inputs", {}).get("format"),
+                    completeness=findings.get("completeness"),
                     internal_consistency=findings.get("internal_consistency"),
                     external_accuracy=findings.get("external_accuracy"), points_3d=findings.get("points_3d"),
                     registration_rate=s["registration_rate"],
@@ -206,7 +215,7 @@ def run_check_job(job: CheckJob) -> BatchRow:
 def failed_row(target: Target, params: CheckParameters, message: str) -> BatchRow:
     """The row of a workspace that could not be checked (its stale result is replaced)."""
     replace_stale_result(target, params, message)
-    return error_row(target.label, message)
+    return error_row(target.label, message, target_format(target))
 
 
 def failure_message(exc: Exception) -> str:
@@ -226,16 +235,25 @@ def replace_stale_result(target: Target, params: CheckParameters, message: str) 
         write_json_atomic(target.destination, record.to_dict())
 
 
-def error_row(label: str, message: str) -> BatchRow:
+def target_format(target: Target) -> str | None:
+    """``colmap``, ``opensfm`` or ``odm`` as the files on disk say; None when they cannot tell."""
+    try:
+        layout = locate_delivery(target.workspace, target.input_path)
+    except HoldoutError:
+        return None
+    return layout.format if layout is not None else FORMAT_COLMAP
+
+
+def error_row(label: str, message: str, format: str | None = None) -> BatchRow:
     """The one row of a workspace that could not be checked."""
-    return BatchRow(workspace=label, verdict=ERROR, error=message.replace("\n", " "))
+    return BatchRow(workspace=label, verdict=ERROR, format=format, error=message.replace("\n", " "))
 
 
 def row_of(job: CheckJob, outcome: TaskOutcome[BatchRow]) -> BatchRow:
     """The row of a finished job; a job lost by its executor is an error row."""
     if outcome.value is not None:
         return outcome.value
-    return error_row(job.target.label, outcome.error or "the job returned nothing")
+    return error_row(job.target.label, outcome.error or "the job returned nothing", target_format(job.target))
 
 
 def screen_done(jobs: Sequence[CheckJob], threads: int) -> dict[int, BatchRow | None]:

@@ -40,8 +40,8 @@ from typing import Any
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
-from colmap_holdout.accuracy.gnss import GnssRequest, collect_gnss, parse_crs
-from colmap_holdout.accuracy.gnss.sources import available_sources
+from colmap_holdout.accuracy.gnss import collect_gnss
+from colmap_holdout.accuracy.gnss.sources import available_sources, workspace_request
 from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
@@ -489,8 +489,7 @@ def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
 
 def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | None:
     """Why no GNSS alignment is possible (None when one is): absence is UNVERIFIED, not an error."""
-    request = GnssRequest(params.gnss_source, workspace.database_path, workspace.image_path, params.gnss_file,
-                          parse_crs(params.crs) if params.crs else None)
+    request = workspace_request(workspace, params.gnss_source, params.gnss_file, params.crs)
     if not available_sources(request):
         return "no GNSS source (no database, no images folder, no --gnss file)"
     names = workspace.registered_names
@@ -528,9 +527,11 @@ def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
 
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
-    """The input hashes of a loaded workspace."""
-    return input_hashes([m.path for m in workspace.models], workspace.database_path,
-                        [params.gnss_file, gcp_file(workspace, params.gcps), params.reference_surface])
+    """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
+    extra = [params.gnss_file, gcp_file(workspace, params.gcps), params.reference_surface]
+    if workspace.delivery is not None:
+        return input_hashes([], None, [*workspace.delivery.files, *extra])
+    return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)
 
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
