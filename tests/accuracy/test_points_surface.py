@@ -8,28 +8,16 @@ A LAS point cloud of the true ground gives dz equal to the planted depth error, 
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
-from conftest import REPO
 from helpers import run_cli
 from nadir_scene import FRAME, build_nadir_scene
 from pyproj import Transformer
-
-pytest.importorskip("laspy", reason="the 'surface' extra (laspy[lazrs], rasterio) is not installed")
+from test_surface import SURFACE
 
 UTM_30N = "EPSG:32630"  # the nadir scene's frame (50.82 N, 0.14 W) lies in UTM zone 30N
-
-
-def synthetic_surface_script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("synthetic_surface", REPO / "scripts" / "synthetic_surface.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def true_ground_las(path: Path, height: float, half_width: float = 50.0, cell: float = 0.5) -> Path:
@@ -39,7 +27,7 @@ def true_ground_las(path: Path, height: float, half_width: float = 50.0, cell: f
     enu = np.column_stack([east.ravel(), north.ravel(), np.full(east.size, height)])
     lat, lon, h = FRAME.geodetic(enu)
     x, y = Transformer.from_crs("EPSG:4326", UTM_30N, always_xy=True).transform(lon, lat)
-    return synthetic_surface_script().write_cloud(path, np.column_stack([x, y, h]), UTM_30N)
+    return SURFACE.write_cloud(path, np.column_stack([x, y, h]), UTM_30N)
 
 
 @pytest.fixture(scope="module")
