@@ -152,8 +152,8 @@ def adjust_fixed_focal(model: pycolmap.Reconstruction, seed: int, refine_focal: 
     config.fix_gauge(pycolmap.BundleAdjustmentGauge.TWO_CAMS_FROM_WORLD)
     pycolmap.set_random_seed(seed)
     summary = pycolmap.create_default_ceres_bundle_adjuster(options, config, model).solve()
-    ceres = summary.ceres_summary  # type: ignore[attr-defined]  # a CeresBundleAdjustmentSummary
-    iterations = int(ceres.num_successful_steps + ceres.num_unsuccessful_steps)
+    ceres = getattr(summary, "ceres_summary", None)  # absent when there was nothing to solve
+    iterations = int(ceres.num_successful_steps + ceres.num_unsuccessful_steps) if ceres is not None else 0
     return iterations, str(summary.termination_type.name), bool(summary.is_solution_usable())
 
 

@@ -41,6 +41,11 @@ class DepthRequest:
     seed: int = 0
 
 
+#: Why a model without 3D points (an OpenSfM or ODM delivery) has no depth profile.
+NO_POINTS_NOTE = ("depth profile: the model holds no 3D points to bundle-adjust (an OpenSfM or ODM delivery's points "
+                  "are read as observation tables only), so the depth scale is not assessed (never a pass)")
+
+
 def depth_fields(workspace: Workspace, similarity: Similarity | None, request: DepthRequest,
                  gnss_names: Sequence[str] = ()) -> tuple[dict[str, Any], list[str]]:
     """The summary fields and notes of the depth profile, the focal drift and the barometric evidence.
@@ -56,6 +61,12 @@ def depth_fields(workspace: Workspace, similarity: Similarity | None, request: D
     if not request.enabled:
         fields.update({"depth_profile_status": "skipped", "depth_uncertainty_m": None})
         notes.append(SKIPPED_NOTE)
+    if reconstruction.num_points3D() == 0:  # e.g. an OpenSfM delivery, whose points are read as tables only
+        fields.update({"depth_profile_status": "no_points", "depth_uncertainty_m": None})
+        fields.update(empty_baro("the model holds no 3D points: no camera heights above them"))
+        if request.enabled:
+            notes.append(NO_POINTS_NOTE)
+        return fields, notes
     observations, _ = load_tables(reconstruction, workspace.scored.path)
     if request.enabled:
         profile = depth_profile(reconstruction, observations, request.factors, request.epsilon, request.seed,

@@ -375,6 +375,8 @@ def depth_line(s: dict[str, Any]) -> str | None:
     status = s.get("depth_profile_status")
     if status == "skipped":
         return "depth scale: not assessed (--no-depth-profile)"
+    if status == "no_points":
+        return "depth scale: not assessed (the model holds no 3D points to bundle-adjust)"
     if s.get("depth_uncertainty_m") is None:
         return "depth scale: the depth profile gave no figure (a refit failed): not assessed" if status else None
     return (f"the images and camera GNSS fix the depth scale only to +-{s['depth_uncertainty_m']:.2f} "

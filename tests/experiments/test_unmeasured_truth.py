@@ -3,9 +3,9 @@
 Real data: the first 8 temple_ring views at 320 px against the Middlebury ground truth.
 ``rich`` (512 SIFT features, exhaustive) and ``lean`` (the same features, sequential with
 overlap 2) register all 8 (true mAA 0.804 and 0.857, measured with seeds 0, 7 and 42).
-``starved`` (96 features, sequential with overlap 1) registers 3 of the 8 views with
-seed 0 (2 with seeds 7 and 42): too few for a similarity to the reference that is not
-degenerate.
+``starved`` (96 features, sequential with overlap 1) registers 2 of the 8 views with
+seed 7 (and 42; 3 with seed 0, which a three-point similarity can now align since issue 19):
+too few for any similarity to the reference.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ VARIANTS = (Variant(name="rich", max_num_features=512),
 
 def sweep(capture: Path, output: Path, reference: Path | None, reevaluate: bool = False) -> list[dict[str, Any]]:
     """The rows of the three-variant sweep of ``capture`` (built, or re-evaluated from the kept models)."""
-    params = SweepParameters(mode="variants", levels=(), seed=0, reference=reference, capture="temple8")
+    params = SweepParameters(mode="variants", levels=(), seed=7, reference=reference, capture="temple8")
     settings = VariantSettings(VARIANTS, max_image_size=320)
     plan = plan_variants(resolve_variant_input(capture, None, None), params, settings, output,
                          reevaluate=reevaluate)
@@ -65,7 +65,7 @@ def test_a_model_too_small_to_align_has_true_mAA_zero(built: tuple[Path, Path, l
     starved = rows_by["starved"]
     # the mapper made a model, smaller than the others', and align could not fit it to the reference
     assert starved["status"] in ("no_error", "no_evaluable_views") and starved["error_m"] is None
-    assert 1 <= starved["n_registered"] <= 3
+    assert 1 <= starved["n_registered"] <= 2  # a similarity needs 3
     assert "align: --reference" in starved["reason"]
     # it counts as a failure: 0.0, and truth_reason keeps saying why
     assert starved["true_mAA"] == 0.0

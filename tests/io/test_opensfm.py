@@ -215,7 +215,9 @@ def test_odm_enu_project_is_judged_as_delivered_and_a_shifted_reference_fails(
     good = run_cli(capsys, "check", enu_odm_project(tmp_path, "good"), "--json", "-", "-q")
     shifted = run_cli(capsys, "check", enu_odm_project(tmp_path, "shifted", 1e-4), "--json", "-", "-q")
     evidence = good.json()["findings"][2]["evidence"]
-    assert good.code == 0 and good.json()["summary"]["verdict"] == "PASS", good.stderr
+    # the cameras pass as delivered; the 3D points stay UNVERIFIED (no points in the model to profile, no GCPs)
+    findings = good.json()["summary"]["findings"]
+    assert good.code == 5 and findings["external_accuracy"] == "PASS" and findings["points_3d"] == "UNVERIFIED"
     assert evidence["judged"] == "delivered_rmse_m" and evidence["delivered_rmse_m"] < 1.0
     assert good.json()["inputs"]["format"] == "odm"
     bad = shifted.json()["findings"][2]["evidence"]
@@ -273,15 +275,22 @@ def test_batch_mixes_odm_projects_and_colmap_workspaces(capsys: pytest.CaptureFi
     listing = tmp_path / "list.txt"
     listing.write_text(f"{project}\n{colmap}\n")
     summary = tmp_path / "summary.csv"
-    run = run_cli(capsys, "check", "--from-file", listing, "--workers", "2", "--summary", summary, "-q")
-    assert run.code == 0, run.stderr
+    # --no-depth-profile: both are UNVERIFIED on their 3D points alone (exit 5); the cameras PASS
+    run = run_cli(capsys, "check", "--from-file", listing, "--workers", "2", "--summary", summary,
+                  "--no-depth-profile", "-q")
+    assert run.code == 5, run.stderr
     rows = [line.split(",") for line in summary.read_text().splitlines()]
-    assert rows[0][:3] == ["workspace", "format", "verdict"]
-    assert {(r[0], r[1], r[2]) for r in rows[1:]} == {(str(project), "odm", "PASS"), (str(colmap), "colmap", "PASS")}
-    rerun = run_cli(capsys, "check", "--from-file", listing, "--summary", summary, "--force", "--skip-done", "-q")
-    assert rerun.code == 0 and summary.read_text().count(",True,") == 2
+    assert rows[0][:7] == ["workspace", "format", "verdict", "completeness", "internal_consistency",
+                           "external_accuracy", "points_3d"]
+    assert {(r[0], r[1], r[2], r[5], r[6]) for r in rows[1:]} == {
+        (str(project), "odm", "UNVERIFIED", "PASS", "UNVERIFIED"), (str(colmap), "colmap", "UNVERIFIED", "PASS",
+                                                                  "UNVERIFIED")}
+    rerun = run_cli(capsys, "check", "--from-file", listing, "--summary", summary, "--force", "--skip-done",
+                    "--no-depth-profile", "-q")
+    assert rerun.code == 5 and summary.read_text().count(",True,") == 2
     (project / "opensfm" / "tracks.csv").write_text((project / "opensfm" / "tracks.csv").read_text() + "\n")
-    run_cli(capsys, "check", "--from-file", listing, "--summary", summary, "--force", "--skip-done", "-q")
+    run_cli(capsys, "check", "--from-file", listing, "--summary", summary, "--force", "--skip-done",
+            "--no-depth-profile", "-q")
     reused = {line.split(",")[0]: ",True," in line for line in summary.read_text().splitlines()[1:]}
     assert reused == {str(project): False, str(colmap): True}
 
