@@ -118,8 +118,8 @@ def assert_pool_dies_with_its_owner(args: list[str], workers_busy: Callable[[set
 
 
 def at_least_two_workers(pool: set[int]) -> bool:
-    """The fork server and two workers forked from it (or two spawned workers) are up."""
-    return len(pool) >= 3
+    """The fork server and two workers forked from it are up (they all carry the server's command line)."""
+    return sum("multiprocessing.forkserver" in cmdline(pid) for pid in pool) >= 3
 
 
 def test_sigkill_on_check_workers_leaves_no_process(tmp_path: Path) -> None:

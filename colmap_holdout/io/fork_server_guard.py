@@ -3,7 +3,7 @@
 Importing this module anywhere but in multiprocessing's fork server does nothing.
 """
 
-from colmap_holdout.io.lifetime import die_with_parent, imported_by_fork_server
+from colmap_holdout.io.lifetime import arm_fork_server, imported_by_fork_server
 
 if imported_by_fork_server():
-    die_with_parent()
+    arm_fork_server()

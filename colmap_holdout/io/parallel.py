@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError, describe
-from colmap_holdout.io.lifetime import die_with_parent
+from colmap_holdout.io.lifetime import die_with_pool_parent, mark_pool_owner
 
 if TYPE_CHECKING:
     import multiprocessing.context
@@ -94,6 +94,7 @@ def pool_context() -> multiprocessing.context.BaseContext:
     """A forkserver context with the library preloaded (spawn where forkserver does not exist)."""
     import multiprocessing  # imported here: a single check or score never starts a pool
 
+    mark_pool_owner()
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
@@ -128,7 +129,7 @@ class ProcessExecutor:
 
         lost: list[int] = []
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=pool_context(),
-                                 initializer=die_with_parent) as pool:
+                                 initializer=die_with_pool_parent) as pool:
             futures: dict[Future[TaskOutcome[R]], int] = {pool.submit(_call, fn, item, index): index
                                                           for index, item in jobs}
             for future in as_completed(futures):
