@@ -7,6 +7,7 @@ the build settings and the pycolmap version. Tests treat them as read-only: copy
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
@@ -43,21 +44,26 @@ def require_data(name: str) -> Path:
 
 
 def cached_workspace(name: str, images: Path, settings: ReconstructionSettings) -> Path:
-    """Build a workspace once; later calls (and later runs) reuse it."""
+    """Build a workspace once; later calls (and later runs) reuse it.
+
+    Under pytest-xdist several workers may ask at once: a lock file makes the others wait for
+    the first build instead of repeating it (each build takes a core for a minute).
+    """
     key = hashlib.sha256(f"{name}:{settings}:{pycolmap.__version__}".encode()).hexdigest()[:12]
     target = CACHE / f"{name}-{key}"
     if (target / "sparse" / "0").is_dir():
         return target
     CACHE.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
-    try:
-        reconstruct_workspace(images, scratch / "ws", settings)
-        os.replace(scratch / "ws", target)
-    except OSError:
-        if not (target / "sparse" / "0").is_dir():  # not just a concurrent build that finished first
-            raise
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+    with open(CACHE / f".{name}-{key}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (target / "sparse" / "0").is_dir():  # another worker built it while this one waited
+            return target
+        scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
+        try:
+            reconstruct_workspace(images, scratch / "ws", settings)
+            os.replace(scratch / "ws", target)
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
     return target
 
 

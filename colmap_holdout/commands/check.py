@@ -294,8 +294,12 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
                         residual: the camera or its GNSS tag is wrong); otherwise the
                         cross-validation GNSS RMSE over every inlier (and the GCP RMSE)
                         against --tolerance: PASS within, FAIL beyond, UNVERIFIED with no
-                        external reference; with --model-frame the RMSEs as delivered.
-                        With --model-frame: the RMSE as delivered (no fit) instead.
+                        external reference. With --model-frame: the RMSEs as delivered
+                        (no fit) instead.
+    3D points           GCP checkpoints or --reference-surface decide (FAIL beyond the
+                        tolerance, else PASS); without them PASS only when the depth
+                        profile fixes the depth within --tolerance, else UNVERIFIED
+                        (not assessed with --no-depth-profile).
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)

@@ -173,7 +173,7 @@ split_options = compose(
 )
 
 output_options = compose(
-    click.option("--output", "output", type=PathType,
+    click.option("--output", "-o", "output", type=PathType,
                  help="Write the JSON here instead of next to sparse/ (never overwrites without --force)."),
     click.option("--json", "json_target", type=click.Choice(["-"]),
                  help="'--json -' prints the JSON to stdout instead of writing a file."),

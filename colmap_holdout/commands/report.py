@@ -20,7 +20,7 @@ from colmap_holdout.io.output import resolve_output, write_text_atomic
 @click.command()
 @workspace_options
 @check_options
-@click.option("--output", "output", type=PathType,
+@click.option("--output", "-o", "output", type=PathType,
               help=f"Write the page here instead of WORKSPACE/{OUTPUT_NAME} (never overwrites without --force).")
 @click.option("--force", is_flag=True, help="Replace an existing --output file.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
