@@ -41,6 +41,7 @@ from colmap_holdout.accuracy.consensus import ConsensusOptions, choose_sigma, co
 from colmap_holdout.accuracy.crossval import cross_validate
 from colmap_holdout.accuracy.gnss import GnssFix, LocalFrame
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import fit_similarity, residual_vectors, robust_refit
 from colmap_holdout.holdout.split import hashed_holdout
@@ -121,7 +122,7 @@ def measure(root: Path, gnss_path: Path, size: int, repeats: int) -> str:
     consensus = consensus_fit(centres, enu, threshold, options.seed)
     capture = CaptureTimes({name: 2.0 * index for index, name in enumerate(names)}, "benchmark")
     workspace = load_workspace(root)
-    params = AlignParameters(gnss_file=gnss)
+    params = AlignParameters(ReferenceOptions(gnss_file=gnss))
     tasks = {
         "lsq": lambda: least_squares_path(centres, enu, train),
         "consensus": lambda: consensus_fit(centres, enu, threshold, options.seed),

@@ -8,7 +8,6 @@ on the held-out ones. Every number says which it is (``summary.sample_of``).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,11 +26,11 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
-from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gcps import evaluate_gcps, gcp_list_for
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times, workspace_request
+from colmap_holdout.accuracy.options import ReferenceOptions, ordered
 from colmap_holdout.accuracy.points import DepthRequest, depth_fields
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
 from colmap_holdout.accuracy.shapes import consensus_shapes
@@ -46,7 +45,7 @@ from colmap_holdout.accuracy.sim3 import (
     robust_refit,
     stats_fields,
 )
-from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M, SURFACE_FIGURES, evaluate_surface
+from colmap_holdout.accuracy.surface import SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import bounding_box_diagonal
@@ -81,49 +80,41 @@ HEIGHT_NOTE = ("heights are used as the source gives them (EXIF GPSAltitude is o
                "ellipsoid); a constant offset is absorbed by the fit, a datum mix is not.")
 
 
+#: The JSON ``parameters`` keys in their stable order.
+PARAMETER_ORDER = ("gnss_source", "gnss_file", "crs", "fraction", "seed", "holdout", "reference", "ref_thresholds",
+                   "gcps", "robust_drop_fraction", "model_frame", "checkpoint_accuracy", "gnss_accuracy_m",
+                   "inlier_threshold_m", "reference_surface", "surface_crs", "surface_radius_m", "depth_factors",
+                   "depth_epsilon", "depth_profile")
+
+
 @dataclass(frozen=True)
 class AlignParameters:
-    """Every choice that determines an alignment."""
+    """Every choice that determines an alignment: the shared reference options, the split, ``--reference``."""
 
-    gnss_source: str | None = None
-    gnss_file: Path | None = None
-    crs: str | None = None
+    options: ReferenceOptions = ReferenceOptions()
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
     reference: Path | None = None
     ref_thresholds: tuple[float, ...] = ()
-    gcps: Path | None = None
     robust_drop_fraction: float = ROBUST_DROP_FRACTION
-    model_frame: str | None = None
-    checkpoint_accuracy: tuple[float, float] | None = None
-    gnss_accuracy_m: float | None = None
-    inlier_threshold_m: float | None = None
-    reference_surface: Path | None = None
-    surface_crs: str | None = None
-    surface_radius_m: float = DEFAULT_RADIUS_M
-    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
-    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
-    depth_profile: bool = True
 
     def depth_request(self) -> DepthRequest:
         """The depth profile's factors, epsilon, on/off and seed."""
-        return DepthRequest(self.depth_factors, self.depth_epsilon, self.depth_profile, self.seed)
+        o = self.options
+        return DepthRequest(o.depth_factors, o.depth_epsilon, o.depth_profile, self.seed)
 
     def consensus_options(self) -> ConsensusOptions:
         """sigma, T and the RANSAC seed of the consensus fit."""
-        return ConsensusOptions(self.gnss_accuracy_m, self.inlier_threshold_m, self.seed)
+        return ConsensusOptions(self.options.gnss_accuracy_m, self.options.inlier_threshold_m, self.seed)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form for the JSON ``parameters`` block."""
-        data = dataclasses.asdict(self)
-        for key in ("gnss_file", "reference", "gcps", "reference_surface"):
-            data[key] = str(data[key]) if data[key] is not None else None
-        data["holdout"] = list(self.holdout)
-        data["ref_thresholds"] = list(self.ref_thresholds)
-        data["depth_factors"] = list(self.depth_factors)
-        data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
-        return data
+        """Plain-data form for the JSON ``parameters`` block (the keys flat, in their stable order)."""
+        data = {"fraction": self.fraction, "seed": self.seed, "holdout": list(self.holdout),
+                "reference": str(self.reference) if self.reference is not None else None,
+                "ref_thresholds": list(self.ref_thresholds), "robust_drop_fraction": self.robust_drop_fraction,
+                **self.options.to_dict()}
+        return ordered(data, PARAMETER_ORDER)
 
 
 @dataclass
@@ -281,15 +272,16 @@ def surface_fields(reconstruction: pycolmap.Reconstruction, alignment: GnssAlign
     """``--reference-surface``: the 3D points after the camera similarity, or as delivered with ``--model-frame``."""
     if alignment is None:
         raise BadInputError("--reference-surface needs GNSS positions of the cameras (the camera-based similarity)")
-    assert params.reference_surface is not None
+    assert params.options.reference_surface is not None
     points = np.array([point.xyz for point in reconstruction.points3D.values()], dtype=np.float64).reshape(-1, 3)
-    if params.model_frame is not None:
-        enu = model_to_local(parse_model_frame(params.model_frame), points, alignment.frame)
-        compared_as = f"as delivered ({params.model_frame}, no fit)"
+    if params.options.model_frame is not None:
+        enu = model_to_local(parse_model_frame(params.options.model_frame), points, alignment.frame)
+        compared_as = f"as delivered ({params.options.model_frame}, no fit)"
     else:
         enu = alignment.similarity.apply(points)
         compared_as = "after the camera similarity (in-sample GNSS fit)"
-    return evaluate_surface(params.reference_surface, params.surface_crs, params.surface_radius_m, enu,
+    return evaluate_surface(params.options.reference_surface, params.options.surface_crs,
+                            params.options.surface_radius_m, enu,
                             alignment.frame, compared_as)
 
 
@@ -298,12 +290,12 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     reconstruction = workspace.reconstruction
     names = workspace.registered_names
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    request = workspace_request(workspace, params.gnss_source, params.gnss_file, params.crs)
+    request = workspace_request(workspace, params.options.gnss_source, params.options.gnss_file, params.options.crs)
     known = set(names) | set(workspace.database_images or [])
     notes: list[str] = list(workspace.delivery.notes) if workspace.delivery else []
     alignment: GnssAlignment | None = None
     collection = collect_gnss(request, names, known)
-    if collection.fixes or params.reference is None or params.gnss_source is not None:
+    if collection.fixes or params.reference is None or params.options.gnss_source is not None:
         if not available_sources(request):
             raise BadInputError("no GNSS source: no database, no images folder and no --gnss FILE")
         alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction,
@@ -329,28 +321,29 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         summary.update(ref_summary)
         for name, row in ref_rows.items():
             rows[name].update(row)
-    gcp_list = gcp_list_for(params.gcps, workspace.delivery)
+    gcp_list = gcp_list_for(params.options.gcps, workspace.delivery)
     if gcp_list is not None:
         if alignment is None:
             raise BadInputError("--gcps needs GNSS positions of the cameras (the camera-based similarity)")
         gcp_summary, gcp_rows = evaluate_gcps(reconstruction, gcp_list, alignment.similarity,
-                                              alignment.frame, params.seed, params.checkpoint_accuracy)
+                                              alignment.frame, params.seed, params.options.checkpoint_accuracy)
         summary.update(gcp_summary)
         summary["gcp_points"] = gcp_rows
         notes.append(GCP_NOTE)
-    model_frame = params.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
+    model_frame = params.options.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
     if model_frame is not None:
         if alignment is None:
             raise BadInputError("--model-frame needs GNSS positions of the cameras to compare the delivery with")
         delivered = deliver(model_frame, alignment.names, alignment.centres, alignment.enu, alignment.frame,
-                            summary.get("gcp_points"), params.checkpoint_accuracy, params.model_frame is not None)
+                            summary.get("gcp_points"), params.options.checkpoint_accuracy,
+                                params.options.model_frame is not None)
         summary.update(delivered.summary)
         if delivered.gcp_points is not None:
             summary["gcp_points"] = delivered.gcp_points
         for name, row in delivered.rows.items():
             rows[name].update(row)
         notes.append(DELIVERED_NOTE)
-    if params.reference_surface is not None:
+    if params.options.reference_surface is not None:
         fields, surface_notes = surface_fields(reconstruction, alignment, params)
         summary.update(fields)
         notes += surface_notes
@@ -359,18 +352,19 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     summary.update(depth)
     notes += depth_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
-    if params.reference_surface is not None:
-        summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES, DELIVERED if params.model_frame else IN_SAMPLE))
+    if params.options.reference_surface is not None:
+        summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES,
+                                                  DELIVERED if params.options.model_frame else IN_SAMPLE))
     inputs = {
         "workspace": str(workspace.root),
         "model": str(workspace.scored.path),
         **workspace.source_inputs(),
         "database": str(workspace.database_path) if workspace.database_path else None,
         "image_path": str(workspace.image_path) if workspace.image_path else None,
-        "gnss_file": str(params.gnss_file) if params.gnss_file else None,
+        "gnss_file": str(params.options.gnss_file) if params.options.gnss_file else None,
         "reference": str(params.reference) if params.reference else None,
-        "gcps": str(params.gcps) if params.gcps else None,
-        "reference_surface": str(params.reference_surface) if params.reference_surface else None,
+        "gcps": str(params.options.gcps) if params.options.gcps else None,
+        "reference_surface": str(params.options.reference_surface) if params.options.reference_surface else None,
     }
     for row in rows.values():
         row.setdefault("held_out", False)

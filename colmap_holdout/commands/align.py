@@ -12,6 +12,7 @@ from rich.markup import escape
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
@@ -333,13 +334,13 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
     """
     params = AlignParameters(
-        gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, fraction=fraction, seed=seed,
-        holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
-        ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (), gcps=gcps,
-        gnss_accuracy_m=gnss_accuracy, inlier_threshold_m=inlier_threshold,
-        model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
-        reference_surface=reference_surface, surface_crs=surface_crs, surface_radius_m=surface_radius,
-        depth_factors=depth_factors, depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile,
+        ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, gcps=gcps, model_frame=model_frame,
+                         checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
+                         inlier_threshold_m=inlier_threshold, reference_surface=reference_surface,
+                         surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
+                         depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile),
+        fraction=fraction, seed=seed, holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
+        ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (),
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

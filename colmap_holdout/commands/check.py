@@ -11,6 +11,7 @@ import click
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gnss import SOURCES
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
@@ -99,17 +100,17 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                      depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS,
                      depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False) -> CheckParameters:
     """The parameters the options name."""
+    options = ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file.absolute() if gnss_file else None,
+                               crs=crs, gcps=gcps.absolute() if gcps else None, model_frame=model_frame,
+                               checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
+                               inlier_threshold_m=inlier_threshold,
+                               reference_surface=reference_surface.absolute() if reference_surface else None,
+                               surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
+                               depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile)
     return CheckParameters(min_registration=min_registration,
                            tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
-                           tolerance_given=tolerance is not None, gnss_source=gnss_source,
-                           gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
-                           gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
-                           holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
-                           checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
-                           inlier_threshold_m=inlier_threshold,
-                           reference_surface=reference_surface.absolute() if reference_surface else None,
-                           surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
-                           depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile)
+                           tolerance_given=tolerance is not None, options=options, fraction=fraction, seed=seed,
+                           holdout=common.explicit_holdout(holdout, holdout_list))
 
 
 def finding_lines(document: dict[str, Any]) -> list[str]:

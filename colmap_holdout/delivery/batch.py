@@ -144,14 +144,14 @@ def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a workspace on disk, found the way :func:`load_workspace` finds its files."""
     layout = locate_delivery(target.workspace, target.input_path)
     if layout is not None:
-        gcps = params.gcps if params.gcps is not None else layout.root / GCP_FILE_NAME
-        return input_hashes([], None, [*layout.files(), params.gnss_file, gcps])
+        gcps = params.options.gcps if params.options.gcps is not None else layout.root / GCP_FILE_NAME
+        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
         database = target.workspace / "database.db"
-    gcps = params.gcps if params.gcps is not None else root / GCP_FILE_NAME
-    return input_hashes([folder for _, folder in folders], database, [params.gnss_file, gcps])
+    gcps = params.options.gcps if params.options.gcps is not None else root / GCP_FILE_NAME
+    return input_hashes([folder for _, folder in folders], database, [params.options.gnss_file, gcps])
 
 
 def reusable_document(target: Target, params: CheckParameters) -> dict[str, Any] | None:

@@ -39,13 +39,12 @@ from typing import Any
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
-from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gnss import collect_gnss
 from colmap_holdout.accuracy.gnss.sources import available_sources, workspace_request
+from colmap_holdout.accuracy.options import ReferenceOptions, ordered
 from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
-from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -84,55 +83,40 @@ SETTLE_DEPTH = ("to settle it: GCP checkpoints (--gcps), a reference surface, ob
                 "flight altitude")
 
 
+#: The JSON ``parameters`` keys in their stable order.
+PARAMETER_ORDER = ("min_registration", "tolerance_m", "tolerance_given", "gnss_source", "gnss_file", "crs", "gcps",
+                   "fraction", "seed", "holdout", "model_frame", "checkpoint_accuracy", "gnss_accuracy_m",
+                   "inlier_threshold_m", "reference_surface", "surface_crs", "surface_radius_m", "depth_factors",
+                   "depth_epsilon", "depth_profile")
+
+
 @dataclass(frozen=True)
 class CheckParameters:
-    """Every choice that determines a check."""
+    """Every choice that determines a check: its thresholds, the shared reference options, the split."""
 
     min_registration: float = DEFAULT_MIN_REGISTRATION
     tolerance_m: float = DEFAULT_TOLERANCE_M
     tolerance_given: bool = False
-    gnss_source: str | None = None
-    gnss_file: Path | None = None
-    crs: str | None = None
-    gcps: Path | None = None
+    options: ReferenceOptions = ReferenceOptions()
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
-    model_frame: str | None = None
-    checkpoint_accuracy: tuple[float, float] | None = None
-    gnss_accuracy_m: float | None = None
-    inlier_threshold_m: float | None = None
-    reference_surface: Path | None = None
-    surface_crs: str | None = None
-    surface_radius_m: float = DEFAULT_RADIUS_M
-    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
-    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
-    depth_profile: bool = True
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form for the JSON ``parameters`` block."""
-        data = dataclasses.asdict(self)
-        for key in ("gnss_file", "gcps", "reference_surface"):
-            data[key] = str(data[key]) if data[key] is not None else None
-        data["holdout"] = list(self.holdout)
-        data["depth_factors"] = list(self.depth_factors)
-        data["checkpoint_accuracy"] = list(self.checkpoint_accuracy) if self.checkpoint_accuracy else None
-        return data
+        """Plain-data form for the JSON ``parameters`` block (the keys flat, in their stable order)."""
+        data = {"min_registration": self.min_registration, "tolerance_m": self.tolerance_m,
+                "tolerance_given": self.tolerance_given, "fraction": self.fraction, "seed": self.seed,
+                "holdout": list(self.holdout), **self.options.to_dict()}
+        return ordered(data, PARAMETER_ORDER)
 
     def score_parameters(self) -> ScoreParameters:
         """The hold-out score's parameters (its defaults, this split)."""
         return ScoreParameters(fraction=self.fraction, seed=self.seed, holdout=self.holdout)
 
     def align_parameters(self, gcps: Path | None) -> AlignParameters:
-        """The alignment's parameters (the same split, so out-of-sample means the same images)."""
-        return AlignParameters(gnss_source=self.gnss_source, gnss_file=self.gnss_file, crs=self.crs,
-                               fraction=self.fraction, seed=self.seed, holdout=self.holdout, gcps=gcps,
-                               model_frame=self.model_frame, checkpoint_accuracy=self.checkpoint_accuracy,
-                               gnss_accuracy_m=self.gnss_accuracy_m, inlier_threshold_m=self.inlier_threshold_m,
-                               reference_surface=self.reference_surface, surface_crs=self.surface_crs,
-                               surface_radius_m=self.surface_radius_m,
-                               depth_factors=self.depth_factors, depth_epsilon=self.depth_epsilon,
-                               depth_profile=self.depth_profile)
+        """The alignment's parameters: the same options (``gcps`` as found) and split."""
+        return AlignParameters(dataclasses.replace(self.options, gcps=gcps), fraction=self.fraction, seed=self.seed,
+                               holdout=self.holdout)
 
 
 @dataclass
@@ -491,7 +475,7 @@ def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
 
 def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | None:
     """Why no GNSS alignment is possible (None when one is): absence is UNVERIFIED, not an error."""
-    request = workspace_request(workspace, params.gnss_source, params.gnss_file, params.crs)
+    request = workspace_request(workspace, params.options.gnss_source, params.options.gnss_file, params.options.crs)
     if not available_sources(request):
         return "no GNSS source (no database, no images folder, no --gnss file)"
     names = workspace.registered_names
@@ -530,7 +514,7 @@ def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
-    extra = [params.gnss_file, gcp_file(workspace, params.gcps), params.reference_surface]
+    extra = [params.options.gnss_file, gcp_file(workspace, params.options.gcps), params.options.reference_surface]
     if workspace.delivery is not None:
         return input_hashes([], None, [*workspace.delivery.files, *extra])
     return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)
@@ -540,7 +524,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     """The four findings and the overall verdict of one loaded workspace."""
     score = score_workspace(workspace, params.score_parameters(), progress)
     findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
-    gcps = gcp_file(workspace, params.gcps)
+    gcps = gcp_file(workspace, params.options.gcps)
     notes: list[str] = []
     align: Result | None = None
     reason = missing_gnss_reason(workspace, params)
@@ -551,9 +535,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     else:
         if gcps is not None:
             reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
-        if params.reference_surface is not None:
-            reason += (f"; the reference surface {params.reference_surface} cannot be used without the camera-based "
-                       "GNSS similarity")
+        if params.options.reference_surface is not None:
+            reason += (f"; the reference surface {params.options.reference_surface} cannot be used without the "
+                       "camera-based GNSS similarity")
         findings.append(no_reference_finding(reason, params.tolerance_m))
         findings.append(no_points_finding(reason))
     verdict = overall_verdict(findings)
@@ -581,7 +565,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     if align is None:
         notes.append(f"external accuracy UNVERIFIED: {reason}")
     inputs = {**score.inputs, "image_path": str(workspace.image_path) if workspace.image_path else None,
-              "gnss_file": str(params.gnss_file) if params.gnss_file else None,
+              "gnss_file": str(params.options.gnss_file) if params.options.gnss_file else None,
               "gcps": str(gcps) if gcps else None}
     parts = {"score": part_document(score), "align": part_document(align) if align else None}
     status = STATUS_OK

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import ROBUST_DROP_FRACTION, fit_similarity, robust_refit
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
@@ -226,8 +227,8 @@ class SweepParameters:
     def align_parameters(self, level: float) -> AlignParameters:
         """The alignment's parameters at one level: the score's split, so out-of-sample means the same images."""
         score = self.score_parameters(level)
-        return AlignParameters(fraction=score.fraction, seed=score.seed, reference=self.reference,
-                               depth_profile=False)  # a sweep records camera figures only
+        return AlignParameters(ReferenceOptions(depth_profile=False),  # a sweep records camera figures only
+                               fraction=score.fraction, seed=score.seed, reference=self.reference)
 
     def remap_parameters(self) -> RemapParameters:
         """The mapper's parameters of every mapped level."""

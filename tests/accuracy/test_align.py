@@ -14,6 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.sim3 import ResidualStats, fit_similarity, residual_vectors, robust_refit
 from colmap_holdout.holdout.split import hashed_holdout
 from colmap_holdout.io.workspace import load_workspace
@@ -108,7 +109,8 @@ def test_synthetic_exact_similarity_end_to_end(tmp_path: Path) -> None:
     root, reconstruction = synthetic_model(tmp_path / "ws")
     centres = centres_by_name(reconstruction)
     gnss = write_gnss_file(tmp_path / "gnss.txt", {n: true_metric(c[None])[0] for n, c in centres.items()})
-    result = align_workspace(load_workspace(root), AlignParameters(gnss_source="file", gnss_file=gnss))
+    result = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_source="file", gnss_file=gnss)))
     s = result.summary
     assert s["source"] == "file" and s["n_common"] == 20 and s["n_without_gnss"] == 0
     assert s["rmse_m"] < 1e-6 and s["max_m"] < 1e-6 and s["robust_rmse_m"] < 1e-6
@@ -132,7 +134,7 @@ def test_synthetic_bend_shows_injected_rmse(tmp_path: Path) -> None:
     injected = float(np.sqrt(np.mean(np.sum(displacement ** 2, axis=1))))
     assert 0.05 < injected < 0.5
     gnss = write_gnss_file(tmp_path / "gnss.txt", dict(zip(names, metric + displacement, strict=True)))
-    s = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss)).summary
+    s = align_workspace(load_workspace(root), AlignParameters(ReferenceOptions(gnss_file=gnss))).summary
     assert s["rmse_m"] == pytest.approx(injected, rel=1e-6)
     injected_v = float(np.sqrt(np.mean(displacement[:, 2] ** 2)))
     assert s["rmse_v_m"] == pytest.approx(injected_v, rel=1e-6)
@@ -196,8 +198,8 @@ def test_brighton_gnss_rmse_in_metres(brighton_workspace: Path, capsys: pytest.C
 
 def test_brighton_sources_agree(brighton_workspace: Path) -> None:
     workspace = load_workspace(brighton_workspace, image_path=BRIGHTON_IMAGES)
-    priors = align_workspace(workspace, AlignParameters(gnss_source="pose_priors")).summary
-    exif = align_workspace(workspace, AlignParameters(gnss_source="exif")).summary
+    priors = align_workspace(workspace, AlignParameters(ReferenceOptions(gnss_source="pose_priors"))).summary
+    exif = align_workspace(workspace, AlignParameters(ReferenceOptions(gnss_source="exif"))).summary
     auto = align_workspace(workspace, AlignParameters()).summary
     assert auto["source"] == "pose_priors"  # first in the preference order
     for key in ("rmse_m", "oos_rmse_m", "robust_rmse_m"):

@@ -20,6 +20,7 @@ from colmap_holdout.accuracy.consensus import (
     consensus_fit,
 )
 from colmap_holdout.accuracy.gnss import GnssFix
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.check import FAIL, external_finding
 from colmap_holdout.io.workspace import load_workspace
 
@@ -61,8 +62,9 @@ def scene(root: Path, num_images: int = 40, leverage: bool = False) -> tuple[Pat
 
 def align_with(root: Path, gnss: Path, **options: float) -> dict:
     """align's summary with the GNSS file and sigma = NOISE_M (T = 2.5 m) unless given."""
-    params = AlignParameters(gnss_file=gnss, gnss_accuracy_m=options.get("sigma", NOISE_M),
-                             inlier_threshold_m=options.get("threshold"))
+    params = AlignParameters(
+        ReferenceOptions(gnss_file=gnss, gnss_accuracy_m=options.get("sigma", NOISE_M),
+                         inlier_threshold_m=options.get("threshold")))
     result = align_workspace(load_workspace(root), params)
     return {"summary": result.summary, "rows": {row["name"]: row for row in result.rows}}
 
@@ -143,7 +145,8 @@ def test_no_consensus_fails_closed(tmp_path: Path) -> None:
 
     root, enu, _ = scene(tmp_path / "ws", num_images=20)
     gnss = write_gnss_file(tmp_path / "gnss.txt", {n: rng.normal(scale=500.0, size=3) for n in enu})
-    result = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss, inlier_threshold_m=0.01))
+    result = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_file=gnss, inlier_threshold_m=0.01)))
     s = result.summary
     assert s["consensus_reason"] and s["consensus_rmse_m"] is None and s["cv_rmse_m"] is None
     assert s["n_inliers"] is None and s["n_outliers"] is None and s["survey_consensus"] is None

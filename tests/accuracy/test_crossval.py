@@ -14,6 +14,7 @@ from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.crossval import cross_validate, fold_of
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import fit_similarity
 from colmap_holdout.io.workspace import load_workspace
@@ -42,7 +43,8 @@ def hand_cv(centres: np.ndarray, enu: np.ndarray, names: list[str], seed: int,
 
 def fitted_arrays(root: Path, gnss: Path) -> tuple[np.ndarray, np.ndarray, list[str], dict]:
     """The camera centres, the ENU positions in align's own frame, the names and align's rows."""
-    result = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss, gnss_accuracy_m=NOISE_M))
+    result = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_file=gnss, gnss_accuracy_m=NOISE_M)))
     rows = [row for row in result.rows if row["enu_m"] is not None]
     names = [row["name"] for row in rows]
     centres = PosedImages.of(load_workspace(root).reconstruction, names).centres

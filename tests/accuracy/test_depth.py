@@ -16,6 +16,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.depth import FOCAL_TOLERANCE_CAP, depth_profile
 from colmap_holdout.accuracy.focal import AMBER, GREEN, RED, drift_band
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.io.observations import observations_from_objects
 from colmap_holdout.io.workspace import load_workspace
@@ -76,7 +77,7 @@ def test_temple_ring_depth_is_tied_to_the_baseline(temple_workspace: Path) -> No
 def nadir(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     """The one-altitude nadir scene, 15% too long a focal length, aligned to its camera GNSS."""
     scene = build_nadir_scene(tmp_path_factory.mktemp("nadir") / "ws", (50.0,), 1.15)
-    params = AlignParameters(gnss_source="file", gnss_file=scene.gnss_file)
+    params = AlignParameters(ReferenceOptions(gnss_source="file", gnss_file=scene.gnss_file))
     return {"scene": scene, "summary": align_workspace(load_workspace(scene.root), params).summary}
 
 
@@ -114,8 +115,8 @@ def test_a_second_altitude_is_seen_by_the_camera_gnss_not_by_the_images(tmp_path
     stiffer profile instead; the images alone cannot give it).
     """
     scene = build_nadir_scene(tmp_path / "ws", (50.0, 75.0), 1.15, num_points=400)
-    s = align_workspace(load_workspace(scene.root), AlignParameters(gnss_source="file",
-                                                                    gnss_file=scene.gnss_file)).summary
+    s = align_workspace(load_workspace(scene.root), AlignParameters(
+        ReferenceOptions(gnss_source="file", gnss_file=scene.gnss_file))).summary
     assert abs(s["depth_stiffness"]) < 1e-4
     assert s["cv_rmse_m"] > 1.0 and s["cv_rmse_v_m"] > 1.0  # one altitude: under 0.1 m
 

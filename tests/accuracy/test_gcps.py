@@ -14,6 +14,7 @@ from test_align import FRAME, centres_by_name, synthetic_model, true_metric, wri
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gcps import parse_gcp_list
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace
 
@@ -70,8 +71,8 @@ def test_gcp_errors_equal_the_injected_survey_errors(gcp_scene: tuple[Path, Path
     points = gcp_points(reconstruction, len(INJECTED))
     gcps = write_gcp_list(tmp_path / "gcp_list.txt", "WGS84 UTM 32N", points, INJECTED)
     workspace = load_workspace(root)
-    without = align_workspace(workspace, AlignParameters(gnss_file=gnss)).summary
-    s = align_workspace(workspace, AlignParameters(gnss_file=gnss, gcps=gcps)).summary
+    without = align_workspace(workspace, AlignParameters(ReferenceOptions(gnss_file=gnss))).summary
+    s = align_workspace(workspace, AlignParameters(ReferenceOptions(gnss_file=gnss, gcps=gcps))).summary
     assert s["n_gcps"] == 4 and s["n_gcps_triangulated"] == 4
     rows = {row["gcp"]: row for row in s["gcp_points"]}
     for k, error in enumerate(INJECTED):

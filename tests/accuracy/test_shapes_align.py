@@ -19,6 +19,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss.capture_time import SOURCE_FILE_TIME, parse_exif_datetime, parse_time_field
 from colmap_holdout.accuracy.gnss.exif import read_capture_times
 from colmap_holdout.accuracy.gnss.textfile import parse_rows
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.check import FAIL, external_finding, outlier_headline
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace
@@ -53,7 +54,8 @@ def test_tag_delay_read_back_through_align_and_check(tmp_path: Path, capsys: pyt
     names = flown_workspace(root, flight)
     gnss = flight.enu + 0.5 * flight.velocity + noise(len(names), 1.0, 3)
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, gnss, flight.times)
-    result = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss_file, gnss_accuracy_m=3.0))
+    result = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0)))
     shapes = result.summary["shapes"]
     assert shapes["order_from"] == "capture_time" and shapes["times_from"] == SOURCE_FILE_TIME
     assert shapes["timing_offset_s"] == pytest.approx(0.5, abs=0.05) and shapes["timing_offset_significant"]
@@ -83,7 +85,8 @@ def test_drift_run_is_one_line_in_check(tmp_path: Path) -> None:
     gnss = flight.enu + noise(len(names), 0.5, 7)
     gnss[:8, 2] += [40.0, 32.0, 25.0, 19.0, 14.0, 10.0, 3.0, 1.0]
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, gnss, flight.times)
-    result = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss_file, gnss_accuracy_m=1.0))
+    result = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0)))
     run, = result.summary["shapes"]["runs"]
     assert run["smooth"] and run["count"] == 6 and (run["first"], run["last"]) == (names[0], names[5])
     finding = external_finding(result, 10.0)
@@ -101,8 +104,8 @@ def test_dome_through_align(tmp_path: Path) -> None:
     root = tmp_path / "ws"
     names = flown_workspace(root, flight, bent)
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, flight.enu + noise(len(names), 0.2, 5), flight.times)
-    shapes = align_workspace(load_workspace(root), AlignParameters(gnss_file=gnss_file,
-                                                                   gnss_accuracy_m=1.0)).summary["shapes"]
+    shapes = align_workspace(load_workspace(root), AlignParameters(
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0))).summary["shapes"]
     assert shapes["dome_m"] == pytest.approx(3.0, abs=0.3) and shapes["dome_t"] > 3 and shapes["dome_significant"]
 
 

@@ -15,6 +15,7 @@ from tolerance import assert_same_data
 
 from colmap_holdout import CAVEAT
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.check import (
     FAIL,
     PASS,
@@ -175,10 +176,11 @@ def test_coherent_bend_fails_externally_while_internally_perfect(capsys: pytest.
                                                                  synthetic_workspace: Callable[..., Path]) -> None:
     """The paper's blind spot: a smooth distortion keeps confidence at 1.0; withheld GNSS sees it."""
     root = synthetic_workspace(20, 400)
-    exact = check_workspace(load_workspace(root), CheckParameters(gnss_file=write_gnss_file(root)))
+    exact = check_workspace(load_workspace(root), CheckParameters(
+        options=ReferenceOptions(gnss_file=write_gnss_file(root))))
     assert exact.summary["verdict"] == PASS and exact.summary["oos_rmse_m"] < 1e-6
-    bent = check_workspace(load_workspace(root), CheckParameters(gnss_file=write_gnss_file(root, bend_m=5.0),
-                                                                 tolerance_m=0.5, tolerance_given=True))
+    bent = check_workspace(load_workspace(root), CheckParameters(tolerance_m=0.5, tolerance_given=True,
+        options=ReferenceOptions(gnss_file=write_gnss_file(root, bend_m=5.0))))
     assert bent.summary["confidence"] == 1.0 and bent.summary["findings"]["internal_consistency"] == PASS
     assert bent.summary["findings"]["external_accuracy"] == FAIL and bent.summary["verdict"] == FAIL
     assert_same_data(bent.summary["oos_rmse_m"], 1.013743840251008, "oos_rmse_m")  # metres, 2 held-out images
@@ -249,13 +251,15 @@ def test_gcp_file_in_the_workspace_is_an_external_reference(tmp_path: Path) -> N
     write_gcp_list(root / "gcp_list.txt", "WGS84 UTM 32N", gcp_points(reconstruction, len(INJECTED)), INJECTED)
     expected = float(np.sqrt(np.mean(np.sum(INJECTED ** 2, axis=1))))
     workspace = load_workspace(root)
-    loose = check_workspace(workspace, CheckParameters(gnss_file=gnss, tolerance_m=0.1, tolerance_given=True))
+    loose = check_workspace(workspace, CheckParameters(tolerance_m=0.1, tolerance_given=True,
+                                                       options=ReferenceOptions(gnss_file=gnss)))
     assert loose.inputs["gcps"] == str(root / "gcp_list.txt")
     assert loose.summary["gcp_rmse_m"] == pytest.approx(expected, abs=1e-6) and expected == pytest.approx(0.0630, 1e-3)
     assert loose.summary["oos_rmse_m"] < 1e-6 and loose.rows[2]["verdict"] == PASS
     assert loose.rows[3]["finding"] == "points_3d" and loose.rows[3]["verdict"] == PASS  # the checkpoints verify them
     assert loose.summary["verdict"] == UNVERIFIED  # no database: completeness cannot be verified
-    tight = check_workspace(workspace, CheckParameters(gnss_file=gnss, tolerance_m=0.05, tolerance_given=True))
+    tight = check_workspace(workspace, CheckParameters(tolerance_m=0.05, tolerance_given=True,
+                                                       options=ReferenceOptions(gnss_file=gnss)))
     assert tight.rows[2]["verdict"] == PASS  # the cameras fit exactly: external accuracy judges them alone
     assert tight.rows[3]["verdict"] == FAIL and "GCP RMSE over 4 points" in tight.rows[3]["headline"]
     assert tight.summary["verdict"] == FAIL

@@ -11,6 +11,7 @@ from test_batch import sample_copies
 from test_check import SAMPLE_OOS_RMSE_M
 from tolerance import assert_same_data
 
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.batch import CheckJob, Target, run_batch
 from colmap_holdout.delivery.check import OUTPUT_NAME, CheckParameters
 from colmap_holdout.io.parallel import DaskExecutor, InlineExecutor
@@ -30,8 +31,9 @@ def test_dask_results_identical_to_local(scheduler: str, tmp_path: Path) -> None
     folders = sample_copies(tmp_path / "local", 4) + sample_copies(tmp_path / "dask", 4)
     for group in (folders[:4], folders[4:]):
         (group[2] / "sparse" / "0" / "points3D.bin").write_bytes(b"")
-    params = CheckParameters(tolerance_m=0.45, tolerance_given=True,  # the sample's CV RMSE is 0.493 m
-                             depth_profile=False)  # bundle adjustment may differ in the last bits between runs
+    params = CheckParameters(tolerance_m=0.45, tolerance_given=True,
+                             # bundle adjustment may differ in the last bits between runs
+                             options=ReferenceOptions(depth_profile=False))
 
     def jobs(group: list[Path]) -> list[CheckJob]:
         return [CheckJob(Target(folder, folder / OUTPUT_NAME), params) for folder in group]

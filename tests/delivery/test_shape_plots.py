@@ -8,6 +8,7 @@ import numpy as np
 from test_shapes import lawnmower, noise
 from test_shapes_align import flown_workspace, write_timed_gnss
 
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.check import FAIL, CheckParameters, check_workspace
 from colmap_holdout.delivery.report import render_report
 from colmap_holdout.delivery.shape_plots import shape_section
@@ -19,8 +20,8 @@ def checked(root: Path, gnss: np.ndarray, model_offset: np.ndarray | None = None
     flight = lawnmower()
     names = flown_workspace(root / "ws", flight, model_offset)
     gnss_file = write_timed_gnss(root / "gnss.csv", names, gnss, flight.times)
-    return check_workspace(load_workspace(root / "ws"), CheckParameters(gnss_file=gnss_file,
-                                                                        gnss_accuracy_m=3.0)).to_dict()
+    return check_workspace(load_workspace(root / "ws"), CheckParameters(
+        options=ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0))).to_dict()
 
 
 def test_every_planted_shape_is_drawn_and_named(tmp_path: Path) -> None:

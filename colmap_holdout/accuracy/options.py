@@ -1,0 +1,64 @@
+"""The reference options ``align`` and ``check`` share: GNSS, GCPs and checkpoints, frame, surface, depth profile.
+
+One frozen dataclass nested in both :class:`~colmap_holdout.accuracy.align.AlignParameters`
+and :class:`~colmap_holdout.delivery.check.CheckParameters`, so that a check hands its
+alignment the same options without copying them field by field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+
+#: Options written to the JSON ``parameters`` only when given (older outputs, and the golden ones, lack them).
+WHEN_GIVEN = ("checkpoints", "gcp_height_unit")
+
+
+@dataclass(frozen=True)
+class ReferenceOptions:
+    """What the external reference is and how it is read: camera GNSS, GCPs, the frame, a surface, the profile."""
+
+    gnss_source: str | None = None
+    gnss_file: Path | None = None
+    crs: str | None = None
+    gcps: Path | None = None
+    #: ``--checkpoints``: comma-separated GCP names, or the path of a second gcp_list.txt.
+    checkpoints: str | None = None
+    #: ``--gcp-height-unit m|ft|us-ft``: overrides the CRS's vertical unit for GCP heights.
+    gcp_height_unit: str | None = None
+    model_frame: str | None = None
+    checkpoint_accuracy: tuple[float, float] | None = None
+    gnss_accuracy_m: float | None = None
+    inlier_threshold_m: float | None = None
+    reference_surface: Path | None = None
+    surface_crs: str | None = None
+    surface_radius_m: float = DEFAULT_RADIUS_M
+    depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
+    depth_epsilon: float = DEFAULT_DEPTH_EPSILON
+    depth_profile: bool = True
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (paths as strings, tuples as lists); the :data:`WHEN_GIVEN` options only when set."""
+        data: dict[str, Any] = {}
+        for item in dataclasses.fields(self):
+            value = getattr(self, item.name)
+            if item.name in WHEN_GIVEN and value is None:
+                continue
+            if isinstance(value, Path):
+                value = str(value)
+            elif isinstance(value, tuple):
+                value = list(value)
+            data[item.name] = value
+        return data
+
+
+def ordered(data: dict[str, Any], order: Sequence[str]) -> dict[str, Any]:
+    """``data`` with the keys of ``order`` first, in that order (the stable JSON layout), then the rest."""
+    return {**{key: data[key] for key in order if key in data},
+            **{key: value for key, value in data.items() if key not in order}}
