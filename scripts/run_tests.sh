@@ -24,4 +24,6 @@ echo "== ruff"
 echo "== mypy"
 "$VENV/bin/mypy" colmap_holdout
 echo "== pytest"
-"$VENV/bin/python" -m pytest -q -p no:cacheprovider "$@"
+# One worker per core (pytest-xdist); whole files go to one worker, so a module's fixtures are
+# built once. The 15 slowest tests are listed at the end.
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider -n auto --dist loadfile --durations=15 "$@"

@@ -22,6 +22,7 @@ from pyproj import Transformer
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame, wgs84_to_ecef
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.io.workspace import load_workspace
@@ -59,7 +60,7 @@ class Sample:
 def read_sample() -> Sample:
     """The sample as ``align`` sees it."""
     workspace = load_workspace(sample_workspace())
-    result = align_workspace(workspace, AlignParameters())
+    result = align_workspace(workspace, AlignParameters(ReferenceOptions(depth_profile=False)))  # no profile needed
     rows = {row["name"]: row for row in result.rows if row.get("lat") is not None}
     names = sorted(rows)
     s = result.summary

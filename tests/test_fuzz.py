@@ -1,8 +1,11 @@
 """Fuzzing the decoders of untrusted files with hypothesis.
 
 Each decoder either returns or raises :class:`BadInputError` (a clear one-line error);
-any other exception is a bug. CI runs 1,000 examples per decoder; set
-``COLMAP_HOLDOUT_FUZZ_EXAMPLES=10000`` for the documented longer run.
+any other exception is a bug. CI runs 1,000 examples per decoder, except the two text
+decoders whose examples cost tens of milliseconds each (pyproj CRS look-ups, float parsing
+of whole files): 200 each, derandomised in CI so every run sees the same ones. Set
+``COLMAP_HOLDOUT_FUZZ_EXAMPLES=10000`` for the documented longer run (the text decoders
+then get a fifth of it).
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from colmap_holdout.errors import BadInputError
 EXAMPLES = int(os.environ.get("COLMAP_HOLDOUT_FUZZ_EXAMPLES", "1000"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow],
                 derandomize=os.environ.get("CI") == "true")
+#: The slow text decoders: a fifth of the examples (60 ms each for a GCP list, most of it pyproj).
+FUZZ_TEXT = settings(FUZZ, max_examples=max(1, EXAMPLES // 5))
 
 XMP_TEMPLATE = (
     '<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
@@ -58,7 +63,7 @@ text_lines = st.lists(
 )
 
 
-@FUZZ
+@FUZZ_TEXT
 @given(text_lines)
 def test_gnss_text_file(lines: list[str]) -> None:
     path = scratch_file("\n".join(lines).encode("utf-8", "surrogatepass"), ".txt")
@@ -79,7 +84,7 @@ gcp_headers = st.one_of(
 )
 
 
-@FUZZ
+@FUZZ_TEXT
 @given(gcp_headers, text_lines)
 def test_gcp_list(header: str, lines: list[str]) -> None:
     path = scratch_file("\n".join([header, *lines]).encode("utf-8", "surrogatepass"), ".txt")

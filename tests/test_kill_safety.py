@@ -42,12 +42,15 @@ COMMANDS: dict[str, tuple[list[str], str]] = {
     "corrupt": (["corrupt", "{ws}", "--fraction", "0.5", "--seed", "3", "-o", "{out}", "-q"], "holdout_corrupt.json"),
     "remap": (["remap", "{ws}", "-o", "{out}", "-q", "--threads", "1"], "holdout_stability.json"),
 }
+#: Mapping 40 images takes seconds a run, and the test makes 13 runs: remap kills a smaller scene
+#: (its kill window scales with its own duration, so the kills still land in every phase).
+SCENE = {"remap": (16, 300)}
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_sigkill_leaves_no_complete_looking_output(command: str, synthetic_workspace: Callable[..., Path],
                                                    tmp_path: Path) -> None:
-    workspace = synthetic_workspace(40, 600)
+    workspace = synthetic_workspace(*SCENE.get(command, (40, 600)))
     source_digest = digest(workspace / "database.db")
     template, record = COMMANDS[command]
     rng = random.Random(f"kill:{command}")
@@ -107,3 +110,27 @@ def test_two_concurrent_scores_both_write_valid_json(synthetic_workspace: Callab
     document = json.loads((workspace / "holdout_score.json").read_text())
     assert document["status"] == "ok" and document["summary"]["confidence"] == 1.0
     assert not list(workspace.glob(".holdout_score.json.*"))
+
+
+def test_ctrl_c_at_any_moment_is_exit_130_and_one_line(synthetic_workspace: Callable[..., Path]) -> None:
+    """SIGINT while the command loads (pycolmap's import included) or runs: exit 130, one line, no traceback.
+
+    A Ctrl-C inside pycolmap's import used to come out as an internal error (exit 70), or as a death
+    by SIGINT (-2) after the line was printed.
+    """
+    workspace = synthetic_workspace(30, 400)
+    command = CLI + ["score", str(workspace), "-q", "--json", "-"]
+    started = time.monotonic()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    duration = time.monotonic() - started
+    codes = []
+    for fraction in (0.15, 0.3, 0.45, 0.6, 0.75, 0.9):
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(fraction * duration)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+        codes.append(process.returncode)
+        assert process.returncode in (0, 130), (fraction, process.returncode, stderr)
+        if process.returncode == 130:
+            assert stderr.strip() == "colmap-holdout: error: interrupted", stderr
+    assert 130 in codes, codes

@@ -12,6 +12,7 @@ modules of ``stats`` (scipy) or ``graph`` (networkx). ``--help`` lists the comma
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -122,4 +123,35 @@ def main(argv: Sequence[str] | None = None) -> None:
     except UnverifiedError as exc:
         fail(str(exc), EXIT_UNVERIFIED)
     except Exception as exc:  # noqa: BLE001 - never a traceback, never a pass
+        if interrupted_inside(exc):  # e.g. pycolmap turns a Ctrl-C during its import into a RuntimeError
+            fail("interrupted", EXIT_INTERRUPTED)
         fail(internal_error_message(exc), EXIT_INTERNAL)
+
+
+def run() -> None:
+    """The console entry point: :func:`main`, with an interrupted run ending on exit code 130.
+
+    A Ctrl-C that lands while an extension module runs Python code (pycolmap during its import)
+    makes CPython kill itself with SIGINT at exit, whatever the exit code asked for: so an
+    interrupted run leaves at once, its one line flushed.
+    """
+    try:
+        main()
+    except SystemExit as exc:
+        if exc.code == EXIT_INTERRUPTED:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(EXIT_INTERRUPTED)
+        raise
+
+
+def interrupted_inside(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt lies anywhere in the exception's chain (its cause or context)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False

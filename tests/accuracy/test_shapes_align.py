@@ -55,7 +55,7 @@ def test_tag_delay_read_back_through_align_and_check(tmp_path: Path, capsys: pyt
     gnss = flight.enu + 0.5 * flight.velocity + noise(len(names), 1.0, 3)
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, gnss, flight.times)
     result = align_workspace(load_workspace(root), AlignParameters(
-        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0)))
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0, depth_profile=False)))
     shapes = result.summary["shapes"]
     assert shapes["order_from"] == "capture_time" and shapes["times_from"] == SOURCE_FILE_TIME
     assert shapes["timing_offset_s"] == pytest.approx(0.5, abs=0.05) and shapes["timing_offset_significant"]
@@ -70,7 +70,7 @@ def test_tag_delay_read_back_through_align_and_check(tmp_path: Path, capsys: pyt
     shape_warnings = [w for w in finding.warnings if w.startswith("the GNSS tags lag the exposures by 0.")]
     assert len(shape_warnings) == 1 and "ahead of the camera along the airframe" in shape_warnings[0]
 
-    run = run_cli(capsys, "align", root, "--gnss", gnss_file, "--gnss-accuracy", "3", "--output",
+    run = run_cli(capsys, "align", root, "--gnss", gnss_file, "--gnss-accuracy", "3", "--no-depth-profile", "--output",
                   tmp_path / "a.json")
     assert run.code == 0
     printed = " ".join(re.sub("[│╭╮╰╯─]", " ", run.stdout).split())
@@ -86,7 +86,7 @@ def test_drift_run_is_one_line_in_check(tmp_path: Path) -> None:
     gnss[:8, 2] += [40.0, 32.0, 25.0, 19.0, 14.0, 10.0, 3.0, 1.0]
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, gnss, flight.times)
     result = align_workspace(load_workspace(root), AlignParameters(
-        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0)))
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0, depth_profile=False)))
     run, = result.summary["shapes"]["runs"]
     assert run["smooth"] and run["count"] == 6 and (run["first"], run["last"]) == (names[0], names[5])
     finding = external_finding(result, 10.0)
@@ -105,7 +105,7 @@ def test_dome_through_align(tmp_path: Path) -> None:
     names = flown_workspace(root, flight, bent)
     gnss_file = write_timed_gnss(tmp_path / "gnss.csv", names, flight.enu + noise(len(names), 0.2, 5), flight.times)
     shapes = align_workspace(load_workspace(root), AlignParameters(
-        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0))).summary["shapes"]
+        ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=1.0, depth_profile=False))).summary["shapes"]
     assert shapes["dome_m"] == pytest.approx(3.0, abs=0.3) and shapes["dome_t"] > 3 and shapes["dome_significant"]
 
 

@@ -22,13 +22,14 @@ def copies(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 def test_check_fails_the_shifted_delivery_only_as_delivered(copies: dict[str, Path], tmp_path: Path,
                                                             capsys: pytest.CaptureFixture[str]) -> None:
-    fitted = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--output", tmp_path / "fitted.json")
+    fitted = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--no-depth-profile", "--output",
+                     tmp_path / "fitted.json")
     assert fitted.code == 5, fitted.stderr  # the fitted check alone cannot see the shift (3D points: UNVERIFIED)
     document = json.loads((tmp_path / "fitted.json").read_text())
     assert document["summary"]["findings"]["external_accuracy"] == "PASS"
     assert document["summary"]["delivered_rmse_m"] is None
-    delivered = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--model-frame", "ecef",
-                        "--output", tmp_path / "delivered.json")
+    delivered = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--no-depth-profile",
+                        "--model-frame", "ecef", "--output", tmp_path / "delivered.json")
     assert delivered.code == 1, delivered.stderr
     document = json.loads((tmp_path / "delivered.json").read_text())
     s = document["summary"]
@@ -56,14 +57,16 @@ def test_skip_done_keeps_the_model_frame_apart(copies: dict[str, Path], tmp_path
                                                capsys: pytest.CaptureFixture[str]) -> None:
     root = tmp_path / "ws"
     shutil.copytree(copies["ecef"], root)
-    options = ("--tolerance", "1", "--model-frame", "ECEF", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
+    options = ("--tolerance", "1", "--no-depth-profile", "--model-frame", "ECEF", "--checkpoint-accuracy", "0.02,0.03",
+               "--skip-done")
     first = run_cli(capsys, "check", root, *options)
     assert first.code == 5 and "wrote" in first.stdout, first.stderr
     parameters = json.loads((root / "holdout_check.json").read_text())["parameters"]
     assert parameters["model_frame"] == "ecef" and parameters["checkpoint_accuracy"] == [0.02, 0.03]
     again = run_cli(capsys, "check", root, *options)
     assert again.code == 5 and "reused" in again.stdout
-    fitted = run_cli(capsys, "check", root, "--tolerance", "1", "--checkpoint-accuracy", "0.02,0.03", "--skip-done")
+    fitted = run_cli(capsys, "check", root, "--tolerance", "1", "--no-depth-profile", "--checkpoint-accuracy",
+                     "0.02,0.03", "--skip-done")
     assert fitted.code == 5 and "reused" not in fitted.stdout
     assert json.loads((root / "holdout_check.json").read_text())["summary"]["delivered_rmse_m"] is None
 
@@ -71,8 +74,8 @@ def test_skip_done_keeps_the_model_frame_apart(copies: dict[str, Path], tmp_path
 def test_report_shows_the_survey_tables(copies: dict[str, Path], tmp_path: Path,
                                         capsys: pytest.CaptureFixture[str]) -> None:
     page_path = tmp_path / "report.html"
-    run = run_cli(capsys, "report", copies["shifted"], "--tolerance", "1", "--model-frame", "ecef", "--output",
-                  page_path)
+    run = run_cli(capsys, "report", copies["shifted"], "--tolerance", "1", "--no-depth-profile",
+                  "--model-frame", "ecef", "--output", page_path)
     assert run.code == 0, run.stderr
     page = page_path.read_text()
     assert '<h2 id="survey">' in page and '<h3 id="survey_delivered">cameras against GNSS, as delivered (no fit)' \
@@ -101,8 +104,8 @@ def test_check_judges_gcps_as_delivered(copies: dict[str, Path], tmp_path: Path,
                                         capsys: pytest.CaptureFixture[str]) -> None:
     gcps = tmp_path / "gcp_list.txt"
     write_checkpoints(gcps, read_sample(), 25, 5)
-    run = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--model-frame", "ecef", "--gcps", gcps,
-                  "--json", "-")
+    run = run_cli(capsys, "check", copies["shifted"], "--tolerance", "1", "--no-depth-profile", "--model-frame", "ecef",
+                  "--gcps", gcps, "--json", "-")
     assert run.code == 1, run.stderr
     document = run.json()
     points = next(f for f in document["findings"] if f["finding"] == "points_3d")  # the checkpoints judge the points

@@ -21,7 +21,8 @@ def checked(root: Path, gnss: np.ndarray, model_offset: np.ndarray | None = None
     names = flown_workspace(root / "ws", flight, model_offset)
     gnss_file = write_timed_gnss(root / "gnss.csv", names, gnss, flight.times)
     return check_workspace(load_workspace(root / "ws"), CheckParameters(
-        options=ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0))).to_dict()
+        options=ReferenceOptions(gnss_file=gnss_file, gnss_accuracy_m=3.0,
+                                 depth_profile=False))).to_dict()
 
 
 def test_every_planted_shape_is_drawn_and_named(tmp_path: Path) -> None:
