@@ -1,4 +1,5 @@
 site_name: colmap-holdout
+site_description: Track-leakage-free hold-out self-validation and external accuracy checks for COLMAP reconstructions
 docs_dir: docs
 theme:
   name: material
@@ -15,6 +16,10 @@ markdown_extensions:
   - admonition
 nav:
   - Home: index.md
+  - Walkthroughs:
+      - Check a COLMAP delivery: walkthroughs/colmap-delivery.md
+      - Check an OpenDroneMap project: walkthroughs/opendronemap.md
+      - Reproduce the paper: walkthroughs/paper.md
   - Reference by command:
       - score: score.md
       - align: align.md
@@ -32,3 +37,4 @@ nav:
       - surfaces: surfaces.md
   - Results: results.md
   - Reliability: reliability.md
+  - Layout, data and licences: layout.md

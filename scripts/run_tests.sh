@@ -23,5 +23,9 @@ echo "== ruff"
 "$VENV/bin/ruff" check colmap_holdout tests scripts benchmarks
 echo "== mypy"
 "$VENV/bin/mypy" colmap_holdout
+echo "== docs (mkdocs build --strict: a broken link or anchor fails)"
+DOCS_SITE="$(mktemp -d)"
+NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict -q -d "$DOCS_SITE"
+rm -rf "$DOCS_SITE"
 echo "== pytest"
 "$VENV/bin/python" -m pytest -q -p no:cacheprovider "$@"
