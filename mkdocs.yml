@@ -3,6 +3,12 @@ site_description: Track-leakage-free hold-out self-validation and external accur
 docs_dir: docs
 theme:
   name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+extra_css:
+  - stylesheets/extra.css
 strict: true
 validation:
   omitted_files: warn
@@ -14,6 +20,9 @@ markdown_extensions:
       slugify: !!python/object/apply:pymdownx.slugs.slugify {kwds: {case: lower}}
   - tables
   - admonition
+  - attr_list
+  - pymdownx.highlight
+  - pymdownx.superfences
 nav:
   - Home: index.md
   - Walkthroughs:
