@@ -1,4 +1,4 @@
-"""The docs site builds with ``mkdocs build --strict``, and a broken link or anchor fails the build.
+"""The docs site builds with ``mkdocs build --strict``, a broken link or anchor fails it, and the README stays short.
 
 The build runs on a copy of ``docs/`` and ``mkdocs.yml`` in tmp_path, so nothing is written
 into the repository.
@@ -16,12 +16,11 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
-pytest.importorskip("mkdocs", reason="mkdocs is not installed (the 'docs' or 'test' extra)")
-pytest.importorskip("material", reason="mkdocs-material is not installed (the 'docs' or 'test' extra)")
-
 
 def site_copy(root: Path) -> Path:
-    """``mkdocs.yml`` and ``docs/`` copied into ``root``."""
+    """``mkdocs.yml`` and ``docs/`` copied into ``root`` (skips when MkDocs or its theme is not installed)."""
+    pytest.importorskip("mkdocs", reason="mkdocs is not installed (the 'docs' or 'test' extra)")
+    pytest.importorskip("material", reason="mkdocs-material is not installed (the 'docs' or 'test' extra)")
     root.mkdir()
     shutil.copy2(REPO / "mkdocs.yml", root / "mkdocs.yml")
     shutil.copytree(REPO / "docs", root / "docs")
@@ -53,3 +52,12 @@ def test_the_docs_build_strictly_and_a_planted_broken_link_or_anchor_fails(tmp_p
     assert "'walkthroughs/no-such-page.md' is not found" in output
     assert "does not contain an anchor '#no-such-heading'" in output
     assert "Aborted with 2 warnings in strict mode" in output
+
+
+def test_the_readme_is_short_and_starts_with_the_two_commands() -> None:
+    readme = (REPO / "README.md").read_text()
+    assert len(readme.splitlines()) <= 120
+    first_block = readme.split("```bash\n", 1)[1].split("```", 1)[0].splitlines()
+    assert first_block == [
+        "python3 -m venv .venv && .venv/bin/pip install -q . && .venv/bin/colmap-holdout score --sample",
+        "bash scripts/run_tests.sh"]
