@@ -355,18 +355,36 @@ def check_database_vanishes(_: pytest.MonkeyPatch, root: Path) -> None:
     (root / "database.db").unlink()
 
 
+@pytest.fixture(scope="module")
+def checked_sample(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A copy of the sample checked once without a fault: PASS at 12 m, its holdout_check.json beside it.
+
+    The truth every check fault is measured against (the depth profile's +-6 m fixes the sample's
+    3D points at 12 m; at 1 m they are UNVERIFIED), computed once for all of them.
+    """
+    from conftest import copy_workspace
+
+    from colmap_holdout.commands import main
+    from colmap_holdout.sample import sample_workspace
+
+    root = copy_workspace(sample_workspace(), tmp_path_factory.mktemp("checked") / "ws")
+    try:
+        main(["check", str(root), "--tolerance", "12", "-q"])
+        code = 0
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    assert code == 0 and json.loads((root / "holdout_check.json").read_text())["summary"]["verdict"] == "PASS"
+    return root
+
+
 @pytest.mark.parametrize("fault", [score_internal_error, align_internal_error, score_all_views_fail,
                                    check_database_vanishes, depth_refit_unusable, depth_profile_internal_error],
                          ids=lambda f: f.__name__)
-def test_check_faults_never_pass(fault: Fault, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-                                 tmp_path: Path) -> None:
+def test_check_faults_never_pass(fault: Fault, checked_sample: Path, monkeypatch: pytest.MonkeyPatch,
+                                 capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     from conftest import copy_workspace
 
-    from colmap_holdout.sample import sample_workspace
-
-    root = copy_workspace(sample_workspace(), tmp_path / "ws")
-    # the truth: PASS at 12 m, where the depth profile's +-6 m fixes the sample's 3D points (1 m: UNVERIFIED)
-    assert run_cli(capsys, "check", root, "--tolerance", "12", "-q").code == 0
+    root = copy_workspace(checked_sample, tmp_path / "ws")  # with the fault-free PASS written beside it
     with monkeypatch.context() as mp:
         fault(mp, root)
         run = run_cli(capsys, "check", root, "--tolerance", "12", "-q")

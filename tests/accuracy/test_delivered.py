@@ -39,7 +39,7 @@ def copies(sample: Sample, tmp_path_factory: pytest.TempPathFactory) -> dict[str
 
 
 def align_json(capsys: pytest.CaptureFixture[str], workspace: Path, *args: str) -> dict[str, Any]:
-    run = run_cli(capsys, "align", workspace, *args, "--json", "-")
+    run = run_cli(capsys, "align", workspace, *args, "--no-depth-profile", "--json", "-")  # no profile needed
     assert run.code == 0, run.stderr
     return run.json()
 
