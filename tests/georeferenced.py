@@ -13,6 +13,7 @@ into WGS84 and then UTM, plus seeded Gaussian noise of known sigma.
 from __future__ import annotations
 
 import shutil
+import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,16 +128,34 @@ def checkpoints(count: int) -> list[tuple[np.ndarray, list[tuple[str, float, flo
     return chosen
 
 
-def write_checkpoints(path: Path, sample: Sample, count: int, seed: int) -> np.ndarray:
-    """An OpenDroneMap gcp_list.txt in UTM 15N; returns the added noise (ENU metres), one row per GCP."""
+def write_checkpoints(path: Path, sample: Sample, count: int, seed: int, sigma: np.ndarray | float = SIGMA,
+                      crs: str = UTM, header: str = "WGS84 UTM 15N", height_factor: float = 1.0,
+                      shift_enu: dict[int, np.ndarray] | None = None) -> np.ndarray:
+    """An OpenDroneMap gcp_list.txt (default UTM 15N); returns the added noise (ENU metres), one row per GCP.
+
+    ``crs`` and ``header`` give another CRS (its X Y in easting-northing order); heights are
+    divided by ``height_factor`` (metres per unit of the file's heights). ``shift_enu``
+    moves the survey of some points (index to ENU metres) beyond the noise.
+    """
     points = checkpoints(count)
-    noise = np.random.default_rng(seed).normal(0.0, SIGMA, size=(count, 3))
+    noise = np.random.default_rng(seed).normal(0.0, sigma, size=(count, 3))
+    for index, shift in (shift_enu or {}).items():
+        noise[index] += shift
     survey = sample.similarity.apply(np.array([xyz for xyz, _ in points])) + noise
     lat, lon, h = sample.frame.geodetic(survey)
-    east, north, up = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(lon, lat, h)
-    lines = ["WGS84 UTM 15N"]
+    east, north, up = Transformer.from_crs("EPSG:4979", crs, always_xy=True).transform(lon, lat, h)
+    lines = [header]
     for k, (_, observations) in enumerate(points):
-        xyz = f"{float(east[k])!r} {float(north[k])!r} {float(up[k])!r}"
+        xyz = f"{float(east[k])!r} {float(north[k])!r} {float(up[k]) / height_factor!r}"
         lines += [f"{xyz} {px!r} {py!r} {name} cp{k:02d}" for name, px, py in observations]
     path.write_text("\n".join(lines) + "\n")
     return noise
+
+
+def without_gnss(destination: Path) -> Path:
+    """A copy of the sample with its pose priors deleted (and, as the sample has none, no images folder)."""
+    shutil.copytree(sample_workspace(), destination)
+    with sqlite3.connect(destination / "database.db") as connection:
+        connection.execute("DELETE FROM pose_priors")
+    connection.close()
+    return destination

@@ -26,7 +26,8 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
-from colmap_holdout.accuracy.gcps import evaluate_gcps, gcp_list_for
+from colmap_holdout.accuracy.gcp_inputs import gcp_step
+from colmap_holdout.accuracy.gcp_reference import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times, workspace_request
@@ -267,22 +268,37 @@ def empty_gnss_summary() -> dict[str, Any]:
     return {**dict.fromkeys(keys), "n_common": 0, "n_oos": 0, "sources": {}, "sources_tried": []}
 
 
-def surface_fields(reconstruction: pycolmap.Reconstruction, alignment: GnssAlignment | None,
-                   params: AlignParameters) -> tuple[dict[str, Any], list[str]]:
-    """``--reference-surface``: the 3D points after the camera similarity, or as delivered with ``--model-frame``."""
+Metric = tuple[Similarity, LocalFrame, str]
+
+
+def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -> Metric | None:
+    """The similarity to ENU metres, its frame and its label: the control similarity where it fixed the frame."""
+    if gcps is not None and gcps.reference == CONTROL_REFERENCE and gcps.similarity is not None:
+        assert gcps.frame is not None
+        return gcps.similarity, gcps.frame, "control similarity (in-sample control fit)"
     if alignment is None:
-        raise BadInputError("--reference-surface needs GNSS positions of the cameras (the camera-based similarity)")
-    assert params.options.reference_surface is not None
+        return None
+    return alignment.similarity, alignment.frame, "camera similarity (in-sample GNSS fit)"
+
+
+def surface_fields(reconstruction: pycolmap.Reconstruction, metric: Metric | None,
+                   params: AlignParameters) -> tuple[dict[str, Any], list[str]]:
+    """``--reference-surface``: the 3D points after the similarity, or as delivered with ``--model-frame``."""
+    if metric is None:
+        raise BadInputError("--reference-surface needs GNSS positions of the cameras or control GCPs (a similarity "
+                            "to metres)")
+    similarity, frame, label = metric
+    options = params.options
+    assert options.reference_surface is not None
     points = np.array([point.xyz for point in reconstruction.points3D.values()], dtype=np.float64).reshape(-1, 3)
-    if params.options.model_frame is not None:
-        enu = model_to_local(parse_model_frame(params.options.model_frame), points, alignment.frame)
-        compared_as = f"as delivered ({params.options.model_frame}, no fit)"
+    if options.model_frame is not None:
+        enu = model_to_local(parse_model_frame(options.model_frame), points, frame)
+        compared_as = f"as delivered ({options.model_frame}, no fit)"
     else:
-        enu = alignment.similarity.apply(points)
-        compared_as = "after the camera similarity (in-sample GNSS fit)"
-    return evaluate_surface(params.options.reference_surface, params.options.surface_crs,
-                            params.options.surface_radius_m, enu,
-                            alignment.frame, compared_as)
+        enu = similarity.apply(points)
+        compared_as = f"after the {label}"
+    return evaluate_surface(options.reference_surface, options.surface_crs, options.surface_radius_m, enu,
+                            frame, compared_as)
 
 
 def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
@@ -295,7 +311,9 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     notes: list[str] = list(workspace.delivery.notes) if workspace.delivery else []
     alignment: GnssAlignment | None = None
     collection = collect_gnss(request, names, known)
-    if collection.fixes or params.reference is None or params.options.gnss_source is not None:
+    has_gcps = params.options.gcps is not None or bool(workspace.delivery and workspace.delivery.gcps)
+    enough = sum(name in collection.fixes for name in names) >= MIN_POINTS
+    if enough or (params.reference is None and not has_gcps) or params.options.gnss_source is not None:
         if not available_sources(request):
             raise BadInputError("no GNSS source: no database, no images folder and no --gnss FILE")
         alignment = align_gnss(reconstruction, names, held_out, collection, params.robust_drop_fraction,
@@ -304,8 +322,9 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         notes += collection.notes + alignment.notes + [HEIGHT_NOTE]
     else:
         summary = empty_gnss_summary()
-        notes.append(f"no GNSS position for any registered image (tried: {', '.join(collection.tried) or 'none'}): "
-                     "only the --reference comparison is reported")
+        notes.append(f"no GNSS position for {'enough' if collection.fixes else 'any'} registered images (tried: "
+                     f"{', '.join(collection.tried) or 'none'}): " + (
+                         "the GCPs fix the frame" if has_gcps else "only the --reference comparison is reported"))
     summary.update({"n_registered": len(names), "n_held_out": len(held_out), "held_out": held_out,
                     "n_models": len(workspace.models), "scored_model": workspace.scored.index})
     rows = {name: {"name": name, "residual_m": None, "in_sample": name not in held_out, "source": None,
@@ -321,37 +340,36 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         summary.update(ref_summary)
         for name, row in ref_rows.items():
             rows[name].update(row)
-    gcp_list = gcp_list_for(params.options.gcps, workspace.delivery)
-    if gcp_list is not None:
-        if alignment is None:
-            raise BadInputError("--gcps needs GNSS positions of the cameras (the camera-based similarity)")
-        gcp_summary, gcp_rows = evaluate_gcps(reconstruction, gcp_list, alignment.similarity,
-                                              alignment.frame, params.seed, params.options.checkpoint_accuracy)
-        summary.update(gcp_summary)
-        summary["gcp_points"] = gcp_rows
-        notes.append(GCP_NOTE)
     model_frame = params.options.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
-    if model_frame is not None:
-        if alignment is None:
-            raise BadInputError("--model-frame needs GNSS positions of the cameras to compare the delivery with")
+    camera = CameraReference(alignment.similarity, alignment.frame, alignment.enu,
+                             alignment.summary.get("gnss_sigma_m")) if alignment else None
+    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed)
+    if gcps is not None:
+        summary.update(gcps.summary)
+        summary["gcp_points"] = gcps.rows
+        notes += ([GCP_NOTE] if gcps.reference == CAMERA_GNSS else []) + gcps.notes
+    if model_frame is not None and alignment is None and gcps is None and params.options.model_frame is not None:
+        raise BadInputError("--model-frame needs GNSS positions of the cameras (or --gcps) to compare the delivery "
+                            "with")
+    if model_frame is not None and alignment is not None:
         delivered = deliver(model_frame, alignment.names, alignment.centres, alignment.enu, alignment.frame,
-                            summary.get("gcp_points"), params.options.checkpoint_accuracy,
-                                params.options.model_frame is not None)
+                            None, params.options.checkpoint_accuracy, params.options.model_frame is not None)
         summary.update(delivered.summary)
-        if delivered.gcp_points is not None:
-            summary["gcp_points"] = delivered.gcp_points
         for name, row in delivered.rows.items():
             rows[name].update(row)
         notes.append(DELIVERED_NOTE)
+    metric = metric_reference(alignment, gcps)
     if params.options.reference_surface is not None:
-        fields, surface_notes = surface_fields(reconstruction, alignment, params)
+        fields, surface_notes = surface_fields(reconstruction, metric, params)
         summary.update(fields)
         notes += surface_notes
-    depth, depth_notes = depth_fields(workspace, alignment.similarity if alignment else None,
+    depth, depth_notes = depth_fields(workspace, metric[0] if metric else None,
                                       params.depth_request(), alignment.names if alignment else ())
     summary.update(depth)
     notes += depth_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
+    if gcps is not None:
+        summary["sample_of"].update({key: label for key, label in gcps.sample_of.items() if key in summary})
     if params.options.reference_surface is not None:
         summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES,
                                                   DELIVERED if params.options.model_frame else IN_SAMPLE))

@@ -17,7 +17,7 @@ from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_F
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 
 #: Options written to the JSON ``parameters`` only when given (older outputs, and the golden ones, lack them).
-WHEN_GIVEN = ("checkpoints", "gcp_height_unit")
+WHEN_GIVEN = ("checkpoints", "gcp_height_unit", "gcps_in_sample")
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,8 @@ class ReferenceOptions:
     checkpoints: str | None = None
     #: ``--gcp-height-unit m|ft|us-ft``: overrides the CRS's vertical unit for GCP heights.
     gcp_height_unit: str | None = None
+    #: The GCP file is the delivery's own (an ODM project's gcp_list.txt, found, not given): in-sample.
+    gcps_in_sample: bool = False
     model_frame: str | None = None
     checkpoint_accuracy: tuple[float, float] | None = None
     gnss_accuracy_m: float | None = None
@@ -48,7 +50,7 @@ class ReferenceOptions:
         data: dict[str, Any] = {}
         for item in dataclasses.fields(self):
             value = getattr(self, item.name)
-            if item.name in WHEN_GIVEN and value is None:
+            if item.name in WHEN_GIVEN and value in (None, False):
                 continue
             if isinstance(value, Path):
                 value = str(value)

@@ -19,6 +19,7 @@ from colmap_holdout.commands.options import (
     PathType,
     consensus_options,
     depth_options,
+    gcp_options,
     output_options,
     parse_thresholds,
     split_options,
@@ -280,6 +281,7 @@ def render(console: Console, result: Result) -> None:
               help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@gcp_options
 @consensus_options
 @survey_options
 @surface_options
@@ -288,7 +290,8 @@ def render(console: Console, result: Result) -> None:
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
+          ref_thresholds: str | None, gcps: Path | None, checkpoints: str | None, gcp_height_unit: str | None,
+          model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
@@ -334,7 +337,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
     """
     params = AlignParameters(
-        ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, gcps=gcps, model_frame=model_frame,
+        ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, gcps=gcps, checkpoints=checkpoints,
+                         gcp_height_unit=gcp_height_unit, model_frame=model_frame,
                          checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
                          inlier_threshold_m=inlier_threshold, reference_surface=reference_surface,
                          surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,

@@ -19,6 +19,7 @@ from colmap_holdout.commands.options import (
     compose,
     consensus_options,
     depth_options,
+    gcp_options,
     output_options,
     split_options,
     surface_options,
@@ -83,6 +84,7 @@ check_options = compose(
     click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
     click.option("--gcps", type=PathType,
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+    gcp_options,
     consensus_options,
     survey_options,
     surface_options,
@@ -98,10 +100,12 @@ def check_parameters(min_registration: float, tolerance: float | None, gnss_sour
                      inlier_threshold: float | None = None, reference_surface: Path | None = None,
                      surface_crs: str | None = None, surface_radius: float = DEFAULT_RADIUS_M,
                      depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS,
-                     depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False) -> CheckParameters:
+                     depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False,
+                     checkpoints: str | None = None, gcp_height_unit: str | None = None) -> CheckParameters:
     """The parameters the options name."""
     options = ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file.absolute() if gnss_file else None,
-                               crs=crs, gcps=gcps.absolute() if gcps else None, model_frame=model_frame,
+                               crs=crs, gcps=gcps.absolute() if gcps else None, checkpoints=checkpoints,
+                               gcp_height_unit=gcp_height_unit, model_frame=model_frame,
                                checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
                                inlier_threshold_m=inlier_threshold,
                                reference_surface=reference_surface.absolute() if reference_surface else None,
@@ -278,7 +282,8 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
 def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
           database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
-          model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
+          checkpoints: str | None, gcp_height_unit: str | None, model_frame: str | None,
+          checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
           no_depth_profile: bool, fraction: float,
@@ -317,7 +322,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile)
+                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

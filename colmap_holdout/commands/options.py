@@ -180,3 +180,22 @@ output_options = compose(
     click.option("--force", is_flag=True, help="Replace an existing --output file."),
     click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors."),
 )
+
+
+def checkpoints_value(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
+    """``--checkpoints NAMES|FILE``: an existing file is made absolute (a check may run elsewhere); names stay."""
+    if text is None:
+        return None
+    return str(Path(text).absolute()) if Path(text).is_file() else text.strip()
+
+
+#: The roles and units of the GCPs (``align``, ``check``, ``report``).
+gcp_options = compose(
+    click.option("--checkpoints", "checkpoints", metavar="NAMES|FILE", callback=checkpoints_value,
+                 help="Checkpoints: comma-separated GCP names of --gcps, or a second gcp_list.txt (its own CRS "
+                      "header) whose points are all checkpoints. Every other GCP is a control point: with "
+                      "checkpoints named, the control GCPs fix the frame (control similarity)."),
+    click.option("--gcp-height-unit", "gcp_height_unit", type=click.Choice(["m", "ft", "us-ft"]),
+                 help="Unit of the GCP heights [default: the CRS's vertical unit; a projected CRS without one: its "
+                      "horizontal unit; geographic: m]."),
+)

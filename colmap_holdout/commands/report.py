@@ -26,7 +26,8 @@ from colmap_holdout.io.output import resolve_output, write_text_atomic
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
 def report(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
            sample: bool, min_registration: float, tolerance: float | None, gnss_source: str | None,
-           gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
+           gnss_file: Path | None, crs: str | None, gcps: Path | None, checkpoints: str | None,
+           gcp_height_unit: str | None, model_frame: str | None,
            checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
            inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
            surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
@@ -52,7 +53,7 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile)
+                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit)
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)

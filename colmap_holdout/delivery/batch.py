@@ -28,6 +28,7 @@ from colmap_holdout.delivery.check import (
     VERDICT_ORDER,
     CheckParameters,
     check_workspace,
+    checkpoint_file,
     input_hashes,
 )
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
@@ -45,7 +46,7 @@ CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consi
                "points_3d",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
-               "error", "output")
+               "error", "output", "gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers")
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,10 @@ class BatchRow:
     reused: bool = False
     error: str | None = None
     output: str | None = None
+    gcp_reference: str | None = None
+    n_checkpoints: int | None = None
+    checkpoint_rmse_m: float | None = None
+    control_outliers: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (CSV and JSON rows)."""
@@ -145,13 +150,14 @@ def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     layout = locate_delivery(target.workspace, target.input_path)
     if layout is not None:
         gcps = params.options.gcps if params.options.gcps is not None else layout.root / GCP_FILE_NAME
-        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps])
+        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps, checkpoint_file(params)])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
         database = target.workspace / "database.db"
     gcps = params.options.gcps if params.options.gcps is not None else root / GCP_FILE_NAME
-    return input_hashes([folder for _, folder in folders], database, [params.options.gnss_file, gcps])
+    return input_hashes([folder for _, folder in folders], database,
+                        [params.options.gnss_file, gcps, checkpoint_file(params)])
 
 
 def reusable_document(target: Target, params: CheckParameters) -> dict[str, Any] | None:
@@ -186,7 +192,10 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
                     n_outliers=s.get("n_outliers"), outliers=tuple(s.get("outliers") or ()),
                     depth_uncertainty_m=s.get("depth_uncertainty_m"), focal_drift=s.get("focal_drift"),
                     tolerance_m=s["tolerance_m"],
-                    reused=reused, output=str(output) if output is not None else None)
+                    reused=reused, output=str(output) if output is not None else None,
+                    gcp_reference=s.get("gcp_reference"), n_checkpoints=s.get("n_checkpoints"),
+                    checkpoint_rmse_m=s.get("checkpoint_rmse_m"),
+                    control_outliers=tuple(s.get("control_outliers") or ()))
 
 
 def check_target(target: Target, params: CheckParameters) -> Result:

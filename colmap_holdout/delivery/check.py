@@ -45,8 +45,15 @@ from colmap_holdout.accuracy.options import ReferenceOptions, ordered
 from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
+from colmap_holdout.delivery.checkpoints import (
+    GCP_CHECK_FIELDS,
+    external_from_checkpoints,
+    gcps_judge_external,
+    points_figure,
+)
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.io.delivered import FORMAT_ODM
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace
 from colmap_holdout.meta import CAVEAT
@@ -113,10 +120,10 @@ class CheckParameters:
         """The hold-out score's parameters (its defaults, this split)."""
         return ScoreParameters(fraction=self.fraction, seed=self.seed, holdout=self.holdout)
 
-    def align_parameters(self, gcps: Path | None) -> AlignParameters:
-        """The alignment's parameters: the same options (``gcps`` as found) and split."""
-        return AlignParameters(dataclasses.replace(self.options, gcps=gcps), fraction=self.fraction, seed=self.seed,
-                               holdout=self.holdout)
+    def align_parameters(self, gcps: Path | None, in_sample: bool = False) -> AlignParameters:
+        """The alignment's parameters: the same options (``gcps`` as found, in-sample when ODM's own) and split."""
+        return AlignParameters(dataclasses.replace(self.options, gcps=gcps, gcps_in_sample=in_sample),
+                               fraction=self.fraction, seed=self.seed, holdout=self.holdout)
 
 
 @dataclass
@@ -239,7 +246,9 @@ def judged_figure(s: dict[str, Any]) -> tuple[str, str, float] | None:
 
 
 def judged_gcp_figure(s: dict[str, Any]) -> tuple[str, float] | None:
-    """The GCP figure external accuracy is judged on: as delivered (``--model-frame``), else after the fit."""
+    """The GCP figure the 3D points are judged on: the checkpoints (SPEC "Survey control"), else as before."""
+    if s.get("gcp_reference") is not None:
+        return points_figure(s)
     if s.get("gcp_delivered_rmse_m") is not None:
         return (f"GCP RMSE as delivered ({s['delivered_frame']}, no fit) over {s.get('n_gcps_triangulated')} points",
                 s["gcp_delivered_rmse_m"])
@@ -294,6 +303,8 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
     the GCP checkpoints are judged by the 3D-points finding.
     """
     s = align.summary
+    if gcps_judge_external(s):
+        return Finding(EXTERNAL, *external_from_checkpoints(s, tolerance_m, tolerance_given))
     judged = judged_figure(s)
     measured = [(judged[1], judged[2])] if judged else []
     delivered = s.get("delivered_rmse_m") is not None
@@ -473,6 +484,17 @@ def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
     return candidate if candidate.is_file() else None
 
 
+def has_gcps(workspace: Workspace, params: CheckParameters, gcps: Path | None) -> bool:
+    """GCPs to check against: a GCP file (given or found), a checkpoint file, or the delivery's own points."""
+    return gcps is not None or params.options.checkpoints is not None or bool(
+        workspace.delivery is not None and workspace.delivery.gcps)
+
+
+def own_gcps(workspace: Workspace, params: CheckParameters) -> bool:
+    """The GCP file is an ODM project's own gcp_list.txt, found, not given: ODM fitted to it (in-sample)."""
+    return params.options.gcps is None and workspace.delivery is not None and workspace.delivery.format == FORMAT_ODM
+
+
 def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | None:
     """Why no GNSS alignment is possible (None when one is): absence is UNVERIFIED, not an error."""
     request = workspace_request(workspace, params.options.gnss_source, params.options.gnss_file, params.options.crs)
@@ -486,6 +508,12 @@ def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | 
         return (f"only {found} of {len(names)} registered images have a GNSS position (tried: {tried}); "
                 f"a similarity needs at least {MIN_POINTS}")
     return None
+
+
+def checkpoint_file(params: CheckParameters) -> Path | None:
+    """``--checkpoints FILE`` (None for names)."""
+    text = params.options.checkpoints
+    return Path(text) if text is not None and Path(text).is_file() else None
 
 
 def sha256_file(path: Path) -> str:
@@ -514,7 +542,8 @@ def input_hashes(model_folders: Iterable[Path], database_path: Path | None,
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
-    extra = [params.options.gnss_file, gcp_file(workspace, params.options.gcps), params.options.reference_surface]
+    extra = [params.options.gnss_file, gcp_file(workspace, params.options.gcps), params.options.reference_surface,
+             checkpoint_file(params)]
     if workspace.delivery is not None:
         return input_hashes([], None, [*workspace.delivery.files, *extra])
     return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)
@@ -528,8 +557,8 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     notes: list[str] = []
     align: Result | None = None
     reason = missing_gnss_reason(workspace, params)
-    if reason is None:
-        align = align_workspace(workspace, params.align_parameters(gcps))
+    if reason is None or has_gcps(workspace, params, gcps):
+        align = align_workspace(workspace, params.align_parameters(gcps, own_gcps(workspace, params)))
         findings.append(external_finding(align, params.tolerance_m, params.tolerance_given))
         findings.append(points_finding(align.summary, params.tolerance_m))
     else:
@@ -562,6 +591,10 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }
+    if align is not None and "gcp_reference" in align.summary:
+        summary.update({key: align.summary.get(key) for key in GCP_CHECK_FIELDS})
+        if reason is not None:
+            notes.append(f"no camera GNSS ({reason}): the GCPs fix the frame")
     if align is None:
         notes.append(f"external accuracy UNVERIFIED: {reason}")
     inputs = {**score.inputs, "image_path": str(workspace.image_path) if workspace.image_path else None,

@@ -1,0 +1,112 @@
+"""The control similarity (SPEC "Survey control"): control GCPs fix the frame, leave-one-out finds their outliers.
+
+The fit is the least-squares similarity (Umeyama, :func:`fit_similarity`) from the
+triangulated control points to their survey in ENU metres. Each control point's
+leave-one-out residual is its error under the fit on the others: a point is an outlier
+when that residual exceeds both ``3 * median`` of the leave-one-out residuals and
+``3 * H`` (H the checkpoint accuracy, else 0.05 m). The worst outlier is dropped and
+the test repeated while one remains and at least 4 points would stay.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from colmap_holdout.accuracy.sim3 import MIN_POINTS, Similarity, fit_similarity, residual_vectors
+from colmap_holdout.errors import BadInputError
+
+Array = NDArray[np.float64]
+
+#: H of the outlier rule when no ``--checkpoint-accuracy`` is given (metres).
+DEFAULT_H_M = 0.05
+#: The outlier rule's multiples of the median leave-one-out residual and of H.
+OUTLIER_FACTOR = 3.0
+#: Points that must stay after dropping an outlier; also what the leave-one-out needs.
+MIN_LOO = 4
+#: The leave-one-out RMSE over that with X and Y swapped beyond which the columns are swapped.
+SWAP_RATIO = 10.0
+
+
+def fit_or_reason(source: Array, target: Array, what: str) -> tuple[Similarity | None, str | None]:
+    """The similarity, or None and why not (too few points, collinear): never bad input, a missing figure."""
+    if len(source) < MIN_POINTS:
+        return None, f"{what} needs at least {MIN_POINTS} points, got {len(source)}"
+    try:
+        return fit_similarity(source, target, what), None
+    except BadInputError as exc:
+        return None, str(exc)
+
+
+def leave_one_out(source: Array, target: Array) -> Array | None:
+    """(n, 3) residuals, each under the fit on the others; None with fewer than 4 points or a degenerate subset."""
+    source = np.asarray(source, dtype=np.float64).reshape(-1, 3)
+    target = np.asarray(target, dtype=np.float64).reshape(-1, 3)
+    if len(source) < MIN_LOO:
+        return None
+    vectors = np.empty_like(source)
+    for i in range(len(source)):
+        keep = np.arange(len(source)) != i
+        similarity, _ = fit_or_reason(source[keep], target[keep], "leave-one-out fit")
+        if similarity is None:
+            return None
+        vectors[i] = residual_vectors(similarity, source[i:i + 1], target[i:i + 1])[0]
+    return vectors
+
+
+def loo_rmse(source: Array, target: Array) -> float | None:
+    """The 3D RMS of the leave-one-out residuals (None when there are none)."""
+    vectors = leave_one_out(source, target)
+    return None if vectors is None else float(np.sqrt(np.mean(np.sum(vectors ** 2, axis=1))))
+
+
+def find_outliers(source: Array, target: Array, h_m: float) -> tuple[list[int], dict[int, Array]]:
+    """Indices of the control outliers, worst first, and each one's leave-one-out residual when it was dropped."""
+    remaining = list(range(len(source)))
+    dropped: list[int] = []
+    residuals: dict[int, Array] = {}
+    while len(remaining) - 1 >= MIN_LOO:
+        vectors = leave_one_out(source[remaining], target[remaining])
+        if vectors is None:
+            break
+        norms = np.linalg.norm(vectors, axis=1)
+        limit = max(OUTLIER_FACTOR * float(np.median(norms)), OUTLIER_FACTOR * h_m)
+        worst = int(np.argmax(norms))
+        if not norms[worst] > limit:
+            break
+        index = remaining.pop(worst)
+        dropped.append(index)
+        residuals[index] = vectors[worst]
+    return dropped, residuals
+
+
+@dataclass(frozen=True)
+class ControlFit:
+    """The control similarity on the kept control points; the outliers by index, with their residuals."""
+
+    similarity: Similarity | None
+    reason: str | None
+    kept: list[int]
+    outliers: list[int]
+    outlier_residuals: dict[int, Array]
+
+
+def control_fit(source: Array, target: Array, h_m: float | None) -> ControlFit:
+    """Outliers by leave-one-out, then the least-squares fit on the rest (None with the reason when impossible)."""
+    source = np.asarray(source, dtype=np.float64).reshape(-1, 3)
+    target = np.asarray(target, dtype=np.float64).reshape(-1, 3)
+    outliers, residuals = find_outliers(source, target, DEFAULT_H_M if h_m is None else h_m)
+    kept = [i for i in range(len(source)) if i not in outliers]
+    similarity, reason = fit_or_reason(source[kept], target[kept], "the control similarity")
+    return ControlFit(similarity, reason, kept, outliers, residuals)
+
+
+def columns_swapped(source: Array, target: Array, swapped: Array | None) -> bool:
+    """True when the leave-one-out RMSE is more than 10 times that of the same fit with X and Y swapped."""
+    if swapped is None:
+        return False
+    plain = loo_rmse(source, target)
+    other = loo_rmse(source, swapped)
+    return plain is not None and other is not None and plain > SWAP_RATIO * other

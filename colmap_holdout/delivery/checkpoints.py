@@ -1,0 +1,104 @@
+"""``check`` on GCP checkpoints (SPEC "Survey control", "In check"): the external finding and the 3D points' figure.
+
+Where the GCPs fixed the frame (``gcp_reference`` ``model_frame`` or ``control``, and no
+camera GNSS judged as before), external accuracy is judged from the checkpoints: the named
+ones, else the GCP cross-validation, and as delivered with ``--model-frame``. It PASSes
+within the tolerance, FAILs beyond it and for any control outlier (named), and is
+UNVERIFIED, naming what is missing, when there is no checkpoint figure. In-sample GCPs
+(an ODM project's own) never pass.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+MODEL_FRAME = "model_frame"
+CONTROL = "control"
+PASS = "PASS"
+FAIL = "FAIL"
+UNVERIFIED = "UNVERIFIED"
+OUTLIER_MEANING = "mislabelled, mis-clicked or mis-surveyed"
+#: Check summary fields taken from the align summary when GCPs were judged (batch rows read them).
+GCP_CHECK_FIELDS = ("gcp_reference", "n_control", "n_checkpoints", "checkpoint_rmse_m", "gcp_cv_rmse_m",
+                    "control_outliers")
+
+Verdict = tuple[str, str, list[str], dict[str, Any], list[str]]
+
+
+def gcps_judge_external(s: dict[str, Any]) -> bool:
+    """The checkpoints judge external accuracy: the GCPs fixed the frame, and camera GNSS is not judged as before."""
+    return s.get("gcp_reference") in (MODEL_FRAME, CONTROL) and bool(s.get("checkpoints_named")
+                                                                     or not s.get("n_common"))
+
+
+def checkpoint_figure(s: dict[str, Any]) -> tuple[str, str, float, int, int] | None:
+    """The checkpoint figure: its key, label, value, checkpoint count and control count (None without one)."""
+    n_control = s.get("n_control") or 0
+    if s.get("gcp_reference") == MODEL_FRAME and s.get("checkpoint_rmse_m") is not None:
+        n = s["n_checkpoints"]
+        return ("checkpoint_rmse_m", f"GCP RMSE as delivered ({s.get('gcp_frame')}, no fit) over {n} points",
+                s["checkpoint_rmse_m"], n, n_control)
+    if s.get("checkpoint_rmse_m") is not None:
+        n = s["n_checkpoints"]
+        where = "the control similarity" if s.get("gcp_reference") == CONTROL else "the camera similarity"
+        return ("checkpoint_rmse_m", f"checkpoint RMSE over {n} points after {where}", s["checkpoint_rmse_m"], n,
+                n_control)
+    if s.get("gcp_cv_rmse_m") is not None and s.get("gcp_reference") != MODEL_FRAME:
+        n = s["n_gcp_cv"]
+        return ("gcp_cv_rmse_m", f"GCP cross-validation RMSE over {n} points, each out of sample",
+                s["gcp_cv_rmse_m"], n, n - 1)
+    return None
+
+
+def points_figure(s: dict[str, Any]) -> tuple[str, float] | None:
+    """The 3D points' GCP figure: ``checkpoint_rmse_m``, else ``gcp_cv_rmse_m``; never control or in-sample points."""
+    figure = checkpoint_figure(s)
+    return (figure[1], figure[2]) if figure is not None else None
+
+
+def missing_reason(s: dict[str, Any]) -> str:
+    """What is missing for a checkpoint figure."""
+    if s.get("gcp_in_sample") and not s.get("checkpoints_named"):
+        return ("only the delivery's own GCPs (in-sample: ODM fitted the model to them); name checkpoints or give "
+                "them in their own file (--checkpoints)")
+    if s.get("gcp_reference") == MODEL_FRAME:
+        return "no checkpoint is triangulated (as delivered, 1 triangulated checkpoint is needed)"
+    if s.get("control_reason"):
+        return f"{s['control_reason']} (3 control points that are not collinear are needed)"
+    if s.get("checkpoints_named"):
+        return "no named checkpoint is triangulated (seen in at least 2 registered images)"
+    return s.get("gcp_cv_reason") or "no GCP figure"
+
+
+def outlier_headline(s: dict[str, Any]) -> str:
+    """Every control outlier by name with its leave-one-out error."""
+    named = "; ".join(f"control point {name} is {error:.1f} m off the others"
+                      for name, error in zip(s["control_outliers"], s.get("control_outlier_errors_m", []),
+                                             strict=False))
+    return f"{len(s['control_outliers'])} control outlier(s): {named}: {OUTLIER_MEANING}"
+
+
+def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_given: bool) -> Verdict:
+    """Verdict, headline, lines, evidence and warnings of external accuracy judged on the checkpoints."""
+    figure = checkpoint_figure(s)
+    evidence = {"tolerance_m": tolerance_m, "tolerance_given": tolerance_given, "judged": figure[0] if figure else None,
+                **{key: s.get(key) for key in (*GCP_CHECK_FIELDS, "control_rmse_m", "n_gcp_cv", "gcp_in_sample",
+                                               "checkpoints_named", "gcp_height_unit")}}
+    stated = "" if tolerance_given else " (the default: set --tolerance to the delivery's specification)"
+    lines = [f"tolerance: {tolerance_m:g} m{stated}"]
+    if figure is not None:
+        lines.append(f"{figure[1]}: {figure[2]:.3f} m")
+        lines.append(f"judged: {figure[3]} checkpoints (control: {figure[4]} points)")
+    if s.get("control_rmse_m") is not None:
+        lines.append(f"control RMSE over {s.get('n_control')} points: {s['control_rmse_m']:.3f} m (in-sample: the "
+                     "fit saw these points)")
+    warnings = list(s.get("gcp_warnings") or [])
+    if s.get("control_outliers"):
+        return FAIL, outlier_headline(s), lines, evidence, warnings
+    if figure is None:
+        return UNVERIFIED, f"no checkpoint figure: {missing_reason(s)}", lines, evidence, warnings
+    if figure[2] > tolerance_m:
+        return (FAIL, f"checkpoints beyond tolerance: {figure[2]:.3f} m > {tolerance_m:g} m ({figure[1]})", lines,
+                evidence, warnings)
+    return (PASS, f"checkpoints within tolerance: {figure[2]:.3f} m <= {tolerance_m:g} m ({figure[1]}; judged: "
+            f"{figure[3]} checkpoints (control: {figure[4]} points))", lines, evidence, warnings)
