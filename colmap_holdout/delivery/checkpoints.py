@@ -40,9 +40,9 @@ def checkpoint_figure(s: dict[str, Any]) -> tuple[str, str, float, int, int] | N
                 s["checkpoint_rmse_m"], n, n_control)
     if s.get("checkpoint_rmse_m") is not None:
         n = s["n_checkpoints"]
-        where = "the control similarity" if s.get("gcp_reference") == CONTROL else "the camera similarity"
-        return ("checkpoint_rmse_m", f"checkpoint RMSE over {n} points after {where}", s["checkpoint_rmse_m"], n,
-                n_control)
+        label = (f"checkpoint RMSE over {n} points after the control similarity" if s.get("gcp_reference") == CONTROL
+                 else f"GCP RMSE over {n} points")
+        return "checkpoint_rmse_m", label, s["checkpoint_rmse_m"], n, n_control
     if s.get("gcp_cv_rmse_m") is not None and s.get("gcp_reference") != MODEL_FRAME:
         n = s["n_gcp_cv"]
         return ("gcp_cv_rmse_m", f"GCP cross-validation RMSE over {n} points, each out of sample",

@@ -8,7 +8,7 @@ import numpy as np
 import pycolmap
 import pytest
 from conftest import DATA
-from helpers import assert_one_line_error, run_cli
+from helpers import run_cli
 from pyproj import Transformer
 from test_align import FRAME, centres_by_name, synthetic_model, true_metric, write_gnss_file
 
@@ -130,11 +130,14 @@ def test_bad_gcp_files(tmp_path: Path, text: str, message: str) -> None:
         parse_gcp_list(path)
 
 
-def test_gcps_without_gnss_is_bad_input(temple_workspace: Path, tmp_path: Path,
-                                        capsys: pytest.CaptureFixture[str]) -> None:
+def test_gcps_without_gnss_fix_the_frame_or_say_why_not(temple_workspace: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """No camera GNSS: the GCPs fix the frame (control similarity); one GCP seen once gives no figure, not an error."""
     path = tmp_path / "gcp_list.txt"
     path.write_text("EPSG:32632\n500000 5200000 400 10 20 templeR0013.png g\n")
     run = run_cli(capsys, "align", temple_workspace, "--reference", DATA / "temple_ring" / "ground_truth" /
-                  "colmap_text", "--gcps", path, "--json", "-")
-    assert_one_line_error(run)
-    assert "--gcps needs GNSS" in run.stderr
+                  "colmap_text", "--gcps", path, "--no-depth-profile", "--json", "-")
+    assert run.code == 0, run.stderr
+    s = run.json()["summary"]
+    assert s["gcp_reference"] == "control" and s["n_gcps_triangulated"] == 0
+    assert s["control_rmse_m"] is None and "at least 3" in s["control_reason"]

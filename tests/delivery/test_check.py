@@ -263,6 +263,7 @@ def test_gcp_file_in_the_workspace_is_an_external_reference(tmp_path: Path) -> N
     assert tight.rows[2]["verdict"] == PASS  # the cameras fit exactly: external accuracy judges them alone
     assert tight.rows[3]["verdict"] == FAIL and "GCP RMSE over 4 points" in tight.rows[3]["headline"]
     assert tight.summary["verdict"] == FAIL
-    blind = check_workspace(workspace, CheckParameters())  # GCPs, but no camera GNSS to carry them
-    assert blind.rows[2]["verdict"] == UNVERIFIED and "cannot be used without" in blind.rows[2]["headline"]
-    assert blind.rows[3]["verdict"] == UNVERIFIED
+    blind = check_workspace(workspace, CheckParameters())  # GCPs, but no camera GNSS: the GCPs fix the frame
+    assert blind.summary["gcp_reference"] == "control" and blind.summary["n_checkpoints"] == 0
+    assert "judged: 4 checkpoints (control: 3 points)" in blind.rows[2]["lines"]
+    assert "GCP cross-validation RMSE over 4 points" in blind.rows[3]["headline"]

@@ -1,0 +1,228 @@
+"""Survey control (SPEC "Survey control: GCPs as the reference") on the bundled sample with its GNSS removed.
+
+The GCPs are 3D points of the sample's own model with their exact projections, surveyed
+through the sample's camera-GNSS similarity in UTM 15N, with 5 cm of seeded noise
+(``tests/georeferenced.py``). Without camera GNSS the control GCPs fix the frame.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from georeferenced import Sample, read_sample, without_gnss, write_checkpoints
+from helpers import assert_one_line_error, run_cli
+
+from colmap_holdout.sample import sample_workspace
+
+#: Per-axis survey noise of these GCPs (metres), and a seed whose 12 GCPs hold no control outlier.
+NOISE_M = 0.05
+SEED = 2
+COUNT = 12
+CHECKPOINTS = ("cp00", "cp03", "cp06", "cp09")
+
+
+@pytest.fixture(scope="module")
+def sample() -> Sample:
+    return read_sample()
+
+
+@pytest.fixture(scope="module")
+def bare(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The sample with its pose priors deleted: no camera GNSS at all."""
+    return without_gnss(tmp_path_factory.mktemp("bare") / "ws")
+
+
+@pytest.fixture(scope="module")
+def gcps(sample: Sample, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("gcps") / "gcp_list.txt"
+    write_checkpoints(path, sample, COUNT, SEED, NOISE_M)
+    return path
+
+
+def umeyama(source: np.ndarray, target: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """The least-squares similarity target ~ s R source + t (Umeyama 1991), written out here, not the tool's."""
+    mu_s, mu_t = source.mean(axis=0), target.mean(axis=0)
+    a, b = source - mu_s, target - mu_t
+    u, d, vt = np.linalg.svd(b.T @ a / len(source))
+    sign = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    rotation = u @ sign @ vt
+    scale = float(np.trace(np.diag(d) @ sign) / np.mean(np.sum(a ** 2, axis=1)))
+    return scale, rotation, mu_t - scale * rotation @ mu_s
+
+
+def mapped(fit: tuple[float, np.ndarray, np.ndarray], points: np.ndarray) -> np.ndarray:
+    scale, rotation, translation = fit
+    return scale * points @ rotation.T + translation
+
+
+def rms3(vectors: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum(vectors ** 2, axis=1))))
+
+
+def arrays(rows: list[dict[str, Any]]) -> tuple[list[str], np.ndarray, np.ndarray]:
+    done = [row for row in rows if row["triangulated"]]
+    return ([row["gcp"] for row in done], np.array([row["model_xyz"] for row in done]),
+            np.array([row["survey_enu_m"] for row in done]))
+
+
+def summary_of(capsys: pytest.CaptureFixture[str], command: str, *args: str | Path) -> tuple[int, dict[str, Any]]:
+    run = run_cli(capsys, command, *args, "--no-depth-profile", "--json", "-", "-q")
+    assert run.code in (0, 1, 5), run.stderr
+    return run.code, run.json()
+
+
+def test_cross_validation_is_a_leave_one_out_umeyama(bare: Path, gcps: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    _, document = summary_of(capsys, "align", bare, "--gcps", gcps)
+    s = document["summary"]
+    assert s["gcp_reference"] == "control" and s["n_common"] == 0 and s["n_control"] == COUNT
+    assert s["control_outliers"] == [] and s["checkpoint_rmse_m"] is None and s["gcp_rmse_m"] is None
+    names, model, survey = arrays(s["gcp_points"])
+    errors = np.array([mapped(umeyama(np.delete(model, i, 0), np.delete(survey, i, 0)), model[i:i + 1])[0] - survey[i]
+                       for i in range(len(names))])
+    assert s["gcp_cv_rmse_m"] == pytest.approx(rms3(errors), abs=1e-6) and s["gcp_cv_rmse_m"] < 0.2
+    assert s["gcp_cv_rmse_v_m"] == pytest.approx(float(np.sqrt(np.mean(errors[:, 2] ** 2))), abs=1e-6)
+    rows = {row["gcp"]: row for row in s["gcp_points"]}
+    for name, error in zip(names, errors, strict=True):
+        assert np.allclose(rows[name]["cv_error_enu_m"], error, atol=1e-6)
+    full = mapped(umeyama(model, survey), model) - survey
+    assert s["control_rmse_m"] == pytest.approx(rms3(full), abs=1e-6)
+    assert s["n_gcp_cv"] == COUNT and s["survey_gcp"]["n"] == COUNT  # the survey statistics run over the CV errors
+    assert s["sample_of"]["control_rmse_m"] == "in_sample" and s["sample_of"]["gcp_cv_rmse_m"] == "out_of_sample"
+    assert s["gcp_height_unit"] == "m"
+
+
+def test_named_checkpoints_are_measured_under_the_fit_on_the_others(bare: Path, gcps: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    _, document = summary_of(capsys, "align", bare, "--gcps", gcps, "--checkpoints", ",".join(CHECKPOINTS))
+    s = document["summary"]
+    assert s["gcp_reference"] == "control" and (s["n_control"], s["n_checkpoints"]) == (COUNT - 4, 4)
+    names, model, survey = arrays(s["gcp_points"])
+    checkpoint = np.array([name in CHECKPOINTS for name in names])
+    fit = umeyama(model[~checkpoint], survey[~checkpoint])
+    errors = mapped(fit, model[checkpoint]) - survey[checkpoint]
+    assert s["checkpoint_rmse_m"] == pytest.approx(rms3(errors), abs=1e-6)
+    assert s["gcp_rmse_m"] == s["checkpoint_rmse_m"]  # gcp_rmse_m never includes control points
+    assert s["checkpoint_rmse_h_m"] == pytest.approx(float(np.sqrt(np.mean(np.sum(errors[:, :2] ** 2, 1)))), abs=1e-6)
+    assert s["survey_gcp"]["n"] == 4 and s["gcp_cv_rmse_m"] is None
+    roles = {row["gcp"]: row["role"] for row in s["gcp_points"]}
+    assert {name for name, role in roles.items() if role == "checkpoint"} == set(CHECKPOINTS)
+
+
+def test_a_shifted_control_point_is_named_and_fails_the_check(bare: Path, sample: Sample, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    shifted = tmp_path / "gcp_list.txt"
+    write_checkpoints(shifted, sample, COUNT, SEED, NOISE_M, shift_enu={4: np.array([3.0, 0.0, 0.0])})
+    code, document = summary_of(capsys, "check", bare, "--gcps", shifted, "--tolerance", "0.5")
+    s = document["summary"]
+    assert code == 1 and s["control_outliers"] == ["cp04"] and s["findings"]["external_accuracy"] == "FAIL"
+    external = document["findings"][2]
+    assert "control point cp04 is 3.0 m off the others" in external["headline"]
+    assert "mislabelled, mis-clicked or mis-surveyed" in external["headline"]
+    row = next(row for row in document["align"]["summary"]["gcp_points"] if row["gcp"] == "cp04")
+    assert row["outlier"] and row["loo_error_m"] == pytest.approx(3.0, abs=0.3)
+
+
+def test_too_few_gcps_is_unverified_naming_what_is_missing(bare: Path, sample: Sample, tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    three = tmp_path / "gcp_list.txt"
+    write_checkpoints(three, sample, 3, SEED, NOISE_M)
+    code, document = summary_of(capsys, "check", bare, "--gcps", three, "--tolerance", "0.5")
+    external = document["findings"][2]
+    assert code == 5 and external["verdict"] == "UNVERIFIED"
+    assert "needs at least 4 triangulated GCPs, got 3" in external["headline"]
+    assert document["findings"][3]["verdict"] == "UNVERIFIED"
+
+
+def test_camera_gnss_and_named_checkpoints_switch_to_the_control_similarity(
+        gcps: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _, plain = summary_of(capsys, "align", sample_workspace(), "--gcps", gcps)
+    _, named = summary_of(capsys, "align", sample_workspace(), "--gcps", gcps, "--checkpoints", ",".join(CHECKPOINTS))
+    p, n = plain["summary"], named["summary"]
+    assert p["gcp_reference"] == "camera_gnss" and n["gcp_reference"] == "control"
+    assert p["n_checkpoints"] == COUNT and p["checkpoint_rmse_m"] == p["gcp_rmse_m"] and p["n_control"] == 0
+    assert p["gcp_cv_rmse_m"] is not None  # the GCP cross-validation beside the camera fit, as evidence
+    assert any("consumer-grade" in note for note in plain["notes"])  # the sample's GNSS is consumer-class
+    for key in ("rmse_m", "cv_rmse_m", "consensus_rmse_m"):  # the camera-GNSS figures stay, as evidence
+        assert n[key] == pytest.approx(p[key], abs=1e-9)
+    assert n["checkpoint_rmse_m"] < 0.2 and n["n_checkpoints"] == 4
+
+
+def test_state_plane_feet_give_the_errors_of_utm_metres(sample: Sample, gcps: Path, tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    feet = tmp_path / "gcp_list_ft.txt"
+    write_checkpoints(feet, sample, COUNT, SEED, NOISE_M, crs="EPSG:2251", header="EPSG:2251", height_factor=0.3048)
+    _, metres = summary_of(capsys, "align", sample_workspace(), "--gcps", gcps)
+    _, in_feet = summary_of(capsys, "align", sample_workspace(), "--gcps", feet)
+    _, forced = summary_of(capsys, "align", sample_workspace(), "--gcps", feet, "--gcp-height-unit", "m")
+    m, f = metres["summary"], in_feet["summary"]
+    assert f["gcp_height_unit"] == "ft" and m["gcp_height_unit"] == "m"
+    for a, b in zip(m["gcp_points"], f["gcp_points"], strict=True):
+        assert np.allclose(a["error_enu_m"], b["error_enu_m"], atol=1e-3), (a["gcp"], a["error_enu_m"])
+    assert forced["summary"]["gcp_height_unit"] == "m"
+    assert forced["summary"]["gcp_rmse_v_m"] == pytest.approx(349, abs=10)  # ODM's issue 1932, on purpose
+
+
+def bad_gcp_text(case: str, gcps: Path) -> str:
+    """A broken variant of the sample's GCP file."""
+    lines = gcps.read_text().splitlines()
+    fields = [line.split() for line in lines[1:]]
+    if case == "non_finite":
+        fields[0][2] = "nan"
+        return "\n".join([lines[0], *(" ".join(f) for f in fields)]) + "\n"
+    if case == "latitude_first":
+        from pyproj import Transformer
+
+        to_lonlat = Transformer.from_crs("EPSG:32615", "EPSG:4326", always_xy=True)
+        rows = []
+        for f in fields:
+            lon, lat = to_lonlat.transform(float(f[0]), float(f[1]))
+            rows.append(" ".join([repr(lat), repr(lon), *f[2:]]))
+        return "\n".join(["EPSG:4326", *rows]) + "\n"
+    if case == "wrong_zone":
+        return "\n".join(["WGS84 UTM 13N", *lines[1:]]) + "\n"
+    if case == "no_geoid_grid":
+        return "\n".join(["EPSG:32615+5703", *lines[1:]]) + "\n"
+    raise AssertionError(case)
+
+
+@pytest.mark.parametrize(("case", "args", "message"), [
+    ("unknown_name", ("--checkpoints", "cp00,cp99"), "'cp99' is not a GCP"),
+    ("no_header", ("--checkpoints", "{headless}"), "no CRS header"),
+    ("non_finite", (), "non-finite value"),
+    ("latitude_first", (), "the columns must be longitude then latitude"),
+    ("wrong_zone", (), "from the cameras: swapped columns, a wrong CRS or a wrong zone?"),
+    ("no_geoid_grid", (), "which pyproj does not have"),
+])
+def test_bad_gcp_input_is_one_line(case: str, args: tuple[str, ...], message: str, gcps: Path, tmp_path: Path,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    path = gcps
+    if case not in ("unknown_name", "no_header"):
+        path = tmp_path / "bad.txt"
+        path.write_text(bad_gcp_text(case, gcps))
+    headless = tmp_path / "checkpoints.txt"
+    headless.write_text("\n".join(gcps.read_text().splitlines()[1:]) + "\n")
+    output = tmp_path / "align.json"
+    args = tuple(str(headless) if a == "{headless}" else a for a in args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run = run_cli(capsys, "align", sample_workspace(), "--gcps", path, *args, "--no-depth-profile",
+                      "--output", output)
+    assert_one_line_error(run)
+    assert message in run.stderr, run.stderr
+    assert not output.exists() and not caught and "Warning" not in run.stderr
+
+
+def test_swapped_columns_under_control_are_bad_input(bare: Path, gcps: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    lines = gcps.read_text().splitlines()
+    swapped = tmp_path / "swapped.txt"
+    swapped.write_text("\n".join([lines[0], *(" ".join([f[1], f[0], *f[2:]]) for f in
+                                              (line.split() for line in lines[1:]))]) + "\n")
+    run = run_cli(capsys, "align", bare, "--gcps", swapped, "--no-depth-profile", "--output", tmp_path / "a.json")
+    assert_one_line_error(run)
+    assert "the X and Y columns are swapped" in run.stderr and not (tmp_path / "a.json").exists()
