@@ -23,6 +23,7 @@ from pyproj import Transformer
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame, wgs84_to_ecef
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.io.workspace import load_workspace
@@ -60,7 +61,7 @@ class Sample:
 def read_sample() -> Sample:
     """The sample as ``align`` sees it."""
     workspace = load_workspace(sample_workspace())
-    result = align_workspace(workspace, AlignParameters())
+    result = align_workspace(workspace, AlignParameters(ReferenceOptions(depth_profile=False)))  # cameras only
     rows = {row["name"]: row for row in result.rows if row.get("lat") is not None}
     names = sorted(rows)
     s = result.summary
@@ -130,12 +131,13 @@ def checkpoints(count: int) -> list[tuple[np.ndarray, list[tuple[str, float, flo
 
 def write_checkpoints(path: Path, sample: Sample, count: int, seed: int, sigma: np.ndarray | float = SIGMA,
                       crs: str = UTM, header: str = "WGS84 UTM 15N", height_factor: float = 1.0,
-                      shift_enu: dict[int, np.ndarray] | None = None) -> np.ndarray:
+                      shift_enu: dict[int, np.ndarray] | None = None, prefix: str | None = "cp") -> np.ndarray:
     """An OpenDroneMap gcp_list.txt (default UTM 15N); returns the added noise (ENU metres), one row per GCP.
 
     ``crs`` and ``header`` give another CRS (its X Y in easting-northing order); heights are
     divided by ``height_factor`` (metres per unit of the file's heights). ``shift_enu``
-    moves the survey of some points (index to ENU metres) beyond the noise.
+    moves the survey of some points (index to ENU metres) beyond the noise. With ``prefix``
+    None the lines carry no GCP name (the reader groups them by coordinates).
     """
     points = checkpoints(count)
     noise = np.random.default_rng(seed).normal(0.0, sigma, size=(count, 3))
@@ -147,7 +149,8 @@ def write_checkpoints(path: Path, sample: Sample, count: int, seed: int, sigma: 
     lines = [header]
     for k, (_, observations) in enumerate(points):
         xyz = f"{float(east[k])!r} {float(north[k])!r} {float(up[k]) / height_factor!r}"
-        lines += [f"{xyz} {px!r} {py!r} {name} cp{k:02d}" for name, px, py in observations]
+        label = f" {prefix}{k:02d}" if prefix is not None else ""
+        lines += [f"{xyz} {px!r} {py!r} {name}{label}" for name, px, py in observations]
     path.write_text("\n".join(lines) + "\n")
     return noise
 

@@ -1,0 +1,96 @@
+"""``check`` on GCP checkpoints: a delivery in its survey CRS, and OpenSfM / ODM deliveries with no camera GNSS.
+
+The bundled sample is georeferenced in UTM 15N the way COLMAP's model_aligner does it and
+written without its database (no camera GNSS); its checkpoints are its own 3D points,
+surveyed with 5 cm of seeded noise (``tests/georeferenced.py``).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pycolmap
+import pytest
+from georeferenced import UTM, Sample, georeferenced_copy, read_sample, write_checkpoints
+from helpers import run_cli
+from pyproj import Transformer
+
+from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.io.workspace import load_workspace
+from colmap_holdout.sample import sample_workspace
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "io"))
+from opensfm_writer import write_dataset, write_odm_project  # noqa: E402
+
+NOISE_M = 0.05
+SEED = 2
+
+
+@pytest.fixture(scope="module")
+def sample() -> Sample:
+    return read_sample()
+
+
+def check(capsys: pytest.CaptureFixture[str], *args: str | Path) -> tuple[int, dict[str, Any]]:
+    run = run_cli(capsys, "check", *args, "--tolerance", "0.5", "--no-depth-profile", "--json", "-", "-q")
+    assert run.code in (0, 1, 5), run.stderr
+    return run.code, run.json()
+
+
+def verdicts(document: dict[str, Any]) -> tuple[str, str]:
+    findings = document["summary"]["findings"]
+    return findings["external_accuracy"], findings["points_3d"]
+
+
+def test_delivery_in_utm_is_accepted_on_its_checkpoints_alone(sample: Sample, tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    east, north, _ = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(sample.lon, sample.lat, sample.h)
+    utm = georeferenced_copy(tmp_path / "utm", sample.centres, np.column_stack([east, north, sample.h]))
+    (utm / "database.db").unlink()  # no database, no images: no camera GNSS at all
+    good, shifted = tmp_path / "checkpoints.txt", tmp_path / "shifted.txt"
+    write_checkpoints(good, sample, 12, SEED, NOISE_M)
+    write_checkpoints(shifted, sample, 12, SEED, NOISE_M, shift_enu=dict.fromkeys(range(12), np.array([0.0, 1.0, 0])))
+    _, document = check(capsys, utm, "--model-frame", "EPSG:32615", "--gcps", good)
+    s = document["align"]["summary"]
+    assert verdicts(document) == ("PASS", "PASS") and s["gcp_reference"] == "model_frame"
+    assert s["n_checkpoints"] == 12 and s["checkpoint_rmse_m"] < 0.2
+    assert "judged: 12 checkpoints (control: 0 points)" in document["findings"][2]["lines"]
+    assert any("judged as a checkpoint" in note for note in document["align"]["notes"])
+    _, moved = check(capsys, utm, "--model-frame", "EPSG:32615", "--gcps", shifted)
+    assert verdicts(moved) == ("FAIL", "FAIL")
+    assert moved["align"]["summary"]["checkpoint_rmse_m"] == pytest.approx(1.0, abs=0.1)
+
+
+def test_opensfm_dataset_without_gps_is_checked_through_the_control_similarity(
+        sample: Sample, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    write_dataset(load_workspace(sample_workspace()).reconstruction, tmp_path / "dataset")  # no exif: no GPS
+    write_checkpoints(tmp_path / "dataset" / "gcp_list.txt", sample, 12, SEED, NOISE_M)
+    _, document = check(capsys, tmp_path / "dataset")
+    s = document["align"]["summary"]
+    assert document["inputs"]["format"] == "opensfm" and s["gcp_reference"] == "control" and s["n_common"] == 0
+    assert verdicts(document) == ("PASS", "PASS") and s["gcp_cv_rmse_m"] < 0.2
+
+
+def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
+        sample: Sample, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    enu = LocalFrame(*sample.enu_origin).enu(sample.lat, sample.lon, sample.h)
+    copy = georeferenced_copy(tmp_path / "colmap", sample.centres, enu)
+    project = write_odm_project(pycolmap.Reconstruction(str(copy / "sparse" / "0")), tmp_path / "project", None,
+                                sample.enu_origin)
+    write_checkpoints(project / "gcp_list.txt", sample, 12, SEED, NOISE_M)
+    code, own = check(capsys, project)
+    s = own["align"]["summary"]
+    assert own["inputs"]["format"] == "odm" and s["gcp_reference"] == "model_frame" and s["gcp_in_sample"]
+    assert code == 5 and verdicts(own)[0] == "UNVERIFIED" and "in-sample" in own["findings"][2]["headline"]
+    assert s["checkpoint_rmse_m"] is None and s["control_rmse_m"] < 0.2 and s["n_control"] == 12
+    assert own["findings"][3]["verdict"] != "PASS"
+    checkpoints = tmp_path / "checkpoints.txt"
+    write_checkpoints(checkpoints, sample, 5, SEED + 1, NOISE_M, prefix=None)
+    _, beside = check(capsys, project, "--checkpoints", checkpoints)
+    b = beside["align"]["summary"]
+    assert verdicts(beside) == ("PASS", "PASS") and (b["n_checkpoints"], b["n_control"]) == (5, 12)
+    assert sorted(row["gcp"] for row in b["gcp_points"] if row["role"] == "checkpoint") == [
+        f"chk{k}" for k in range(1, 6)]
