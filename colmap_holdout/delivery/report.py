@@ -25,6 +25,7 @@ from typing import Any
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
 from colmap_holdout.delivery.check import evidence_of_points
+from colmap_holdout.delivery.gcp_report import gcp_markers, gcp_section, gcps_on_camera_map
 from colmap_holdout.delivery.shape_plots import shape_section
 from colmap_holdout.delivery.surface_map import surface_section
 from colmap_holdout.delivery.svg import colour_bar, ramp_colour, scale_bar
@@ -148,13 +149,15 @@ def outlier_marker(x: float, y: float, row: dict[str, Any], inside: bool) -> str
             f'fill="#cf222e" class="outlier">&#x2716;<title>{label}</title></text>')
 
 
-def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False) -> str:
+def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False,
+              gcps: Sequence[dict[str, Any]] = ()) -> str:
     """Camera positions (east, north; GNSS metres) coloured by residual; held-out images as triangles.
 
     Consensus outliers are red crosses; the map's extent and colour range come from the
     other images, so that one camera kilometres off does not flatten the rest. With
     ``consensus`` the colours are the consensus fit's residuals (every other image is in
-    that fit: all circles) instead of the split fit's, which an outlier drags.
+    that fit: all circles) instead of the split fit's, which an outlier drags. ``gcps`` are
+    drawn at their surveyed positions (squares control, diamonds checkpoints).
     """
     key = "consensus_residual_m" if consensus else "residual_m"
     placed = [row for row in images if row.get("enu_m") is not None and row.get(key) is not None]
@@ -194,6 +197,7 @@ def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False) -> str:
         yy = size / 2 - (row["enu_m"][1] - cy) * scale
         inside = low <= x <= high and low <= yy <= high
         parts.append(outlier_marker(min(max(x, low), high), min(max(yy, low), high), row, inside))
+    parts.append(gcp_markers(gcps, lambda e, n: (size / 2 + (e - cx) * scale, size / 2 - (n - cy) * scale)))
     parts.append(scale_bar(extent, scale, size, margin))
     x0 = size + 20
     parts.append(colour_bar(x0))
@@ -379,10 +383,6 @@ def outliers_first(images: Sequence[dict[str, Any]], outliers: Sequence[str]) ->
 
 DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered (m)"), ("delivered_residual_h_m", "delivered horiz. (m)"),
                      ("delivered_residual_v_m", "delivered vert. (m)"))
-GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("error_m", "error (m)"), ("error_h_m", "horizontal (m)"),
-               ("error_v_m", "vertical (m)"))
-GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered (m)"), ("delivered_error_h_m", "delivered horiz. (m)"),
-                         ("delivered_error_v_m", "delivered vert. (m)"))
 GCP_NUMERIC = frozenset({"n_usable", "error_m", "error_h_m", "error_v_m", "delivered_error_m", "delivered_error_h_m",
                          "delivered_error_v_m", "delivered_residual_m", "delivered_residual_h_m",
                          "delivered_residual_v_m"})
@@ -452,11 +452,12 @@ def render_report(document: dict[str, Any]) -> str:
                    'in it); the split fit of the paper is dragged by the outliers, so it does not colour this map. '
                    'A red cross is a consensus outlier, drawn at the map\'s edge when its GNSS position is off '
                    'the map; the map and its colours are scaled to the other images.</p>')
-        out.append(plan_plot(align.get("images", []), consensus=True))
+        out.append(plan_plot(align.get("images", []), consensus=True,
+                             gcps=gcps_on_camera_map(align.get("summary", {}))))
     elif align is not None:
         out.append('<p class="small">Residuals of the similarity fitted on the retained (in-sample) images; the '
                    'held-out images (triangles) never entered that fit, so their residuals are out-of-sample.</p>')
-        out.append(plan_plot(align.get("images", [])))
+        out.append(plan_plot(align.get("images", []), gcps=gcps_on_camera_map(align.get("summary", {}))))
     else:
         out.append('<p class="small">No GNSS alignment: external accuracy is unverified.</p>')
     if align is not None and align.get("summary", {}).get("rmse_m") is not None:
@@ -480,10 +481,7 @@ def render_report(document: dict[str, Any]) -> str:
             out.append(f'<p class="small">residual (m): after the similarity fitted on the retained images (shape); '
                        f'as delivered (m): the model in its declared frame ({escape(str(a["delivered_frame"]))}) '
                        'minus GNSS, with no fit.</p>')
-        if a.get("gcp_points"):
-            gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if a.get("gcp_delivered_rmse_m") is not None else ())
-            out.append("<h2>Ground-control points (never in the fit)</h2>" + table(
-                a["gcp_points"], gcp_columns, NUMERIC | GCP_NUMERIC))
+        out.append(gcp_section(a, table, NUMERIC | GCP_NUMERIC))
         out.append(surface_section(a))
         out.append(survey_section(a))
     models = score.get("summary", {}).get("models", [])

@@ -226,3 +226,23 @@ def test_swapped_columns_under_control_are_bad_input(bare: Path, gcps: Path, tmp
     run = run_cli(capsys, "align", bare, "--gcps", swapped, "--no-depth-profile", "--output", tmp_path / "a.json")
     assert_one_line_error(run)
     assert "the X and Y columns are swapped" in run.stderr and not (tmp_path / "a.json").exists()
+
+
+def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    named = ("--gcps", gcps, "--checkpoints", ",".join(CHECKPOINTS), "--no-depth-profile", "--tolerance", "0.5")
+    page = tmp_path / "report.html"
+    assert run_cli(capsys, "report", bare, *named, "--output", page).code == 0
+    html = page.read_text()
+    assert "Ground-control points (reference: control)" in html and html.count('class="gcp"') == COUNT
+    for header in ("role", "views", "E error (m)", "N error (m)", "U error (m)", "horizontal (m)", "vertical (m)",
+                   "outlier"):
+        assert f"<th>{header}</th>" in html
+    summary = tmp_path / "summary.csv"
+    run = run_cli(capsys, "check", bare, *named, "--summary", summary, "-q")
+    assert run.code == 0, run.stderr
+    header, row = (line.split(",") for line in summary.read_text().splitlines())
+    assert header[-4:] == ["gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers"]
+    values = dict(zip(header, row, strict=True))
+    assert values["gcp_reference"] == "control" and values["n_checkpoints"] == "4"
+    assert float(values["checkpoint_rmse_m"]) < 0.2 and values["control_outliers"] == ""
