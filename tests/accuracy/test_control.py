@@ -246,3 +246,20 @@ def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Pa
     values = dict(zip(header, row, strict=True))
     assert values["gcp_reference"] == "control" and values["n_checkpoints"] == "4"
     assert float(values["checkpoint_rmse_m"]) < 0.2 and values["control_outliers"] == ""
+
+
+def test_batched_leave_one_out_equals_one_fit_per_point() -> None:
+    """The batched closed form gives, fold by fold, the residuals of the tool's own (pycolmap) similarity fit."""
+    from colmap_holdout.accuracy.control import leave_one_out
+    from colmap_holdout.accuracy.sim3 import fit_similarity
+
+    rng = np.random.default_rng(7)
+    model = rng.uniform(-3, 3, size=(15, 3)) + np.array([4e3, -2e3, 1e2])  # far from the origin, as ECEF is
+    survey = 2.5 * model[:, [1, 0, 2]] * np.array([1, -1, 1]) + rng.normal(0, 0.05, size=(15, 3))
+    expected = np.array([fit_similarity(np.delete(model, i, 0), np.delete(survey, i, 0)).apply(model[i:i + 1])[0]
+                         - survey[i] for i in range(15)])
+    got = leave_one_out(model, survey)
+    assert got is not None and np.abs(got - expected).max() < 1e-7
+    assert leave_one_out(model[:3], survey[:3]) is None
+    line = np.outer(np.arange(6.0), [1.0, 2.0, 3.0])
+    assert leave_one_out(line, line) is None  # collinear folds: no figure
