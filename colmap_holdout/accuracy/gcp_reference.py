@@ -209,7 +209,7 @@ def control_outcome(placed: list[PlacedGcp], request: GcpRequest) -> GcpOutcome:
     summary: dict[str, Any] = {
         **role_counts(placed), "n_gcps_triangulated": sum(g.xyz is not None for g in placed),
         "control_rmse_m": rms(np.linalg.norm(np.array(control_errors).reshape(-1, 3), axis=1)) if control_errors
-        else None, "control_reason": fit.reason, "control_outliers": outliers,
+        else None, "n_control_fitted": len(control_errors), "control_reason": fit.reason, "control_outliers": outliers,
         "control_outlier_errors_m": [float(np.linalg.norm(fit.outlier_residuals[i])) for i in fit.outliers],
         "control_similarity": fit.similarity.to_dict() if fit.similarity else None,
         "control_origin": {"lat": frame.lat0, "lon": frame.lon0, "h": frame.h0}}
@@ -227,7 +227,7 @@ def control_outcome(placed: list[PlacedGcp], request: GcpRequest) -> GcpOutcome:
                         "gcp_max_m": None, **figure_fields("checkpoint_", None),
                         "checkpoint_reason": "no checkpoint named: the GCP cross-validation is the out-of-sample "
                                              "figure", **cv,
-                        "survey_gcp": survey_statistics(vectors if vectors is not None else np.empty((0, 3)),
+                        "survey_gcp_cv": survey_statistics(vectors if vectors is not None else np.empty((0, 3)),
                                                         request.checkpoint_accuracy,
                                                         "GCP cross-validation errors (each GCP out of sample)"
                                                         ).to_dict()})

@@ -151,6 +151,7 @@ def survey_statistics(vectors: Sequence[Sequence[float]] | NDArray[np.float64],
 SURVEY_TITLES = {
     "survey_gcp": "GCP checkpoints, after the fitted similarity (shape)",
     "survey_gcp_delivered": "GCP checkpoints, as delivered (no fit)",
+    "survey_gcp_cv": "GCP cross-validation (each GCP out of sample, under the fit on the others)",
     "survey_delivered": "cameras against GNSS, as delivered (no fit)",
     "survey_consensus": "cameras against GNSS, consensus inliers (after the fitted similarity)",
     "survey_cv": "cameras against GNSS, cross-validated (each image out of sample)",

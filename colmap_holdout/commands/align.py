@@ -37,8 +37,9 @@ IMAGE_COLUMNS = (
 )
 REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "ref rot°"),
                      ("ref_oos_centre_err", "ref OOS centre err"))
-GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), ("error_m", "error m"),
-               ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"))
+GCP_COLUMNS = (("gcp", "GCP"), ("role", "role"), ("n_usable", "views"), ("n_inliers", "inliers"),
+               ("error_m", "error m"), ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"), ("cv_error_m", "CV m"),
+               ("outlier", "outlier"))
 DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered m"), ("delivered_residual_h_m", "deliv. horiz. m"),
                      ("delivered_residual_v_m", "deliv. vert. m"))
 GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered m"), ("delivered_error_h_m", "deliv. horiz. m"),
@@ -110,7 +111,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
         lines.append(f"reference: median centre error {fmt(summary['median_centre_err'])} (reference units), "
                      f"median rotation error {fmt(summary['median_rot_err_deg'])} deg, "
                      f"centre mAA {fmt(summary['centre_mAA'])} (in-sample)")
-    if summary.get("gcp_rmse_m") is not None:
+    lines += [escape(line) for line in control_lines(summary)]
+    if summary.get("gcp_rmse_m") is not None and summary.get("gcp_reference") in (None, "camera_gnss"):
         lines.append(f"GCPs: RMSE {fmt(summary['gcp_rmse_m'])} m (horizontal {fmt(summary['gcp_rmse_h_m'])} m, "
                      f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
     if "surface_n" in summary:
@@ -120,6 +122,40 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     elif summary.get("consensus_reason"):
         style, headline = "red", "EXTERNAL CHECK: no consensus between the cameras and GNSS"
     return headline, style, lines
+
+
+def gcp_title(s: dict[str, Any]) -> str:
+    """The GCP table's title: which reference fixed the frame, and what the errors are."""
+    reference = s.get("gcp_reference")
+    if reference == "control":
+        return ("ground-control points under the control similarity (control points in-sample, checkpoints out of "
+                "sample; CV = each GCP under the fit on the others)")
+    if reference == "model_frame":
+        return "ground-control points as delivered (no fit)"
+    return "ground-control points (never in the fit)"
+
+
+def control_lines(s: dict[str, Any]) -> list[str]:
+    """The survey-control lines of the reading: the reference, control RMSE, checkpoints or the CV, outliers."""
+    reference = s.get("gcp_reference")
+    if reference is None:
+        return []
+    lines = [f"GCP reference: {reference} ({s.get('n_control')} control points, {s.get('n_checkpoints')} "
+             f"checkpoints triangulated; heights in {s.get('gcp_height_unit')})"]
+    if s.get("control_rmse_m") is not None:
+        lines.append(f"control RMSE {fmt(s['control_rmse_m'])} m (in-sample: the fit saw these points)")
+    if s.get("control_reason"):
+        lines.append(f"no control similarity: {s['control_reason']}")
+    if s.get("checkpoint_rmse_m") is not None:
+        lines.append(f"checkpoint RMSE {fmt(s['checkpoint_rmse_m'])} m (horizontal {fmt(s['checkpoint_rmse_h_m'])} m, "
+                     f"vertical {fmt(s['checkpoint_rmse_v_m'])} m)")
+    if s.get("gcp_cv_rmse_m") is not None:
+        lines.append(f"GCP cross-validation RMSE {fmt(s['gcp_cv_rmse_m'])} m over {s['n_gcp_cv']} GCPs (horizontal "
+                     f"{fmt(s['gcp_cv_rmse_h_m'])} m, vertical {fmt(s['gcp_cv_rmse_v_m'])} m; each out of sample)")
+    for name, error in zip(s.get("control_outliers") or [], s.get("control_outlier_errors_m") or [], strict=False):
+        lines.append(f"control point {name} is {error:.1f} m off the others: mislabelled, mis-clicked or "
+                     "mis-surveyed")
+    return lines
 
 
 def delivered_reading(s: dict[str, Any]) -> list[str]:
@@ -260,7 +296,7 @@ def render(console: Console, result: Result) -> None:
                                  (("name", "image"), *DELIVERED_COLUMNS)))
     if "gcp_points" in s:
         gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if "gcp_delivered_rmse_m" in s else ())
-        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], gcp_columns))
+        console.print(rows_table(gcp_title(s), s["gcp_points"], gcp_columns))
     print_survey_tables(console, s)
     console.print(key_value_table("3D points: the depth scale", depth_rows(s)))
     for note in result.notes:

@@ -90,8 +90,9 @@ def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_g
         lines.append(f"{figure[1]}: {figure[2]:.3f} m")
         lines.append(f"judged: {figure[3]} checkpoints (control: {figure[4]} points)")
     if s.get("control_rmse_m") is not None:
-        lines.append(f"control RMSE over {s.get('n_control')} points: {s['control_rmse_m']:.3f} m (in-sample: the "
-                     "fit saw these points)")
+        n_fitted = s.get("n_control_fitted", s.get("n_control"))
+        lines.append(f"control RMSE over {n_fitted} points: {s['control_rmse_m']:.3f} m (in-sample: the fit saw "
+                     "these points)")
     warnings = list(s.get("gcp_warnings") or [])
     if s.get("control_outliers"):
         return FAIL, outlier_headline(s), lines, evidence, warnings

@@ -91,7 +91,8 @@ def test_cross_validation_is_a_leave_one_out_umeyama(bare: Path, gcps: Path,
         assert np.allclose(rows[name]["cv_error_enu_m"], error, atol=1e-6)
     full = mapped(umeyama(model, survey), model) - survey
     assert s["control_rmse_m"] == pytest.approx(rms3(full), abs=1e-6)
-    assert s["n_gcp_cv"] == COUNT and s["survey_gcp"]["n"] == COUNT  # the survey statistics run over the CV errors
+    assert s["n_gcp_cv"] == COUNT and s["survey_gcp_cv"]["n"] == COUNT  # the survey statistics: over the CV errors
+    assert "survey_gcp" not in s
     assert s["sample_of"]["control_rmse_m"] == "in_sample" and s["sample_of"]["gcp_cv_rmse_m"] == "out_of_sample"
     assert s["gcp_height_unit"] == "m"
 
