@@ -89,6 +89,9 @@ def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_g
     if figure is not None:
         lines.append(f"{figure[1]}: {figure[2]:.3f} m")
         lines.append(f"judged: {figure[3]} checkpoints (control: {figure[4]} points)")
+    if s.get("gcp_reference") == MODEL_FRAME and not s.get("checkpoints_named") and not s.get("gcp_in_sample"):
+        lines.append("every GCP of --gcps is judged as a checkpoint: name them with --checkpoints if some were "
+                     "control points of the delivery")
     if s.get("control_rmse_m") is not None:
         n_fitted = s.get("n_control_fitted", s.get("n_control"))
         lines.append(f"control RMSE over {n_fitted} points: {s['control_rmse_m']:.3f} m (in-sample: the fit saw "
