@@ -171,10 +171,14 @@ def swapped_target(points: list[Any]) -> Array | None:
     return enu if np.all(np.isfinite(enu)) else None
 
 
+def outlier_line(name: str, error_m: float) -> str:
+    """One control outlier, as SPEC words it."""
+    return f"control point {name} is {error_m:.1f} m off the others: {OUTLIER_MEANING}"
+
+
 def outlier_lines(names: list[str], residuals: list[Array]) -> list[str]:
-    """One line per control outlier, as SPEC words it."""
-    return [f"control point {name} is {float(np.linalg.norm(r)):.1f} m off the others: {OUTLIER_MEANING}"
-            for name, r in zip(names, residuals, strict=True)]
+    """One line per control outlier."""
+    return [outlier_line(name, float(np.linalg.norm(r))) for name, r in zip(names, residuals, strict=True)]
 
 
 def control_outcome(placed: list[PlacedGcp], request: GcpRequest) -> GcpOutcome:

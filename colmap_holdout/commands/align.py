@@ -11,6 +11,7 @@ from rich.markup import escape
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.gcp_reference import outlier_line
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
@@ -152,10 +153,8 @@ def control_lines(s: dict[str, Any]) -> list[str]:
     if s.get("gcp_cv_rmse_m") is not None:
         lines.append(f"GCP cross-validation RMSE {fmt(s['gcp_cv_rmse_m'])} m over {s['n_gcp_cv']} GCPs (horizontal "
                      f"{fmt(s['gcp_cv_rmse_h_m'])} m, vertical {fmt(s['gcp_cv_rmse_v_m'])} m; each out of sample)")
-    for name, error in zip(s.get("control_outliers") or [], s.get("control_outlier_errors_m") or [], strict=False):
-        lines.append(f"control point {name} is {error:.1f} m off the others: mislabelled, mis-clicked or "
-                     "mis-surveyed")
-    return lines
+    return lines + [outlier_line(name, error) for name, error in
+                    zip(s.get("control_outliers") or [], s.get("control_outlier_errors_m") or [], strict=False)]
 
 
 def delivered_reading(s: dict[str, Any]) -> list[str]:

@@ -334,6 +334,7 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
         warnings.append("the GNSS RMSE includes the GNSS error itself: consumer GPS is good to metres, "
                         "RTK to centimetres")
     warnings += shape_warnings(s.get("shapes"))
+    warnings += s.get("gcp_warnings") or []  # consumer-grade camera GNSS with GCPs: name checkpoints
     if s.get("outliers"):
         lines.append("the tolerance is not judged while an image is an outlier (the cross-validation and "
                      "consensus figures above leave the outliers out)")

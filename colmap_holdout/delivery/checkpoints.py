@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
-MODEL_FRAME = "model_frame"
-CONTROL = "control"
+from colmap_holdout.accuracy.gcp_reference import CONTROL_REFERENCE as CONTROL
+from colmap_holdout.accuracy.gcp_reference import MODEL_FRAME, OUTLIER_MEANING, outlier_line
+
 PASS = "PASS"
 FAIL = "FAIL"
 UNVERIFIED = "UNVERIFIED"
-OUTLIER_MEANING = "mislabelled, mis-clicked or mis-surveyed"
 #: Check summary fields taken from the align summary when GCPs were judged (batch rows read them).
 GCP_CHECK_FIELDS = ("gcp_reference", "n_control", "n_checkpoints", "checkpoint_rmse_m", "gcp_cv_rmse_m",
                     "control_outliers")
@@ -72,7 +72,7 @@ def missing_reason(s: dict[str, Any]) -> str:
 
 def outlier_headline(s: dict[str, Any]) -> str:
     """Every control outlier by name with its leave-one-out error."""
-    named = "; ".join(f"control point {name} is {error:.1f} m off the others"
+    named = "; ".join(outlier_line(name, error).removesuffix(f": {OUTLIER_MEANING}")
                       for name, error in zip(s["control_outliers"], s.get("control_outlier_errors_m", []),
                                              strict=False))
     return f"{len(s['control_outliers'])} control outlier(s): {named}: {OUTLIER_MEANING}"
