@@ -56,10 +56,11 @@ def gcp_step(reconstruction: pycolmap.Reconstruction, options: ReferenceOptions,
     lists, names = gcp_lists(options, delivery)
     if not lists:
         return None
-    points, unit = survey_points(lists, names, options.gcp_height_unit)
     named = names is not None or any(gcp_list.what == "--checkpoints" for gcp_list in lists)
     in_sample = options.gcps_in_sample and not named
     frame = options.model_frame or (model_frame if options.gcps_in_sample else None)
+    control = frame is None and (named or camera is None)
+    points, unit = survey_points(lists, names, options.gcp_height_unit, with_swapped=control)
     centres = np.array([image.projection_center() for image in registered_images(reconstruction).values()],
                        dtype=np.float64).reshape(-1, 3)
     request = GcpRequest(named, frame, in_sample, options.checkpoint_accuracy, unit, centres)

@@ -177,12 +177,13 @@ def swapped_positions(gcp_list: GcpList, firsts: list[GcpObservation],
     return list(zip(lat.tolist(), lon.tolist(), h.tolist(), strict=True))
 
 
-def survey_points(gcp_lists: list[GcpList], checkpoints: set[str] | None,
-                  height_unit: str | None) -> tuple[list[SurveyPoint], str]:
+def survey_points(gcp_lists: list[GcpList], checkpoints: set[str] | None, height_unit: str | None,
+                  with_swapped: bool = True) -> tuple[list[SurveyPoint], str]:
     """Every surveyed point, in WGS84, with its role; the height unit used (of the first list).
 
     ``checkpoints`` names the checkpoints (None: no names given); the points of a list
     read from ``--checkpoints FILE`` are all checkpoints. Names are unique across lists.
+    ``with_swapped`` also converts X and Y swapped (for the control similarity's swap test).
     """
     points: list[SurveyPoint] = []
     units: list[str] = []
@@ -198,7 +199,7 @@ def survey_points(gcp_lists: list[GcpList], checkpoints: set[str] | None,
                                             np.array([o.y for o in firsts]), np.array([o.z for o in firsts]),
                                             height_unit, gcp_list.what)
         units.append(unit)
-        swapped = swapped_positions(gcp_list, firsts, height_unit)
+        swapped = swapped_positions(gcp_list, firsts, height_unit) if with_swapped else None
         for k, name in enumerate(names):
             is_checkpoint = gcp_list.what == "--checkpoints" or (checkpoints is not None and name in checkpoints)
             points.append(SurveyPoint(name, CHECKPOINT if is_checkpoint else CONTROL, float(lat[k]), float(lon[k]),
