@@ -194,6 +194,7 @@ def bad_gcp_text(case: str, gcps: Path) -> str:
 @pytest.mark.parametrize(("case", "args", "message"), [
     ("unknown_name", ("--checkpoints", "cp00,cp99"), "'cp99' is not a GCP"),
     ("no_header", ("--checkpoints", "{headless}"), "no CRS header"),
+    ("duplicate_name", ("--checkpoints", "{same}"), "is used twice across the GCP files"),
     ("non_finite", (), "non-finite value"),
     ("latitude_first", (), "the columns must be longitude then latitude"),
     ("wrong_zone", (), "from the cameras: swapped columns, a wrong CRS or a wrong zone?"),
@@ -202,13 +203,15 @@ def bad_gcp_text(case: str, gcps: Path) -> str:
 def test_bad_gcp_input_is_one_line(case: str, args: tuple[str, ...], message: str, gcps: Path, tmp_path: Path,
                                    capsys: pytest.CaptureFixture[str]) -> None:
     path = gcps
-    if case not in ("unknown_name", "no_header"):
+    if case not in ("unknown_name", "no_header", "duplicate_name"):
         path = tmp_path / "bad.txt"
         path.write_text(bad_gcp_text(case, gcps))
     headless = tmp_path / "checkpoints.txt"
     headless.write_text("\n".join(gcps.read_text().splitlines()[1:]) + "\n")
+    same = tmp_path / "same.txt"
+    same.write_text(gcps.read_text())
     output = tmp_path / "align.json"
-    args = tuple(str(headless) if a == "{headless}" else a for a in args)
+    args = tuple({"{headless}": str(headless), "{same}": str(same)}.get(a, a) for a in args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         run = run_cli(capsys, "align", sample_workspace(), "--gcps", path, *args, "--no-depth-profile",
