@@ -363,6 +363,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align project/ --gcps gcp_list.txt
       colmap-holdout align project/ --gnss-accuracy 0.02 --inlier-threshold 0.15
       colmap-holdout align project/ --gcps gcp_list.txt --checkpoint-accuracy 0.02,0.03
+      colmap-holdout align project/ --gcps gcp_list.txt --checkpoints gcp03,gcp07,gcp11
+      colmap-holdout align project/ --gcps control.txt --checkpoints checkpoints.txt
       colmap-holdout align aligned/ --model-frame ecef
       colmap-holdout align aligned_enu/ --model-frame enu:46.8426,-91.9946,198.3
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005

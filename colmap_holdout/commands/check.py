@@ -302,6 +302,9 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
                         against --tolerance: PASS within, FAIL beyond, UNVERIFIED with no
                         external reference; with --model-frame the RMSEs as delivered.
                         With --model-frame: the RMSE as delivered (no fit) instead.
+                        Where the GCPs fix the frame (--model-frame, named --checkpoints,
+                        or no camera GNSS): the checkpoints, else the GCP cross-validation;
+                        a control outlier FAILs, named.
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
@@ -312,6 +315,8 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
       colmap-holdout check --sample --tolerance 1.0
       colmap-holdout check project/ --gcps project/gcp_list.txt --tolerance 0.05
       colmap-holdout check aligned/ --model-frame ecef --tolerance 0.1
+      colmap-holdout check utm/ --model-frame EPSG:32615 --gcps checkpoints.txt --tolerance 0.05
+      colmap-holdout check project/ --gcps gcp_list.txt --checkpoints gcp03,gcp07 --tolerance 0.05
       colmap-holdout check project/ --reference-surface lidar.laz --tolerance 0.5
       colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
       colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
