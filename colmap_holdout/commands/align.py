@@ -11,6 +11,7 @@ from rich.markup import escape
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.gcp_reference import outlier_line
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
@@ -19,6 +20,7 @@ from colmap_holdout.commands.options import (
     PathType,
     consensus_options,
     depth_options,
+    gcp_options,
     output_options,
     parse_thresholds,
     split_options,
@@ -36,8 +38,9 @@ IMAGE_COLUMNS = (
 )
 REFERENCE_COLUMNS = (("ref_centre_err", "ref centre err"), ("ref_rot_err_deg", "ref rot°"),
                      ("ref_oos_centre_err", "ref OOS centre err"))
-GCP_COLUMNS = (("gcp", "GCP"), ("n_usable", "views"), ("n_inliers", "inliers"), ("error_m", "error m"),
-               ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"))
+GCP_COLUMNS = (("gcp", "GCP"), ("role", "role"), ("n_usable", "views"), ("n_inliers", "inliers"),
+               ("error_m", "error m"), ("error_h_m", "horiz. m"), ("error_v_m", "vert. m"), ("cv_error_m", "CV m"),
+               ("outlier", "outlier"))
 DELIVERED_COLUMNS = (("delivered_residual_m", "as delivered m"), ("delivered_residual_h_m", "deliv. horiz. m"),
                      ("delivered_residual_v_m", "deliv. vert. m"))
 GCP_DELIVERED_COLUMNS = (("delivered_error_m", "as delivered m"), ("delivered_error_h_m", "deliv. horiz. m"),
@@ -109,7 +112,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
         lines.append(f"reference: median centre error {fmt(summary['median_centre_err'])} (reference units), "
                      f"median rotation error {fmt(summary['median_rot_err_deg'])} deg, "
                      f"centre mAA {fmt(summary['centre_mAA'])} (in-sample)")
-    if summary.get("gcp_rmse_m") is not None:
+    lines += [escape(line) for line in control_lines(summary)]
+    if summary.get("gcp_rmse_m") is not None and summary.get("gcp_reference") in (None, "camera_gnss"):
         lines.append(f"GCPs: RMSE {fmt(summary['gcp_rmse_m'])} m (horizontal {fmt(summary['gcp_rmse_h_m'])} m, "
                      f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
     if "surface_n" in summary:
@@ -119,6 +123,38 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
     elif summary.get("consensus_reason"):
         style, headline = "red", "EXTERNAL CHECK: no consensus between the cameras and GNSS"
     return headline, style, lines
+
+
+def gcp_title(s: dict[str, Any]) -> str:
+    """The GCP table's title: which reference fixed the frame, and what the errors are."""
+    reference = s.get("gcp_reference")
+    if reference == "control":
+        return ("ground-control points under the control similarity (control points in-sample, checkpoints out of "
+                "sample; CV = each GCP under the fit on the others)")
+    if reference == "model_frame":
+        return "ground-control points as delivered (no fit)"
+    return "ground-control points (never in the fit)"
+
+
+def control_lines(s: dict[str, Any]) -> list[str]:
+    """The survey-control lines of the reading: the reference, control RMSE, checkpoints or the CV, outliers."""
+    reference = s.get("gcp_reference")
+    if reference is None:
+        return []
+    lines = [f"GCP reference: {reference} ({s.get('n_control')} control points, {s.get('n_checkpoints')} "
+             f"checkpoints triangulated; heights in {s.get('gcp_height_unit')})"]
+    if s.get("control_rmse_m") is not None:
+        lines.append(f"control RMSE {fmt(s['control_rmse_m'])} m (in-sample: the fit saw these points)")
+    if s.get("control_reason"):
+        lines.append(f"no control similarity: {s['control_reason']}")
+    if s.get("checkpoint_rmse_m") is not None:
+        lines.append(f"checkpoint RMSE {fmt(s['checkpoint_rmse_m'])} m (horizontal {fmt(s['checkpoint_rmse_h_m'])} m, "
+                     f"vertical {fmt(s['checkpoint_rmse_v_m'])} m)")
+    if s.get("gcp_cv_rmse_m") is not None:
+        lines.append(f"GCP cross-validation RMSE {fmt(s['gcp_cv_rmse_m'])} m over {s['n_gcp_cv']} GCPs (horizontal "
+                     f"{fmt(s['gcp_cv_rmse_h_m'])} m, vertical {fmt(s['gcp_cv_rmse_v_m'])} m; each out of sample)")
+    return lines + [outlier_line(name, error) for name, error in
+                    zip(s.get("control_outliers") or [], s.get("control_outlier_errors_m") or [], strict=False)]
 
 
 def delivered_reading(s: dict[str, Any]) -> list[str]:
@@ -259,7 +295,7 @@ def render(console: Console, result: Result) -> None:
                                  (("name", "image"), *DELIVERED_COLUMNS)))
     if "gcp_points" in s:
         gcp_columns = GCP_COLUMNS + (GCP_DELIVERED_COLUMNS if "gcp_delivered_rmse_m" in s else ())
-        console.print(rows_table("ground-control points (never in the fit)", s["gcp_points"], gcp_columns))
+        console.print(rows_table(gcp_title(s), s["gcp_points"], gcp_columns))
     print_survey_tables(console, s)
     console.print(key_value_table("3D points: the depth scale", depth_rows(s)))
     for note in result.notes:
@@ -280,6 +316,7 @@ def render(console: Console, result: Result) -> None:
               help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@gcp_options
 @consensus_options
 @survey_options
 @surface_options
@@ -288,7 +325,8 @@ def render(console: Console, result: Result) -> None:
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
+          ref_thresholds: str | None, gcps: Path | None, checkpoints: str | None, gcp_height_unit: str | None,
+          model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
@@ -325,6 +363,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align project/ --gcps gcp_list.txt
       colmap-holdout align project/ --gnss-accuracy 0.02 --inlier-threshold 0.15
       colmap-holdout align project/ --gcps gcp_list.txt --checkpoint-accuracy 0.02,0.03
+      colmap-holdout align project/ --gcps gcp_list.txt --checkpoints gcp03,gcp07,gcp11
+      colmap-holdout align project/ --gcps control.txt --checkpoints checkpoints.txt
       colmap-holdout align aligned/ --model-frame ecef
       colmap-holdout align aligned_enu/ --model-frame enu:46.8426,-91.9946,198.3
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
@@ -334,7 +374,8 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
     """
     params = AlignParameters(
-        ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, gcps=gcps, model_frame=model_frame,
+        ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file, crs=crs, gcps=gcps, checkpoints=checkpoints,
+                         gcp_height_unit=gcp_height_unit, model_frame=model_frame,
                          checkpoint_accuracy=checkpoint_accuracy, gnss_accuracy_m=gnss_accuracy,
                          inlier_threshold_m=inlier_threshold, reference_surface=reference_surface,
                          surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
