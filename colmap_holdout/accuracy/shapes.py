@@ -171,9 +171,9 @@ def is_smooth(vectors: Array) -> bool:
     return bool(np.all(jumps <= 0.5 * (norms.max() - norms.min())))
 
 
-def find_runs(names: Sequence[str], vectors: Array, outliers: NDArray[np.bool_], order: Sequence[int]) -> list[Run]:
-    """Every maximal sequence of at least :data:`MIN_RUN` outliers consecutive in ``order``."""
-    runs: list[Run] = []
+def outlier_spans(outliers: NDArray[np.bool_], order: Sequence[int]) -> list[tuple[int, int]]:
+    """Every maximal sequence of at least :data:`MIN_RUN` outliers consecutive in ``order``: (start, stop) places."""
+    spans: list[tuple[int, int]] = []
     flags = [*outliers[np.asarray(order, dtype=int)].tolist(), False]
     start = None
     for place, flag in enumerate(flags):
@@ -181,12 +181,20 @@ def find_runs(names: Sequence[str], vectors: Array, outliers: NDArray[np.bool_],
             start = place
         elif not flag and start is not None:
             if place - start >= MIN_RUN:
-                members = list(order[start:place])
-                run_vectors = vectors[members]
-                norms = np.linalg.norm(run_vectors, axis=1)
-                runs.append(Run(tuple(names[i] for i in members), start, (float(norms[0]), float(norms[-1])),
-                                (float(run_vectors[0, 2]), float(run_vectors[-1, 2])), is_smooth(run_vectors)))
+                spans.append((start, place))
             start = None
+    return spans
+
+
+def find_runs(names: Sequence[str], vectors: Array, outliers: NDArray[np.bool_], order: Sequence[int]) -> list[Run]:
+    """Every maximal sequence of at least :data:`MIN_RUN` outliers consecutive in ``order``."""
+    runs: list[Run] = []
+    for start, stop in outlier_spans(outliers, order):
+        members = list(order[start:stop])
+        run_vectors = vectors[members]
+        norms = np.linalg.norm(run_vectors, axis=1)
+        runs.append(Run(tuple(names[i] for i in members), start, (float(norms[0]), float(norms[-1])),
+                        (float(run_vectors[0, 2]), float(run_vectors[-1, 2])), is_smooth(run_vectors)))
     return runs
 
 
