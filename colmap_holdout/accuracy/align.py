@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,8 @@ from colmap_holdout.accuracy.sim3 import (
 )
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M, SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.survey import survey_statistics
+from colmap_holdout.accuracy.survey_data.fields import SurveyDataRequest, survey_data_fields
+from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import bounding_box_diagonal
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
@@ -105,6 +107,7 @@ class AlignParameters:
     depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
     depth_epsilon: float = DEFAULT_DEPTH_EPSILON
     depth_profile: bool = True
+    orientation_threshold_deg: float = DEFAULT_THRESHOLD_DEG
 
     def depth_request(self) -> DepthRequest:
         """The depth profile's factors, epsilon, on/off and seed."""
@@ -138,6 +141,7 @@ class GnssAlignment:
     names: list[str]
     centres: np.ndarray
     enu: np.ndarray
+    times: CaptureTimes = field(default_factory=CaptureTimes.none)
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -266,7 +270,8 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
         notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
                         f"position and are not in the fit ({shown})")
-    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu)
+    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu,
+                         times or CaptureTimes.none())
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -358,6 +363,13 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
                                       params.depth_request(), alignment.names if alignment else ())
     summary.update(depth)
     notes += depth_notes
+    survey, survey_rows = survey_data_fields(
+        reconstruction, workspace.scored.path, alignment.similarity if alignment else None,
+        SurveyDataRequest(workspace.image_path, params.orientation_threshold_deg,
+                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"))
+    summary.update(survey)
+    for name, row in survey_rows.items():
+        rows[name].update(row)
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     if params.reference_surface is not None:
         summary["sample_of"].update(dict.fromkeys(SURFACE_FIGURES, DELIVERED if params.model_frame else IN_SAMPLE))

@@ -40,8 +40,16 @@ class ModelArrays:
 
     def camera_points(self) -> Array:
         """Every observed point in its observing camera's frame (model units)."""
-        rotations = self.rotations[self.obs_image]
-        return np.einsum("nij,nj->ni", rotations, self.points[self.obs_point]) + self.translations[self.obs_image]
+        world = self.points[self.obs_point]
+        if len(self.obs_image) and not np.all(np.diff(self.obs_image) >= 0):
+            return np.einsum("nij,nj->ni", self.rotations[self.obs_image], world) + self.translations[self.obs_image]
+        out = np.empty_like(world)
+        ends = np.cumsum(np.bincount(self.obs_image, minlength=len(self.names)))
+        for index, (start, end) in enumerate(zip((0, *ends[:-1].tolist()), ends.tolist(), strict=True)):
+            if end > start:  # observations stored image after image: one small product per image
+                np.matmul(world[start:end], self.rotations[index].T, out=out[start:end])
+                out[start:end] += self.translations[index]
+        return out
 
 
 def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observations,
@@ -65,16 +73,24 @@ def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observat
 
 
 def group_medians(groups: Index, values: Array, n_groups: int) -> Array:
-    """The median of ``values`` within each group ``0 .. n_groups - 1`` (NaN for an empty group)."""
-    order = np.lexsort((values, groups))
-    ordered = values[order]
+    """The median of the finite ``values`` within each group ``0 .. n_groups - 1`` (NaN for an empty group).
+
+    One sort of ``group + scaled value`` (the value scaled into [0, 0.5)) orders every group at once.
+    """
+    finite = np.isfinite(values)
+    groups, values = groups[finite], values[finite]
+    result = np.full(n_groups, np.nan)
+    if not values.size:
+        return result
+    low_value, span = float(values.min()), float(np.ptp(values)) or 1.0
+    keys = np.sort(groups + 0.5 * (values - low_value) / span * (1 - 1e-9))
     counts = np.bincount(groups, minlength=n_groups)
     starts = np.cumsum(counts) - counts
-    result = np.full(n_groups, np.nan)
-    filled = counts > 0
+    filled = np.flatnonzero(counts > 0)
     low = starts[filled] + (counts[filled] - 1) // 2
     high = starts[filled] + counts[filled] // 2
-    result[filled] = 0.5 * (ordered[low] + ordered[high])
+    scaled = 0.5 * ((keys[low] - filled) + (keys[high] - filled))
+    result[filled] = low_value + scaled / 0.5 / (1 - 1e-9) * span
     return result
 
 

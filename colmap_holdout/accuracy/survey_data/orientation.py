@@ -77,13 +77,12 @@ def robust_bias(differences: Array, threshold_deg: float) -> tuple[Array, NDArra
     flat = differences.reshape(len(differences), 9)
     traces = flat @ flat.T
     within = traces >= 1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-12
-    counts = within.sum(axis=1)
+    counts = np.count_nonzero(within, axis=1)
     tied = np.flatnonzero(counts == counts.max())
+    best = int(tied[0])
     if len(tied) > 1:
-        angles = np.degrees(np.arccos(np.clip((traces[tied] - 1.0) / 2.0, -1.0, 1.0)))
-        best = tied[int(np.argmin(np.where(within[tied], angles, 0.0).sum(axis=1)))]
-    else:
-        best = int(tied[0])
+        cosines = np.where(within[tied], (traces[tied] - 1.0) / 2.0, 1.0).astype(np.float32)  # a tie-break
+        best = int(tied[int(np.argmin(np.arccos(np.clip(cosines, -1.0, 1.0)).sum(axis=1, dtype=np.float64)))])
     kept = within[best]
     return chordal_mean(differences[kept]), kept
 
