@@ -13,6 +13,8 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
+from colmap_holdout.accuracy.survey_data.lines import coverage_warnings, orientation_warnings, survey_lines
+from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
@@ -113,6 +115,8 @@ def reading(summary: dict[str, Any]) -> tuple[str, str, list[str]]:
                      f"vertical {fmt(summary['gcp_rmse_v_m'])} m) over {summary['n_gcps_triangulated']} points")
     if "surface_n" in summary:
         lines.append(surface_line(summary))
+    lines += [escape(line) for line in survey_lines(summary) + coverage_warnings(summary)
+              + orientation_warnings(summary)]
     if summary.get("outliers"):
         style, headline = "red", f"EXTERNAL CHECK: {summary['n_outliers']} image(s) disagree with their GNSS"
     elif summary.get("consensus_reason"):
@@ -279,6 +283,10 @@ def render(console: Console, result: Result) -> None:
               help="Centre-error thresholds for the reference mAA, e.g. 0.001,0.005,0.01 "
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
+@click.option("--orientation-threshold", "orientation_threshold", type=click.FloatRange(min=0, min_open=True),
+              default=DEFAULT_THRESHOLD_DEG, show_default=True, metavar="DEG",
+              help="An image farther than this from its DJI gimbal record after the robust bias is an orientation "
+                   "outlier.")
 @consensus_options
 @survey_options
 @surface_options
@@ -287,7 +295,7 @@ def render(console: Console, result: Result) -> None:
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, model_frame: str | None,
+          ref_thresholds: str | None, gcps: Path | None, orientation_threshold: float, model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
@@ -340,6 +348,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
         model_frame=model_frame, checkpoint_accuracy=checkpoint_accuracy,
         reference_surface=reference_surface, surface_crs=surface_crs, surface_radius_m=surface_radius,
         depth_factors=depth_factors, depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile,
+        orientation_threshold_deg=orientation_threshold,
     )
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     destination = common.planned_output(common.output_folder(loaded, sample) / OUTPUT_NAME, output, json_target, force)

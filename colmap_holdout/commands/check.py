@@ -12,6 +12,7 @@ from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
     PathType,
@@ -24,6 +25,7 @@ from colmap_holdout.commands.options import (
     survey_options,
 )
 from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
+from colmap_holdout.commands.tolerance import Tolerance
 from colmap_holdout.delivery.batch import (
     BatchRow,
     CheckJob,
@@ -49,6 +51,7 @@ from colmap_holdout.delivery.check import (
     CheckParameters,
     check_workspace,
 )
+from colmap_holdout.delivery.tolerance import GsdMultiple
 from colmap_holdout.errors import BadInputError, CheckFailedError, UnverifiedError
 from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
 from colmap_holdout.io.parallel import make_executor
@@ -72,10 +75,15 @@ check_options = compose(
     click.option("--min-registration", "min_registration", type=click.FloatRange(0, 1),
                  default=DEFAULT_MIN_REGISTRATION, show_default=True,
                  help="Completeness fails below this registration rate (scored model / database images)."),
-    click.option("--tolerance", "tolerance", type=click.FloatRange(min=0, min_open=True), metavar="METRES",
+    click.option("--tolerance", "tolerance", type=Tolerance(), metavar="METRES|Ngsd",
                  help=f"External accuracy passes when no image is a consensus outlier and the cross-validation "
                       f"GNSS RMSE (and the GCP RMSE; both as delivered with --model-frame) are within this many "
-                      f"metres [default: {DEFAULT_TOLERANCE_M:g}; set it to the delivery's spec]."),
+                      f"metres, or N times the median GSD with Ngsd (3gsd) [default: {DEFAULT_TOLERANCE_M:g}; set "
+                      f"it to the delivery's spec]."),
+    click.option("--orientation-threshold", "orientation_threshold", type=click.FloatRange(min=0, min_open=True),
+                 default=DEFAULT_THRESHOLD_DEG, show_default=True, metavar="DEG",
+                 help="An image farther than this from the DJI gimbal record after the robust bias is an "
+                      "orientation outlier (a warning, never a verdict)."),
     click.option("--gnss-source", "gnss_source", type=click.Choice(SOURCES),
                  help="Use only this GNSS source (default: pose_priors, then EXIF/XMP, then --gnss FILE)."),
     click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),
@@ -90,18 +98,21 @@ check_options = compose(
 )
 
 
-def check_parameters(min_registration: float, tolerance: float | None, gnss_source: str | None,
+def check_parameters(min_registration: float, tolerance: float | GsdMultiple | None, gnss_source: str | None,
                      gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
                      checkpoint_accuracy: tuple[float, float] | None, fraction: float, seed: int,
                      holdout: tuple[str, ...], holdout_list: Path | None, gnss_accuracy: float | None = None,
                      inlier_threshold: float | None = None, reference_surface: Path | None = None,
                      surface_crs: str | None = None, surface_radius: float = DEFAULT_RADIUS_M,
                      depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS,
-                     depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False) -> CheckParameters:
+                     depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False,
+                     orientation_threshold: float = DEFAULT_THRESHOLD_DEG) -> CheckParameters:
     """The parameters the options name."""
     return CheckParameters(min_registration=min_registration,
-                           tolerance_m=tolerance if tolerance is not None else DEFAULT_TOLERANCE_M,
-                           tolerance_given=tolerance is not None, gnss_source=gnss_source,
+                           tolerance_m=tolerance if isinstance(tolerance, float) else DEFAULT_TOLERANCE_M,
+                           tolerance_given=tolerance is not None,
+                           tolerance_gsd=tolerance.multiple if isinstance(tolerance, GsdMultiple) else None,
+                           orientation_threshold_deg=orientation_threshold, gnss_source=gnss_source,
                            gnss_file=gnss_file.absolute() if gnss_file else None, crs=crs,
                            gcps=gcps.absolute() if gcps else None, fraction=fraction, seed=seed,
                            holdout=common.explicit_holdout(holdout, holdout_list), model_frame=model_frame,
@@ -134,7 +145,7 @@ def render_document(console: Console, document: dict[str, Any]) -> None:
 
     print_survey_tables(console, (document.get("align") or {}).get("summary", {}))
     s = document["summary"]
-    title = f"CHECK: {s['verdict']} (tolerance {s['tolerance_m']:g} m)"
+    title = f"CHECK: {s['verdict']} (tolerance {s.get('tolerance_label') or format(s['tolerance_m'], 'g') + ' m'})"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
                   + finding_lines(document))
 
@@ -275,7 +286,8 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
               help="Reuse a workspace's holdout_check.json when its parameters and input hashes still match.")
 @output_options
 def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, input_path: Path | None,
-          database_path: Path | None, image_path: Path | None, min_registration: float, tolerance: float | None,
+          database_path: Path | None, image_path: Path | None, min_registration: float,
+          tolerance: float | GsdMultiple | None, orientation_threshold: float,
           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
           model_frame: str | None, checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
@@ -316,7 +328,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile)
+                              depth_epsilon, no_depth_profile, orientation_threshold)
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

@@ -14,6 +14,7 @@ from colmap_holdout.delivery.batch import Target, reusable_document
 from colmap_holdout.delivery.check import OUTPUT_NAME as CHECK_NAME
 from colmap_holdout.delivery.check import check_workspace
 from colmap_holdout.delivery.report import OUTPUT_NAME, render_report
+from colmap_holdout.delivery.tolerance import GsdMultiple
 from colmap_holdout.io.output import resolve_output, write_text_atomic
 
 
@@ -25,7 +26,8 @@ from colmap_holdout.io.output import resolve_output, write_text_atomic
 @click.option("--force", is_flag=True, help="Replace an existing --output file.")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
 def report(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
-           sample: bool, min_registration: float, tolerance: float | None, gnss_source: str | None,
+           sample: bool, min_registration: float, tolerance: float | GsdMultiple | None, orientation_threshold: float,
+           gnss_source: str | None,
            gnss_file: Path | None, crs: str | None, gcps: Path | None, model_frame: str | None,
            checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
            inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
@@ -52,7 +54,7 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile)
+                              depth_epsilon, no_depth_profile, orientation_threshold)
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)
@@ -65,5 +67,6 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     if not quiet:
         console = Console(highlight=False)
         s = document["summary"]
-        console.print(f"check verdict: {s['verdict']} ({s['headline']}); tolerance {s['tolerance_m']:g} m")
+        shown = s.get("tolerance_label") or f"{s['tolerance_m']:g} m"
+        console.print(f"check verdict: {s['verdict']} ({s['headline']}); tolerance {shown}")
         console.print(f"wrote {click.format_filename(str(destination))}")

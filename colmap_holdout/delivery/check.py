@@ -46,6 +46,9 @@ from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
+from colmap_holdout.delivery.survey_findings import add_survey_data
+from colmap_holdout.delivery.tolerance import no_reference_error, resolve_tolerance, with_label
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -76,7 +79,8 @@ EXTERNAL = "external_accuracy"
 POINTS = "points_3d"
 #: Align summary fields the check summary carries (batch rows read them).
 CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
-                      "focal_drift_band", "baro_ratio")
+                      "focal_drift_band", "baro_ratio", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
+                      "n_orientation_outliers")
 FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy",
                   POINTS: "3D points"}
 #: What would settle an unverified depth scale.
@@ -108,6 +112,8 @@ class CheckParameters:
     depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
     depth_epsilon: float = DEFAULT_DEPTH_EPSILON
     depth_profile: bool = True
+    tolerance_gsd: float | None = None  # --tolerance Ngsd: N times gsd_median_m (tolerance_m is then resolved)
+    orientation_threshold_deg: float = DEFAULT_THRESHOLD_DEG
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block."""
@@ -132,7 +138,8 @@ class CheckParameters:
                                reference_surface=self.reference_surface, surface_crs=self.surface_crs,
                                surface_radius_m=self.surface_radius_m,
                                depth_factors=self.depth_factors, depth_epsilon=self.depth_epsilon,
-                               depth_profile=self.depth_profile)
+                               depth_profile=self.depth_profile,
+                               orientation_threshold_deg=self.orientation_threshold_deg)
 
 
 @dataclass
@@ -538,16 +545,24 @@ def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str,
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
     """The four findings and the overall verdict of one loaded workspace."""
+    reason = missing_gnss_reason(workspace, params)
+    if params.tolerance_gsd is not None and reason is not None:
+        raise no_reference_error(params.tolerance_gsd, reason)
     score = score_workspace(workspace, params.score_parameters(), progress)
     findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
     gcps = gcp_file(workspace, params.gcps)
     notes: list[str] = []
     align: Result | None = None
-    reason = missing_gnss_reason(workspace, params)
+    tolerance_m, tolerance_label = params.tolerance_m, None
     if reason is None:
         align = align_workspace(workspace, params.align_parameters(gcps))
-        findings.append(external_finding(align, params.tolerance_m, params.tolerance_given))
-        findings.append(points_finding(align.summary, params.tolerance_m))
+        if params.tolerance_gsd is not None:
+            tolerance_m, tolerance_label = resolve_tolerance(params.tolerance_gsd, align.summary)
+        findings.append(external_finding(align, tolerance_m, params.tolerance_given))
+        findings.append(points_finding(align.summary, tolerance_m))
+        if tolerance_label is not None:
+            findings[2:] = [with_label(f, tolerance_m, tolerance_label) for f in findings[2:]]
+        add_survey_data(findings, align.summary, COMPLETENESS, EXTERNAL)
     else:
         if gcps is not None:
             reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
@@ -564,7 +579,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "headline": overall_headline(verdict, findings),
         "findings": {f.name: f.verdict for f in findings},
         "warnings": warnings,
-        "tolerance_m": params.tolerance_m,
+        "tolerance_m": tolerance_m,
+        "tolerance_gsd": params.tolerance_gsd,
+        "tolerance_label": tolerance_label or f"{tolerance_m:g} m",
         "min_registration": params.min_registration,
         "confidence": score.summary["confidence"],
         "loc_rate": score.summary["loc_rate"],
