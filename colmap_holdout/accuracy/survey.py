@@ -183,13 +183,28 @@ def survey_axis_rows(block: dict[str, Any]) -> list[tuple[str, str, str, str]]:
              metres(block.get(f"rmse_{axis}"))) for label, axis in SURVEY_AXES]
 
 
-def survey_figure_rows(block: dict[str, Any]) -> list[tuple[str, Any]]:
-    """The combined figures as (label, value): ASPRS RMSEs, NSSDA 95%, CE90/LE90, product accuracy, n."""
+#: The survey blocks whose points are cameras (against their GNSS), and the 3D points' block.
+CAMERA_BLOCKS = ("survey_delivered", "survey_consensus", "survey_cv")
+POINT_BLOCKS = ("survey_surface",)
+
+
+def count_label(key: str | None) -> str:
+    """What a survey block counts: cameras, 3D points, or checkpoints."""
+    if key in CAMERA_BLOCKS:
+        return "n cameras"
+    return "n points" if key in POINT_BLOCKS else "n checkpoints"
+
+
+def survey_figure_rows(block: dict[str, Any], key: str | None = None) -> list[tuple[str, Any]]:
+    """The combined figures as (label, value): ASPRS RMSEs, NSSDA 95%, CE90/LE90, product accuracy, n.
+
+    ``key`` (the block's summary key) names what n counts: cameras, 3D points or checkpoints.
+    """
     def pair(*values: Any) -> str:
         return " / ".join(metres(v) for v in values)
 
     rows: list[tuple[str, Any]] = [
-        ("n checkpoints", block.get("n")),
+        (count_label(key), block.get("n")),
         ("RMSE_H / RMSE_V / RMSE_3D (m, ASPRS Ed. 2)",
          pair(block.get("rmse_h"), block.get("rmse_v"), block.get("rmse_3d"))),
         (f"NSSDA 95% horizontal / vertical (m, {block.get('nssda_h_method') or '-'})",

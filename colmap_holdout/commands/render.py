@@ -72,9 +72,9 @@ def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
     """Every ``survey_*`` block of a summary: the axis table, the combined figures, the warnings."""
     from rich.markup import escape
 
-    for _, title, block in survey_blocks(summary):
+    for key, title, block in survey_blocks(summary):
         console.print(f"[bold]survey statistics: {escape(title)}[/bold]")
         console.print(survey_axis_table(block))
-        console.print(key_value_table("", survey_figure_rows(block)))
+        console.print(key_value_table("", survey_figure_rows(block, key)))
         for warning in block.get("warnings", []):
             console.print(f"[yellow]warning:[/yellow] {escape(warning)}")

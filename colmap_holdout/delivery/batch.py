@@ -45,7 +45,7 @@ CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consi
                "points_3d",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
-               "error", "output")
+               "error", "output", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers")
 
 
 @dataclass(frozen=True)
@@ -99,6 +99,10 @@ class BatchRow:
     reused: bool = False
     error: str | None = None
     output: str | None = None
+    gsd_median_m: float | None = None
+    overlap_ge5_share: float | None = None
+    n_weakly_tied: int | None = None
+    n_orientation_outliers: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (CSV and JSON rows)."""
@@ -186,7 +190,9 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
                     n_outliers=s.get("n_outliers"), outliers=tuple(s.get("outliers") or ()),
                     depth_uncertainty_m=s.get("depth_uncertainty_m"), focal_drift=s.get("focal_drift"),
                     tolerance_m=s["tolerance_m"],
-                    reused=reused, output=str(output) if output is not None else None)
+                    reused=reused, output=str(output) if output is not None else None,
+                    **{key: s.get(key) for key in ("gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
+                                                   "n_orientation_outliers")})
 
 
 def check_target(target: Target, params: CheckParameters) -> Result:

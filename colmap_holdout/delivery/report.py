@@ -27,6 +27,7 @@ from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, surv
 from colmap_holdout.delivery.check import evidence_of_points
 from colmap_holdout.delivery.shape_plots import shape_section
 from colmap_holdout.delivery.surface_map import surface_section
+from colmap_holdout.delivery.survey_plots import survey_data_section
 from colmap_holdout.delivery.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
@@ -300,6 +301,25 @@ def points_section(align: dict[str, Any]) -> str:
     return "".join(out)
 
 
+#: An arrow's head is this share of its length (so a short arrow keeps its shaft visible).
+HEAD_SHARE = 0.3
+
+
+def arrow(x: float, y: float, dx: float, dy: float, colour: str, label: str) -> str:
+    """A shaft from (x, y) by (dx, dy) pixels and a head scaled with it (``HEAD_SHARE`` of the length)."""
+    length = math.hypot(dx, dy)
+    if length <= 0:
+        return ""
+    ux, uy = dx / length, dy / length
+    head = HEAD_SHARE * length
+    bx, by = x + dx - head * ux, y + dy - head * uy
+    half = 0.5 * head
+    return (f'<line x1="{x:.1f}" y1="{y:.1f}" x2="{bx:.1f}" y2="{by:.1f}" stroke="{colour}" '
+            f'stroke-width="{min(2.5, max(1.0, 0.15 * length)):.1f}"><title>{label}</title></line>'
+            f'<polygon class="arrow-head" points="{x + dx:.1f},{y + dy:.1f} {bx - half * uy:.1f},{by + half * ux:.1f} '
+            f'{bx + half * uy:.1f},{by - half * ux:.1f}" fill="{colour}"><title>{label}</title></polygon>')
+
+
 def residual_arrows(images: Sequence[dict[str, Any]]) -> str:
     """Camera GNSS residuals as arrows (east, north) at each camera, coloured by the up component."""
     placed = [row for row in images if row.get("enu_m") is not None and row.get("residual_enu_m") is not None
@@ -317,9 +337,7 @@ def residual_arrows(images: Sequence[dict[str, Any]]) -> str:
     ups = [row["residual_enu_m"][2] for row in placed]
     bound = max(abs(min(ups)), abs(max(ups)), 1e-9)
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{size + bar_w}" height="{size}" role="img" '
-             'aria-label="camera residual arrows">',
-             '<defs><marker id="head" markerWidth="6" markerHeight="6" refX="5" refY="3" orient="auto">'
-             '<path d="M0,0 L6,3 L0,6 z" fill="#1f2328"/></marker></defs>']
+             'aria-label="camera residual arrows">']
     for row in placed:
         e, n, u = row["residual_enu_m"]
         x = size / 2 + (row["enu_m"][0] - cx) * scale
@@ -327,8 +345,7 @@ def residual_arrows(images: Sequence[dict[str, Any]]) -> str:
         colour = ramp_colour((u + bound) / (2 * bound))
         label = f'{escape(str(row["name"]))}: E {e:+.3f} m, N {n:+.3f} m, U {u:+.3f} m'
         parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="{colour}" stroke="#fff"><title>{label}</title>'
-                     f'</circle><line x1="{x:.1f}" y1="{y:.1f}" x2="{x + e * stretch:.1f}" y2="{y - n * stretch:.1f}" '
-                     f'stroke="{colour}" stroke-width="2.5" marker-end="url(#head)"><title>{label}</title></line>')
+                     f'</circle>' + arrow(x, y, e * stretch, -n * stretch, colour, label))
     parts.append(f'<text x="{margin}" y="16" font-size="11">N &#x2191;; an arrow of {escape(f"{longest:.3g}")} m '
                  f'is {0.12 * (size - 2 * margin):.0f} px long (camera spacing to scale: '
                  f'{escape(f"{extent:.3g}")} m across)</text>')
@@ -404,7 +421,7 @@ def survey_section(summary: dict[str, Any]) -> str:
                        f"<td class=\"num\">{escape(sigma)}</td><td class=\"num\">{escape(rms)}</td></tr>"
                        for label, mean, sigma, rms in survey_axis_rows(block))
         figures = "".join(f"<tr><td>{escape(label)}</td><td class=\"num\">{cell(value)}</td></tr>"
-                          for label, value in survey_figure_rows(block))
+                          for label, value in survey_figure_rows(block, key))
         warnings = "".join(f"<li>{escape(w)}</li>" for w in block.get("warnings", []))
         out.append(f'<h3 id="{escape(key)}">{escape(title)}</h3><table><thead>{head}</thead><tbody>{axes}</tbody>'
                    f'</table><table class="meta"><tbody>{figures}</tbody></table>'
@@ -437,10 +454,9 @@ def render_report(document: dict[str, Any]) -> str:
         *[finding_card(finding) for finding in document["findings"]],
         "</div>",
     ]
-    if s["warnings"]:
-        out.append("<h2>Warnings</h2><ul>" + "".join(f"<li>{escape(w)}</li>" for w in s["warnings"]) + "</ul>")
-    if align is not None:
+    if align is not None:  # each warning is in its finding's card (not listed again)
         out.append(outlier_section(align))
+        out.append(survey_data_section(align))
     out.append("<h2>Hold-out errors per held-out view (internal consistency)</h2>")
     out.append('<p class="small">Each held-out view is re-localised against the 3D points only retained images '
                'triangulate; the dashed lines are the mAA thresholds. A red cross is a view that could not be '

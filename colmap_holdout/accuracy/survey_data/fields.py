@@ -98,16 +98,17 @@ def orientation_fields(arrays: ModelArrays, similarity: Similarity,
 
 def image_rows(arrays: ModelArrays, gsd: Gsd, ties: TiePoints, grid: OverlapGrid | None,
                similarity: Similarity | None) -> dict[str, dict[str, Any]]:
-    """Per image: ``gsd_m``, ``tie_points``, ``reproj_median_px``, ``weakly_tied``, and the overlap below it."""
-    below = (grid.overlap_at(similarity.apply(arrays.centres)[:, :2]) if grid is not None and similarity is not None
-             else None)
+    """Per image: ``gsd_m``, ``tie_points``, ``reproj_median_px``, ``weakly_tied``, the overlap below it, its centre."""
+    centres = similarity.apply(arrays.centres) if similarity is not None else None
+    below = grid.overlap_at(centres[:, :2]) if grid is not None and centres is not None else None
     rows = {}
     for i, name in enumerate(arrays.names):
         g, r = float(gsd.per_image[i]), float(ties.reproj_median_px[i])
         rows[name] = {"gsd_m": g if np.isfinite(g) else None, "tie_points": int(ties.counts[i]),
                       "reproj_median_px": r if np.isfinite(r) else None, "weakly_tied": bool(ties.weakly_tied[i]),
                       "overlap_below": int(below[i]) if below is not None else None,
-                      "low_overlap": bool(below[i] < LOW_OVERLAP) if below is not None else None}
+                      "low_overlap": bool(below[i] < LOW_OVERLAP) if below is not None else None,
+                      "centre_enu_m": centres[i].tolist() if centres is not None else None}
     return rows
 
 
