@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
-from colmap_holdout.accuracy.survey_data.lines import coverage_warnings, orientation_warnings, survey_lines
+from colmap_holdout.accuracy.survey_data.lines import survey_lines
 from colmap_holdout.delivery.svg import scale_bar
 from colmap_holdout.io.formatting import fmt
 
@@ -123,16 +123,15 @@ def orientation_table(images: Sequence[dict[str, Any]]) -> str:
 
 
 def survey_data_section(align: dict[str, Any]) -> str:
-    """The "Survey data" section: one line per figure, the warnings, the map, the histogram, the table."""
+    """The "Survey data" section: one line per figure, the map, the histogram, the table (warnings: in the cards)."""
     s = align.get("summary", {})
     if "survey_data_units" not in s and "survey_data_reason" not in s:
         return ""
     lines = survey_lines(s)
     out = ['<h2 id="survey-data">Survey data</h2>',
            '<ul id="survey-lines">' + "".join(f"<li>{escape(line)}</li>" for line in lines) + "</ul>"]
-    warnings = coverage_warnings(s) + orientation_warnings(s)
-    if warnings:
-        out.append('<ul class="small">' + "".join(f"<li>{escape(w)}</li>" for w in warnings) + "</ul>")
+    out.append('<p class="small">Their warnings (weakly tied images, low overlap, orientation outliers) are in the '
+               'findings above.</p>')
     images = align.get("images", [])
     if s.get("overlap_map"):
         cameras = [(str(row["name"]), row["centre_enu_m"]) for row in images if row.get("centre_enu_m")]

@@ -54,6 +54,9 @@ def test_twenty_workspaces_one_broken(capsys: pytest.CaptureFixture[str], tmp_pa
         assert row["external_accuracy"] == "PASS" and row["points_3d"] == "UNVERIFIED"
         assert row["depth_uncertainty_m"] == "" and float(row["focal_drift"]) == pytest.approx(0.309, abs=0.001)
         assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "UNVERIFIED"
+        assert float(row["gsd_median_m"]) == pytest.approx(0.0166, abs=1e-4) and row["n_weakly_tied"] == "0"
+        assert 0.3 < float(row["overlap_ge5_share"]) < 0.7 and row["n_orientation_outliers"] == ""  # no images
+    assert list(rows[0])[-4:] == ["gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers"]
     assert not (folders[7] / "holdout_check.json").exists()
 
 

@@ -10,12 +10,14 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from conftest import DATA
 from helpers import run_cli
 from test_check import copy_sample
 
 from colmap_holdout import CAVEAT
 from colmap_holdout.delivery.report import OUTPUT_NAME
 
+BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed "
                                     "(apt-get install -y chromium)")
@@ -40,11 +42,12 @@ def test_page_is_self_contained_and_escaped(capsys: pytest.CaptureFixture[str], 
     assert "https://" not in page and "<link" not in page and "@import" not in page
     assert 'odd &lt;b&gt;&amp;&quot;name' in page and 'odd <b>&"name' not in page
     assert '<div id="verdict" class="verdict" style="background:#cf222e">FAIL</div>' in page
-    assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 4  # hold-out, plan, arrows, depth profile
+    assert "0.493 m &gt; 0.45 m" in page and page.count("<svg") == 6  # hold-out, plan, arrows, depth profile and
+    assert '<svg id="overlap-map"' in page and '<svg id="track-histogram"' in page  # the survey data's two
     assert page.count(" ".join(CAVEAT.split()[:6])) == 1  # the caveat once per page, not once per finding card
-    assert page.count("<marker") == 1 and page.count("marker-end") == 18  # one residual arrow per camera
+    assert page.count('class="arrow-head"') == 18  # one residual arrow per camera, its head scaled with it
     assert "focal drift +0.309 (red)" in page and ">prior</text>" in page
-    assert page.count("<polygon") == 2 + 1  # two held-out images, one legend symbol
+    assert page.count("<polygon") == 2 + 1 + 18 + 1  # two held-out images, a legend symbol, the heads, a GCP key
     again = run_cli(capsys, "report", root, "--output", root / OUTPUT_NAME)
     assert again.code == 2 and "--force" in again.stderr
 
@@ -64,14 +67,23 @@ def test_page_without_gnss(capsys: pytest.CaptureFixture[str], synthetic_workspa
 def test_chromium_renders_the_verdict_without_console_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                                              monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert run_cli(capsys, "report", "--sample", "--tolerance", "12").code == 0
+    images = ["--image_path", str(BRIGHTON_IMAGES)] if BRIGHTON_IMAGES.is_dir() else []  # the gimbal record
+    assert run_cli(capsys, "report", "--sample", "--tolerance", "12", *images).code == 0
     url = (tmp_path / OUTPUT_NAME).as_uri()
     dom = chromium("--dump-dom", url)
     assert dom.returncode == 0, dom.stderr[-2000:]
     assert re.search(r'<div id="verdict"[^>]*>PASS</div>', dom.stdout)
     assert "complete, internally consistent, and the cameras and 3D points within tolerance" in dom.stdout
     assert "tolerance 12 m" in dom.stdout and CAVEAT.split(":")[0] in dom.stdout
-    assert dom.stdout.count("<svg") == 4 and "DJI_0019.JPG" in dom.stdout
+    assert dom.stdout.count("<svg") == 6 and "DJI_0019.JPG" in dom.stdout
+    overlap = re.search(r'<svg id="overlap-map".*?</svg>', dom.stdout, re.DOTALL)
+    assert overlap is not None and overlap.group(0).count('fill="#1a9850"') > 10  # cells seen by 5 or more images
+    assert overlap.group(0).count('r="3" fill="#1f2328"') == 18 + 1  # the camera centres and the legend's
+    histogram = re.search(r'<svg id="track-histogram".*?</svg>', dom.stdout, re.DOTALL)
+    assert histogram is not None and "track length 10+: 1 points" in histogram.group(0)
+    if images:
+        table = re.search(r'<table id="orientation-table">.*?</table>', dom.stdout, re.DOTALL)
+        assert table is not None and table.group(0).count('<tr class="fail">') == 6
     console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line or "Uncaught" in line
                or "Refused to" in line or "net::ERR" in line]
     assert console == []
