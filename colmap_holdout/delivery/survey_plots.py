@@ -12,6 +12,7 @@ from html import escape
 from typing import Any
 
 from colmap_holdout.accuracy.survey_data.lines import survey_lines
+from colmap_holdout.accuracy.survey_data.overlap import map_counts
 from colmap_holdout.delivery.svg import scale_bar
 from colmap_holdout.io.formatting import fmt
 
@@ -51,7 +52,7 @@ def cell_rects(counts: Sequence[Sequence[int]], x0: float, y0: float, pixel: flo
 def overlap_map(grid: dict[str, Any], cameras: Sequence[tuple[str, list[float]]],
                 gcps: Sequence[dict[str, Any]]) -> str:
     """The overlap grid in band colours, with the camera centres (dots) and GCPs (diamonds, red when low_overlap)."""
-    counts = grid["counts"]
+    counts = map_counts(grid)
     side, (e0, n0) = float(grid["side_m"]), grid["origin_en_m"]
     extent = max(len(counts[0]), len(counts)) * side
     pixel = (SIZE - 2 * MARGIN) / max(len(counts[0]), len(counts))
@@ -60,7 +61,7 @@ def overlap_map(grid: dict[str, Any], cameras: Sequence[tuple[str, list[float]]]
         return MARGIN + (east - e0) / side * pixel, MARGIN + (len(counts) - (north - n0) / side) * pixel
 
     parts = [f'<svg id="overlap-map" xmlns="http://www.w3.org/2000/svg" width="{SIZE + LEGEND_W}" height="{SIZE}" '
-             'role="img" aria-label="overlap map: images seeing each cell">',
+             'role="img" aria-label="overlap map: images seeing each cell" shape-rendering="crispEdges">',
              *cell_rects(counts, MARGIN, MARGIN, pixel)]
     for name, centre in cameras:
         x, y = xy(centre[0], centre[1])

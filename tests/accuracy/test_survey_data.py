@@ -13,7 +13,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.survey_data.fields import MODEL_UNITS, NO_GRID, SurveyDataRequest, survey_data_fields
 from colmap_holdout.accuracy.survey_data.lines import orientation_warnings
 from colmap_holdout.accuracy.survey_data.orientation import orientation_against_record, recorded_rotations
-from colmap_holdout.accuracy.survey_data.overlap import overlap_grid
+from colmap_holdout.accuracy.survey_data.overlap import map_counts, overlap_grid
 from colmap_holdout.io.workspace import load_workspace
 from colmap_holdout.sample import sample_workspace
 
@@ -67,7 +67,7 @@ def test_sample_overlap_grid(sample_align: dict) -> None:
     assert s["overlap_cell_m"] == pytest.approx(100 * s["gsd_median_m"])  # above 1/200 of the block
     shares = [s[k] for k in ("overlap_share_1", "overlap_share_2", "overlap_share_3_4", "overlap_ge5_share")]
     assert sum(shares) == pytest.approx(1.0)
-    counts = np.array(s["overlap_map"]["counts"])
+    counts = np.array(map_counts(s["overlap_map"]))
     assert s["area_covered_m2"] == pytest.approx((counts >= 1).sum() * s["overlap_cell_m"] ** 2)
     assert s["overlap_median"] == np.median(counts[counts >= 1]) and s["overlap_max"] <= 18
     assert 0.005e6 < s["area_covered_m2"] < 0.012e6  # ODM: 0.007 km2

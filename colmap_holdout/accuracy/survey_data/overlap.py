@@ -72,8 +72,18 @@ class OverlapGrid:
                 "overlap_share_below_3": below}
 
     def map(self) -> dict[str, Any]:
-        """The grid for drawing: origin, side and the overlap per cell (rows south to north)."""
-        return {"origin_en_m": list(self.origin), "side_m": self.side_m, "counts": self.counts.tolist()}
+        """The grid for drawing: origin, side and the overlap per cell.
+
+        ``rows`` holds one string per row of cells, south to north, of the overlaps west to
+        east separated by spaces (a 200 x 200 grid is 200 JSON lines, not 40,000).
+        """
+        return {"origin_en_m": list(self.origin), "side_m": self.side_m,
+                "rows": [" ".join(map(str, row)) for row in self.counts.tolist()]}
+
+
+def map_counts(grid_map: dict[str, Any]) -> list[list[int]]:
+    """The overlap per cell of a :meth:`OverlapGrid.map` (rows south to north)."""
+    return [[int(v) for v in row.split()] for row in grid_map["rows"]]
 
 
 def cell_side(width_m: float, height_m: float, gsd_m: float) -> float:
