@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
-from collections.abc import Callable
 
 import numpy as np
 import pycolmap
+from bench_surface import best
 
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays
 from colmap_holdout.accuracy.survey_data.gsd import ground_sampling_distance
@@ -57,16 +56,6 @@ def lawnmower(n_images: int) -> np.ndarray:
     line, step = index // per_line, index % per_line
     step = np.where(line % 2 == 1, per_line - 1 - step, step)
     return np.column_stack([line * LINE_SPACING_M, step * IMAGE_SPACING_M, np.full(n_images, ALTITUDE_M)])
-
-
-def best(function: Callable[[], object], repeats: int) -> float:
-    """The best wall time of ``repeats`` calls, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def bench_grid(n_images: int, repeats: int) -> None:
