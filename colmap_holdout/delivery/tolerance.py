@@ -7,11 +7,20 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, ClassVar, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError
 
-FindingT = TypeVar("FindingT")
+
+class Labelled(Protocol):
+    """A finding dataclass: its headline and lines show the tolerance."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+    headline: str
+    lines: list[str]
+
+
+FindingT = TypeVar("FindingT", bound=Labelled)
 
 
 @dataclass(frozen=True)
@@ -39,7 +48,5 @@ def no_reference_error(multiple: float, reason: str) -> BadInputError:
 def with_label(finding: FindingT, tolerance_m: float, label: str) -> FindingT:
     """A finding whose headline and lines show the tolerance as its label ("3 GSD = 0.050 m")."""
     plain = f"{tolerance_m:g} m"
-    headline: str = getattr(finding, "headline")  # noqa: B009 - any finding dataclass
-    lines: list[str] = getattr(finding, "lines")  # noqa: B009
-    return dataclasses.replace(finding, headline=headline.replace(plain, label),  # type: ignore[type-var]
-                               lines=[line.replace(plain, label) for line in lines])
+    return dataclasses.replace(finding, headline=finding.headline.replace(plain, label),
+                               lines=[line.replace(plain, label) for line in finding.lines])

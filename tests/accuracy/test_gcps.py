@@ -14,6 +14,7 @@ from test_align import FRAME, centres_by_name, synthetic_model, true_metric, wri
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gcps import parse_gcp_list
+from colmap_holdout.accuracy.survey_data.overlap import map_counts
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace
 
@@ -88,6 +89,17 @@ def test_gcp_errors_equal_the_injected_survey_errors(gcp_scene: tuple[Path, Path
     # GCPs never enter the fit
     for key in ("rmse_m", "scale", "oos_rmse_m"):
         assert s[key] == without[key]
+    # each GCP carries the overlap of its cell; below 3 images it is flagged
+    grid = s["overlap_map"]
+    counts = np.array(map_counts(grid))
+    for row in s["gcp_points"]:
+        east, north = row["survey_enu_m"][:2]
+        col = int((east - grid["origin_en_m"][0]) // grid["side_m"])
+        cell = int((north - grid["origin_en_m"][1]) // grid["side_m"])
+        inside = 0 <= cell < counts.shape[0] and 0 <= col < counts.shape[1]
+        assert row["overlap"] == (counts[cell, col] if inside else 0)
+        assert row["low_overlap"] == (row["overlap"] < 3)
+    assert s["gcps_low_overlap"] == [row["gcp"] for row in s["gcp_points"] if row["low_overlap"]]
 
 
 def test_gcp_cli_and_untriangulable_points(gcp_scene: tuple[Path, Path, pycolmap.Reconstruction],
