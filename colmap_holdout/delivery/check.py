@@ -46,6 +46,7 @@ from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.survey_data.fields import SurveyDataRequest, survey_data_fields
 from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.delivery.survey_findings import add_survey_data
 from colmap_holdout.delivery.tolerance import no_reference_error, resolve_tolerance, with_label
@@ -571,6 +572,8 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
                        "GNSS similarity")
         findings.append(no_reference_finding(reason, params.tolerance_m))
         findings.append(no_points_finding(reason))
+        model_units, _ = survey_data_fields(workspace.reconstruction, workspace.scored.path, None, SurveyDataRequest())
+        add_survey_data(findings, model_units, COMPLETENESS, EXTERNAL)  # GSD in model units, and why no grid
     verdict = overall_verdict(findings)
     warnings = [f"{f.title}: {w}" for f in findings for w in f.warnings]
     warnings += [f"{f.title}: {f.headline}" for f in findings if f.verdict == WARNING]

@@ -45,6 +45,14 @@ def test_tolerance_gsd_is_bad_input_without_metres(capsys: pytest.CaptureFixture
     assert_one_line_error(run)
     assert "needs a reference in metres" in run.stderr
     assert not (root / "holdout_check.json").exists()
+    plain = run_cli(capsys, "check", root, "--no-depth-profile", "--json", "-")
+    assert plain.code == 5, plain.stderr
+    findings = findings_of(plain.json())
+    lines = findings["completeness"]["lines"]
+    assert any(line.startswith("GSD: median ") and "model units" in line for line in lines)
+    assert "overlap: no grid (no reference similarity (no up axis): no overlap grid)" in lines
+    assert any(line.startswith("orientation against the gimbal record: none (no reference similarity")
+               for line in findings["external_accuracy"]["lines"])
 
 
 @needs_images
