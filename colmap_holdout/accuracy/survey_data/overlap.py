@@ -174,12 +174,19 @@ def overlap_grid(points_enu: Array, cameras: list[pycolmap.Camera], camera_of: I
     z_low, z_high = float(flat_heights.min()), float(flat_heights.max())
     borders = [np.column_stack([np.asarray(c.cam_from_img(border_pixels(c)), dtype=np.float64).reshape(-1, 2),
                                 np.ones(4 * EDGE_SAMPLES)]) for c in cameras]
-    counts = np.zeros(len(flat_heights), dtype=np.int64)
+    cells_of: list[list[Index]] = [[] for _ in cameras]
+    points_of: list[list[Array]] = [[] for _ in cameras]
     for index, rotation in enumerate(np.asarray(cam_from_enu, dtype=np.float64).reshape(-1, 3, 3)):
-        camera = camera_of[index]
+        camera = int(camera_of[index])
         rays = borders[camera] @ rotation  # R^T ray, row-wise: the border's rays in ENU
         cells = candidate_cells(footprint_box(rays, centres_enu[index], z_low, z_high), origin, side, shape)
-        if cells.size:
-            in_camera = (centres[cells] - centres_enu[index]) @ rotation.T
-            counts[cells[seen_in(cameras[camera], in_camera)]] += 1
+        if cells.size:  # each (image, cell) pair once: one projection per camera below
+            cells_of[camera].append(cells)
+            points_of[camera].append((centres[cells] - centres_enu[index]) @ rotation.T)
+    counts = np.zeros(len(flat_heights), dtype=np.int64)
+    for camera, cells_list in enumerate(cells_of):
+        if cells_list:
+            cells = np.concatenate(cells_list)
+            counts += np.bincount(cells[seen_in(cameras[camera], np.vstack(points_of[camera]))],
+                                  minlength=len(counts))
     return OverlapGrid(origin, side, heights, counts.reshape(shape))
