@@ -72,16 +72,17 @@ def robust_bias(differences: Array, threshold_deg: float) -> tuple[Array, NDArra
     """B and the images it is the mean of: the candidate D with the most D within the threshold of it.
 
     Ties go to the smaller summed angle. ``trace(Di^T Dj) = 1 + 2 cos(angle)``, so one matrix
-    product compares every pair.
+    product compares every pair; in single precision (an angle to about 1e-6 rad near 10
+    degrees), which halves the n x n work.
     """
-    flat = differences.reshape(len(differences), 9)
+    flat = differences.reshape(len(differences), 9).astype(np.float32)
     traces = flat @ flat.T
-    within = traces >= 1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-12
+    within = traces >= np.float32(1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-6)
     counts = np.count_nonzero(within, axis=1)
     tied = np.flatnonzero(counts == counts.max())
     best = int(tied[0])
     if len(tied) > 1:
-        cosines = np.where(within[tied], (traces[tied] - 1.0) / 2.0, 1.0).astype(np.float32)  # a tie-break
+        cosines = np.where(within[tied], (traces[tied] - np.float32(1.0)) * np.float32(0.5), np.float32(1.0))
         best = int(tied[int(np.argmin(np.arccos(np.clip(cosines, -1.0, 1.0)).sum(axis=1, dtype=np.float64)))])
     kept = within[best]
     return chordal_mean(differences[kept]), kept
