@@ -113,22 +113,24 @@ def border_pixels(camera: pycolmap.Camera) -> Array:
     return np.vstack(edges)
 
 
-def footprint_box(rays_enu: Array, centre: Array, z_low: float, z_high: float) -> tuple[float, ...] | None:
-    """(east min, east max, north min, north max) where the border rays meet the lowest and highest ground.
+def footprint_boxes(rays_enu: Array, centres: Array, z_low: float, z_high: float) -> Array:
+    """Per image (east min, east max, north min, north max) where its border rays (n, k, 3) meet the lowest and
+    highest ground; NaN where a ray does not come down to the ground (the footprint is unbounded)."""
+    bounded = (np.isfinite(rays_enu).all(axis=(1, 2)) & (centres[:, 2] > z_high) & (rays_enu[:, :, 2] < 0).all(axis=1))
+    boxes = np.full((len(centres), 4), np.nan)
+    if not bounded.any():
+        return boxes
+    rays, origin = rays_enu[bounded], centres[bounded]
+    hits = np.concatenate([origin[:, None, :2] + ((z - origin[:, 2])[:, None] / rays[:, :, 2])[:, :, None]
+                           * rays[:, :, :2] for z in (z_low, z_high)], axis=1)
+    boxes[bounded] = np.column_stack([hits[:, :, 0].min(axis=1), hits[:, :, 0].max(axis=1),
+                                      hits[:, :, 1].min(axis=1), hits[:, :, 1].max(axis=1)])
+    return boxes
 
-    None when a ray does not come down to the ground (the footprint is unbounded).
-    """
-    if not np.isfinite(rays_enu).all() or not centre[2] > z_high or not np.all(rays_enu[:, 2] < 0):
-        return None
-    hits = [centre[:2] + ((z - centre[2]) / rays_enu[:, 2])[:, None] * rays_enu[:, :2] for z in (z_low, z_high)]
-    both = np.vstack(hits)
-    return float(both[:, 0].min()), float(both[:, 0].max()), float(both[:, 1].min()), float(both[:, 1].max())
 
-
-def candidate_cells(box: tuple[float, ...] | None, origin: tuple[float, float], side: float,
-                    shape: tuple[int, int]) -> Index:
-    """Flat indices of the cells whose centres may lie in a footprint box (padded by a cell); all without a box."""
-    if box is None:
+def candidate_cells(box: Array, origin: tuple[float, float], side: float, shape: tuple[int, int]) -> Index:
+    """Flat indices of the cells whose centres may lie in a footprint box (padded by a cell); all for a NaN box."""
+    if not np.isfinite(box).all():
         return np.arange(shape[0] * shape[1], dtype=np.int64)
     c0 = max(int(math.floor((box[0] - origin[0]) / side)) - 1, 0)
     c1 = min(int(math.ceil((box[1] - origin[0]) / side)) + 1, shape[1])
@@ -172,14 +174,16 @@ def overlap_grid(points_enu: Array, cameras: list[pycolmap.Camera], camera_of: I
     north = origin[1] + side * (np.arange(shape[0]) + 0.5)
     centres = np.column_stack([np.tile(east, shape[0]), np.repeat(north, shape[1]), flat_heights])
     z_low, z_high = float(flat_heights.min()), float(flat_heights.max())
-    borders = [np.column_stack([np.asarray(c.cam_from_img(border_pixels(c)), dtype=np.float64).reshape(-1, 2),
-                                np.ones(4 * EDGE_SAMPLES)]) for c in cameras]
+    borders = np.stack([np.column_stack([np.asarray(c.cam_from_img(border_pixels(c)), dtype=np.float64)
+                                         .reshape(-1, 2), np.ones(4 * EDGE_SAMPLES)]) for c in cameras])
+    rotations = np.asarray(cam_from_enu, dtype=np.float64).reshape(-1, 3, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):  # R^T ray, row-wise: the border's rays in ENU
+        boxes = footprint_boxes(borders[camera_of] @ rotations, centres_enu, z_low, z_high)
     cells_of: list[list[Index]] = [[] for _ in cameras]
     points_of: list[list[Array]] = [[] for _ in cameras]
-    for index, rotation in enumerate(np.asarray(cam_from_enu, dtype=np.float64).reshape(-1, 3, 3)):
+    for index, rotation in enumerate(rotations):
         camera = int(camera_of[index])
-        rays = borders[camera] @ rotation  # R^T ray, row-wise: the border's rays in ENU
-        cells = candidate_cells(footprint_box(rays, centres_enu[index], z_low, z_high), origin, side, shape)
+        cells = candidate_cells(boxes[index], origin, side, shape)
         if cells.size:  # each (image, cell) pair once: one projection per camera below
             cells_of[camera].append(cells)
             points_of[camera].append((centres[cells] - centres_enu[index]) @ rotation.T)
