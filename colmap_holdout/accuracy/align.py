@@ -9,7 +9,7 @@ on the held-out ones. Every number says which it is (``summary.sample_of``).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,7 @@ from colmap_holdout.accuracy.sim3 import (
 )
 from colmap_holdout.accuracy.surface import SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.survey import survey_statistics
+from colmap_holdout.accuracy.survey_data.fields import SurveyDataRequest, survey_data_fields
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import bounding_box_diagonal
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
@@ -85,7 +86,7 @@ HEIGHT_NOTE = ("heights are used as the source gives them (EXIF GPSAltitude is o
 PARAMETER_ORDER = ("gnss_source", "gnss_file", "crs", "fraction", "seed", "holdout", "reference", "ref_thresholds",
                    "gcps", "robust_drop_fraction", "model_frame", "checkpoint_accuracy", "gnss_accuracy_m",
                    "inlier_threshold_m", "reference_surface", "surface_crs", "surface_radius_m", "depth_factors",
-                   "depth_epsilon", "depth_profile")
+                   "depth_epsilon", "depth_profile", "orientation_threshold_deg")
 
 
 @dataclass(frozen=True)
@@ -130,6 +131,7 @@ class GnssAlignment:
     names: list[str]
     centres: np.ndarray
     enu: np.ndarray
+    times: CaptureTimes = field(default_factory=CaptureTimes.none)
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -258,7 +260,8 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
         notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
                         f"position and are not in the fit ({shown})")
-    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu)
+    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu,
+                         times or CaptureTimes.none())
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -367,6 +370,13 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
                                       params.depth_request(), alignment.names if alignment else ())
     summary.update(depth)
     notes += depth_notes
+    survey, survey_rows = survey_data_fields(
+        reconstruction, workspace.scored.path, metric[0] if metric else None,
+        SurveyDataRequest(workspace.image_path, params.options.orientation_threshold_deg,
+                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"))
+    summary.update(survey)
+    for name, row in survey_rows.items():
+        rows[name].update(row)
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     if gcps is not None:
         summary["sample_of"].update({key: label for key, label in gcps.sample_of.items() if key in summary})

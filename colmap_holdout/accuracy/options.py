@@ -15,6 +15,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 
 #: Options written to the JSON ``parameters`` only when given (older outputs, and the golden ones, lack them).
 WHEN_GIVEN = ("checkpoints", "gcp_height_unit", "gcps_in_sample")
@@ -44,6 +45,8 @@ class ReferenceOptions:
     depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS
     depth_epsilon: float = DEFAULT_DEPTH_EPSILON
     depth_profile: bool = True
+    #: ``--orientation-threshold``: degrees from the robust bias beyond which an image disagrees with its gimbal record.
+    orientation_threshold_deg: float = DEFAULT_THRESHOLD_DEG
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (paths as strings, tuples as lists); the :data:`WHEN_GIVEN` options only when set."""

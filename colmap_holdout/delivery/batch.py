@@ -46,7 +46,8 @@ CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consi
                "points_3d",
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
-               "error", "output", "gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers")
+               "error", "output", "gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers",
+               "gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers")
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,10 @@ class BatchRow:
     n_checkpoints: int | None = None
     checkpoint_rmse_m: float | None = None
     control_outliers: tuple[str, ...] = ()
+    gsd_median_m: float | None = None
+    overlap_ge5_share: float | None = None
+    n_weakly_tied: int | None = None
+    n_orientation_outliers: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (CSV and JSON rows)."""
@@ -195,7 +200,9 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
                     reused=reused, output=str(output) if output is not None else None,
                     gcp_reference=s.get("gcp_reference"), n_checkpoints=s.get("n_checkpoints"),
                     checkpoint_rmse_m=s.get("checkpoint_rmse_m"),
-                    control_outliers=tuple(s.get("control_outliers") or ()))
+                    control_outliers=tuple(s.get("control_outliers") or ()),
+                    **{key: s.get(key) for key in ("gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
+                                                   "n_orientation_outliers")})
 
 
 def check_target(target: Target, params: CheckParameters) -> Result:

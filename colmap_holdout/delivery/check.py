@@ -45,12 +45,15 @@ from colmap_holdout.accuracy.options import ReferenceOptions, ordered
 from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
+from colmap_holdout.accuracy.survey_data.fields import SurveyDataRequest, survey_data_fields
 from colmap_holdout.delivery.checkpoints import (
     GCP_CHECK_FIELDS,
     external_from_checkpoints,
     gcps_judge_external,
     points_figure,
 )
+from colmap_holdout.delivery.survey_findings import add_survey_data
+from colmap_holdout.delivery.tolerance import no_reference_error, resolve_tolerance, with_label
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.delivered import FORMAT_ODM
@@ -82,7 +85,8 @@ EXTERNAL = "external_accuracy"
 POINTS = "points_3d"
 #: Align summary fields the check summary carries (batch rows read them).
 CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
-                      "focal_drift_band", "baro_ratio")
+                      "focal_drift_band", "baro_ratio", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
+                      "n_orientation_outliers")
 FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy",
                   POINTS: "3D points"}
 #: What would settle an unverified depth scale.
@@ -94,7 +98,7 @@ SETTLE_DEPTH = ("to settle it: GCP checkpoints (--gcps), a reference surface, ob
 PARAMETER_ORDER = ("min_registration", "tolerance_m", "tolerance_given", "gnss_source", "gnss_file", "crs", "gcps",
                    "fraction", "seed", "holdout", "model_frame", "checkpoint_accuracy", "gnss_accuracy_m",
                    "inlier_threshold_m", "reference_surface", "surface_crs", "surface_radius_m", "depth_factors",
-                   "depth_epsilon", "depth_profile")
+                   "depth_epsilon", "depth_profile", "tolerance_gsd", "orientation_threshold_deg")
 
 
 @dataclass(frozen=True)
@@ -108,12 +112,13 @@ class CheckParameters:
     fraction: float = DEFAULT_FRACTION
     seed: int = DEFAULT_SEED
     holdout: tuple[str, ...] = ()
+    tolerance_gsd: float | None = None  # --tolerance Ngsd: N times gsd_median_m (tolerance_m is then resolved)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form for the JSON ``parameters`` block (the keys flat, in their stable order)."""
         data = {"min_registration": self.min_registration, "tolerance_m": self.tolerance_m,
                 "tolerance_given": self.tolerance_given, "fraction": self.fraction, "seed": self.seed,
-                "holdout": list(self.holdout), **self.options.to_dict()}
+                "holdout": list(self.holdout), **self.options.to_dict(), "tolerance_gsd": self.tolerance_gsd}
         return ordered(data, PARAMETER_ORDER)
 
     def score_parameters(self) -> ScoreParameters:
@@ -552,24 +557,34 @@ def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str,
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
     """The four findings and the overall verdict of one loaded workspace."""
+    reason = missing_gnss_reason(workspace, params)
+    gcps = gcp_file(workspace, params.options.gcps)
+    referenced = reason is None or has_gcps(workspace, params, gcps)  # camera GNSS, or GCPs that fix the frame
+    if params.tolerance_gsd is not None and not referenced:
+        raise no_reference_error(params.tolerance_gsd, reason or "no external reference")
     score = score_workspace(workspace, params.score_parameters(), progress)
     findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
-    gcps = gcp_file(workspace, params.options.gcps)
     notes: list[str] = []
     align: Result | None = None
-    reason = missing_gnss_reason(workspace, params)
-    if reason is None or has_gcps(workspace, params, gcps):
+    tolerance_m, tolerance_label = params.tolerance_m, None
+    if referenced:
         align = align_workspace(workspace, params.align_parameters(gcps, own_gcps(workspace, params)))
-        findings.append(external_finding(align, params.tolerance_m, params.tolerance_given))
-        findings.append(points_finding(align.summary, params.tolerance_m))
-    else:
-        if gcps is not None:
-            reason += f"; the GCP file {gcps} cannot be used without the camera-based GNSS similarity"
+        if params.tolerance_gsd is not None:
+            tolerance_m, tolerance_label = resolve_tolerance(params.tolerance_gsd, align.summary)
+        findings.append(external_finding(align, tolerance_m, params.tolerance_given))
+        findings.append(points_finding(align.summary, tolerance_m))
+        if tolerance_label is not None:
+            findings[2:] = [with_label(f, tolerance_m, tolerance_label) for f in findings[2:]]
+        add_survey_data(findings, align.summary, COMPLETENESS, EXTERNAL)
+    else:  # no camera GNSS and no GCPs
+        why = reason or "no external reference"
         if params.options.reference_surface is not None:
-            reason += (f"; the reference surface {params.options.reference_surface} cannot be used without the "
-                       "camera-based GNSS similarity")
-        findings.append(no_reference_finding(reason, params.tolerance_m))
-        findings.append(no_points_finding(reason))
+            why += (f"; the reference surface {params.options.reference_surface} cannot be used without the "
+                    "camera-based GNSS similarity")
+        findings.append(no_reference_finding(why, params.tolerance_m))
+        findings.append(no_points_finding(why))
+        model_units, _ = survey_data_fields(workspace.reconstruction, workspace.scored.path, None, SurveyDataRequest())
+        add_survey_data(findings, model_units, COMPLETENESS, EXTERNAL)  # GSD in model units, and why no grid
     verdict = overall_verdict(findings)
     warnings = [f"{f.title}: {w}" for f in findings for w in f.warnings]
     warnings += [f"{f.title}: {f.headline}" for f in findings if f.verdict == WARNING]
@@ -578,7 +593,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "headline": overall_headline(verdict, findings),
         "findings": {f.name: f.verdict for f in findings},
         "warnings": warnings,
-        "tolerance_m": params.tolerance_m,
+        "tolerance_m": tolerance_m,
+        "tolerance_gsd": params.tolerance_gsd,
+        "tolerance_label": tolerance_label or f"{tolerance_m:g} m",
         "min_registration": params.min_registration,
         "confidence": score.summary["confidence"],
         "loc_rate": score.summary["loc_rate"],

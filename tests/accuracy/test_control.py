@@ -238,7 +238,9 @@ def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Pa
     page = tmp_path / "report.html"
     assert run_cli(capsys, "report", bare, *named, "--output", page).code == 0
     html = page.read_text()
-    assert "Ground-control points (reference: control)" in html and html.count('class="gcp"') == COUNT
+    assert "Ground-control points (reference: control)" in html
+    assert html.count('<polygon class="gcp"') == COUNT  # every GCP on the overlap map (Survey data)...
+    assert html.count('class="gcp"') == 2 * COUNT  # ...and on the GCP map
     for header in ("role", "views", "E error (m)", "N error (m)", "U error (m)", "horizontal (m)", "vertical (m)",
                    "outlier"):
         assert f"<th>{header}</th>" in html
@@ -246,7 +248,7 @@ def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Pa
     run = run_cli(capsys, "check", bare, *named, "--summary", summary, "-q")
     assert run.code == 0, run.stderr
     header, row = (line.split(",") for line in summary.read_text().splitlines())
-    assert header[-4:] == ["gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers"]
+    assert header[-8:-4] == ["gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers"]
     values = dict(zip(header, row, strict=True))
     assert values["gcp_reference"] == "control" and values["n_checkpoints"] == "4"
     assert float(values["checkpoint_rmse_m"]) < 0.2 and values["control_outliers"] == ""
