@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pycolmap
-from numpy.typing import NDArray
 
+from colmap_holdout.accuracy.survey_data.medians import Array, Index, group_medians
 from colmap_holdout.io.observations import Observations, PointTable
 
-Array = NDArray[np.float64]
-Index = NDArray[np.int64]
+__all__ = ["Array", "Index", "ModelArrays", "group_medians", "model_arrays", "percentiles"]
 
 
 @dataclass(frozen=True)
@@ -38,18 +38,33 @@ class ModelArrays:
         """Camera centres in the model frame: ``-R^T t``."""
         return -np.einsum("nji,nj->ni", self.rotations, self.translations)
 
+    @cached_property
+    def grouped_counts(self) -> Index | None:
+        """Observations per image if they are stored image after image (as COLMAP stores them), else None."""
+        if np.any(self.obs_image[1:] < self.obs_image[:-1]):
+            return None
+        return np.bincount(self.obs_image, minlength=len(self.names)).astype(np.int64)
+
+    def per_observation(self, per_image: Array) -> Array:
+        """A per-image value repeated for each of its observations (a cheap repeat when stored image after image)."""
+        counts = self.grouped_counts
+        return np.repeat(per_image, counts) if counts is not None else np.take(per_image, self.obs_image)
+
     def camera_points(self) -> Array:
-        """Every observed point in its observing camera's frame (model units)."""
-        world = self.points[self.obs_point]
-        if len(self.obs_image) and not np.all(np.diff(self.obs_image) >= 0):
-            return np.einsum("nij,nj->ni", self.rotations[self.obs_image], world) + self.translations[self.obs_image]
-        out = np.empty_like(world)
-        ends = np.cumsum(np.bincount(self.obs_image, minlength=len(self.names)))
-        for index, (start, end) in enumerate(zip((0, *ends[:-1].tolist()), ends.tolist(), strict=True)):
-            if end > start:  # observations stored image after image: one small product per image
-                np.matmul(world[start:end], self.rotations[index].T, out=out[start:end])
-                out[start:end] += self.translations[index]
-        return out
+        """Every observed point in its observing camera's frame (model units).
+
+        Column by column (``x = r00 X + r01 Y + r02 Z + t0``, ...) on flat arrays: a (3, n)
+        array returned as its (n, 3) transpose, which pycolmap's ``img_from_cam`` takes without a copy.
+        """
+        world = [np.take(np.ascontiguousarray(self.points[:, k]), self.obs_point) for k in range(3)]
+        out = np.empty((3, len(self.obs_point)))
+        term = np.empty(len(self.obs_point))
+        for row in range(3):
+            np.multiply(self.per_observation(self.rotations[:, row, 0]), world[0], out=out[row])
+            for col in (1, 2):
+                out[row] += np.multiply(self.per_observation(self.rotations[:, row, col]), world[col], out=term)
+            out[row] += self.per_observation(self.translations[:, row])
+        return out.T
 
 
 def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observations,
@@ -70,28 +85,6 @@ def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observat
     return ModelArrays([image.name for image in images], cameras, camera_of, rotations, translations,
                        focal[camera_of] if len(camera_of) else np.zeros(0), points.xyz, obs_image, obs_point,
                        observations.xy[keep])
-
-
-def group_medians(groups: Index, values: Array, n_groups: int) -> Array:
-    """The median of the finite ``values`` within each group ``0 .. n_groups - 1`` (NaN for an empty group).
-
-    One sort of ``group + scaled value`` (the value scaled into [0, 0.5)) orders every group at once.
-    """
-    finite = np.isfinite(values)
-    groups, values = groups[finite], values[finite]
-    result = np.full(n_groups, np.nan)
-    if not values.size:
-        return result
-    low_value, span = float(values.min()), float(np.ptp(values)) or 1.0
-    keys = np.sort(groups + 0.5 * (values - low_value) / span * (1 - 1e-9))
-    counts = np.bincount(groups, minlength=n_groups)
-    starts = np.cumsum(counts) - counts
-    filled = np.flatnonzero(counts > 0)
-    low = starts[filled] + (counts[filled] - 1) // 2
-    high = starts[filled] + counts[filled] // 2
-    scaled = 0.5 * ((keys[low] - filled) + (keys[high] - filled))
-    result[filled] = low_value + scaled / 0.5 / (1 - 1e-9) * span
-    return result
 
 
 def percentiles(values: Array, qs: tuple[float, ...]) -> list[float | None]:

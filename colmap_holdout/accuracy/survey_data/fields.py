@@ -112,6 +112,12 @@ def image_rows(arrays: ModelArrays, gsd: Gsd, ties: TiePoints, grid: OverlapGrid
     return rows
 
 
+def image_figures(arrays: ModelArrays, scale: float = 1.0) -> tuple[Gsd, TiePoints]:
+    """GSD and tie points, from the observations in their cameras' frames computed once."""
+    in_camera = arrays.camera_points()
+    return ground_sampling_distance(arrays, scale, in_camera[:, 2]), tie_points(arrays, in_camera)
+
+
 def survey_data_fields(reconstruction: pycolmap.Reconstruction, model_path: Path | None,
                        similarity: Similarity | None, request: SurveyDataRequest,
                        gcp_points: Sequence[dict[str, Any]] | None = None,
@@ -120,9 +126,7 @@ def survey_data_fields(reconstruction: pycolmap.Reconstruction, model_path: Path
     if reconstruction.num_points3D() == 0:
         return empty_fields("the model holds no 3D points: no GSD, tie points or overlap"), {}
     arrays = model_arrays(reconstruction, *load_tables(reconstruction, model_path))
-    in_camera = arrays.camera_points()
-    gsd = ground_sampling_distance(arrays, similarity.scale if similarity is not None else 1.0, in_camera[:, 2])
-    ties = tie_points(arrays, in_camera)
+    gsd, ties = image_figures(arrays, similarity.scale if similarity is not None else 1.0)
     summary: dict[str, Any] = {"survey_data_units": METRES if similarity is not None else MODEL_UNITS,
                                "survey_data_reason": None, **gsd.summary(), **ties.summary(arrays.names)}
     grid = None

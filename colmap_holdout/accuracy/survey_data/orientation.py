@@ -11,7 +11,7 @@ beyond the threshold after the bias is an outlier, named with its runs in captur
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -68,23 +68,40 @@ def chordal_mean(rotations: Array) -> Array:
     return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
 
 
+#: Rows of the pair products computed per BLAS call: OpenBLAS runs a product of at most 2**18
+#: multiply-adds on one thread, and on a loaded machine its thread hand-off costs more than the product.
+PAIR_PRODUCT_SIZE = 1 << 18
+
+
+def pair_traces(flat: NDArray[np.float32], rows: NDArray[np.int64]) -> Iterator[NDArray[np.float32]]:
+    """``trace(Di^T Dj)`` of the given rows against every D, block of rows after block."""
+    step = max(1, PAIR_PRODUCT_SIZE // (9 * len(flat)))
+    transposed = np.ascontiguousarray(flat.T)
+    for start in range(0, len(rows), step):
+        yield flat[rows[start:start + step]] @ transposed
+
+
 def robust_bias(differences: Array, threshold_deg: float) -> tuple[Array, NDArray[np.bool_]]:
     """B and the images it is the mean of: the candidate D with the most D within the threshold of it.
 
-    Ties go to the smaller summed angle. ``trace(Di^T Dj) = 1 + 2 cos(angle)``, so one matrix
-    product compares every pair; in single precision (an angle to about 1e-6 rad near 10
-    degrees), which halves the n x n work.
+    Ties go to the smaller summed angle. ``trace(Di^T Dj) = 1 + 2 cos(angle)``, so matrix
+    products compare every pair; in single precision (an angle to about 1e-6 rad near 10
+    degrees), which halves the n x n work. Tied candidates with the same images within the
+    threshold give the same B, so their summed angles are only computed when those sets differ.
     """
     flat = differences.reshape(len(differences), 9).astype(np.float32)
-    traces = flat @ flat.T
-    within = traces >= np.float32(1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-6)
-    counts = np.count_nonzero(within, axis=1)
+    limit = np.float32(1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-6)
+    counts = np.concatenate([np.count_nonzero(block >= limit, axis=1)
+                             for block in pair_traces(flat, np.arange(len(flat)))])
     tied = np.flatnonzero(counts == counts.max())
     best = int(tied[0])
-    if len(tied) > 1:
-        cosines = np.where(within[tied], (traces[tied] - np.float32(1.0)) * np.float32(0.5), np.float32(1.0))
-        best = int(tied[int(np.argmin(np.arccos(np.clip(cosines, -1.0, 1.0)).sum(axis=1, dtype=np.float64)))])
-    kept = within[best]
+    if len(tied) > 1 and counts[best] < len(flat):
+        traces = np.concatenate(list(pair_traces(flat, tied)))
+        within = traces >= limit
+        if not np.all(within == within[0]):
+            cosines = np.where(within, (traces - np.float32(1.0)) * np.float32(0.5), np.float32(1.0))
+            best = int(tied[int(np.argmin(np.arccos(np.clip(cosines, -1.0, 1.0)).sum(axis=1, dtype=np.float64)))])
+    kept = next(pair_traces(flat, np.array([best])))[0] >= limit
     return chordal_mean(differences[kept]), kept
 
 

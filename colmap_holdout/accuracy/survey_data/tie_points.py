@@ -53,15 +53,25 @@ class TiePoints:
 
 
 def reprojection_errors(arrays: ModelArrays, camera_points: Array) -> Array:
-    """Each observation's reprojection error in pixels (NaN where the point is behind its camera)."""
+    """Each observation's reprojection error in pixels (NaN where the point is behind its camera).
+
+    One ``img_from_cam`` call per camera; a model with one camera projects every observation at once.
+    """
+    if len(arrays.cameras) == 1:
+        return pixel_distances(arrays.cameras[0].img_from_cam(camera_points), arrays.obs_xy)
     errors = np.full(len(camera_points), np.nan)
     by_camera = arrays.camera_of[arrays.obs_image]
     for index, camera in enumerate(arrays.cameras):
         rows = np.flatnonzero(by_camera == index)
         if rows.size:
-            projected = np.asarray(camera.img_from_cam(camera_points[rows]), dtype=np.float64).reshape(-1, 2)
-            errors[rows] = np.linalg.norm(projected - arrays.obs_xy[rows], axis=1)
+            errors[rows] = pixel_distances(camera.img_from_cam(camera_points[rows]), arrays.obs_xy[rows])
     return errors
+
+
+def pixel_distances(projected: Array | None, observed: Array) -> Array:
+    """The distance of each projected pixel from its observation (NaN where the projection failed)."""
+    difference = np.asarray(projected, dtype=np.float64).reshape(-1, 2) - observed
+    return np.hypot(difference[:, 0], difference[:, 1])
 
 
 def tie_points(arrays: ModelArrays, camera_points: Array | None = None) -> TiePoints:
@@ -69,9 +79,7 @@ def tie_points(arrays: ModelArrays, camera_points: Array | None = None) -> TiePo
     n = len(arrays.names)
     counts = np.bincount(arrays.obs_image, minlength=n).astype(np.int64)
     in_camera = arrays.camera_points() if camera_points is None else camera_points
-    errors = reprojection_errors(arrays, in_camera)
-    finite = np.isfinite(errors)
-    medians = group_medians(arrays.obs_image[finite], errors[finite], n)
+    medians = group_medians(arrays.obs_image, reprojection_errors(arrays, in_camera), n)
     lengths = np.bincount(arrays.obs_point, minlength=len(arrays.points)).astype(np.int64)
     median = float(np.median(counts)) if n else 0.0
     weak = (counts < MIN_TIE_POINTS) | (counts < MEDIAN_SHARE * median)
