@@ -9,9 +9,15 @@ points spread over the block. Best of N:
 
 - ``overlap grid``: :func:`overlap_grid` at the default cell side (100 GSD, or 1/200 of the
   block's longer side), for ``--grid-images`` images;
-- ``gsd + tie points + orientation``: :func:`ground_sampling_distance`, :func:`tie_points` and
-  :func:`orientation_against_record` (2-degree attitude noise), for ``--images`` images with
-  ``--per-image`` observations each, from the model's arrays.
+- ``gsd + tie points + orientation``: what align computes from the model's arrays:
+  :func:`image_figures` (the observations in their cameras' frames once, then
+  :func:`ground_sampling_distance` and :func:`tie_points`) and the orientation against the
+  record (:func:`model_rotations`, :func:`recorded_rotations`, :func:`orientation_against_record`,
+  2-degree gimbal noise), for ``--images`` images. The block is tilted 2 degrees off nadir;
+  its ground points are shared by every image that sees them (about 8 per point), about
+  ``--per-image`` per image, image after image as COLMAP stores them. Reading the model's
+  files into those arrays and the images' XMP are not timed here. A last line gives what
+  numpy and pycolmap themselves cost at that size (one pass, one sort, one projection).
 
 Targets: the overlap grid <= 1 s at 1000 images; the three together <= 50 ms at 3000 images.
 """
@@ -26,8 +32,10 @@ import pycolmap
 from bench_surface import best
 
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays
+from colmap_holdout.accuracy.survey_data.fields import image_figures
 from colmap_holdout.accuracy.survey_data.gsd import ground_sampling_distance
 from colmap_holdout.accuracy.survey_data.orientation import (
+    NED_FROM_ENU,
     model_rotations,
     orientation_against_record,
     recorded_rotations,
@@ -75,46 +83,77 @@ def bench_grid(n_images: int, repeats: int) -> None:
           f"area {s['area_covered_m2'] / 1e6:.3f} km2")
 
 
-def synthetic_arrays(n_images: int, per_image: int, seed: int = 0) -> ModelArrays:
-    """Model arrays of a nadir block: every image observes ``per_image`` ground points it sees."""
+def synthetic_arrays(n_images: int, per_image: int, seed: int = 0) -> tuple[ModelArrays, np.ndarray]:
+    """Model arrays of a tilted nadir block whose ground points are shared by every image that sees them.
+
+    The points are spread so that an image sees ``per_image`` of them on average; each image
+    observes every point inside 90% of its footprint, image after image as COLMAP stores them.
+    The cameras are tilted off nadir by 2 degrees (yaw, pitch, roll); those attitudes are returned too.
+    """
     rng = np.random.default_rng(seed)
     centres = lawnmower(n_images)
-    rotations = np.repeat(NADIR[None], n_images, axis=0)
+    attitudes = np.column_stack([np.zeros(n_images), np.full(n_images, -90.0), np.zeros(n_images)])
+    attitudes += rng.normal(0.0, 2.0, (n_images, 3))
+    rotations = np.transpose(NED_FROM_ENU @ recorded_rotations(attitudes), (0, 2, 1))  # cam_from_enu
     translations = -np.einsum("nij,nj->ni", rotations, centres)
     half = np.array([2000.0, 1500.0]) / 3000.0 * ALTITUDE_M * 0.9
-    obs_image = np.repeat(np.arange(n_images), per_image)
-    ground = centres[obs_image, :2] + rng.uniform(-1, 1, size=(len(obs_image), 2)) * half
-    points = np.column_stack([ground, rng.normal(0, 0.5, len(obs_image))])
+    low, high = centres[:, :2].min(axis=0) - half, centres[:, :2].max(axis=0) + half
+    n_points = round(per_image * np.prod(high - low) / np.prod(2 * half))
+    ground = rng.uniform(low, high, size=(n_points, 2))
+    ground = ground[np.argsort(ground[:, 0])]
+    points = np.column_stack([ground, rng.normal(0, 0.5, n_points)])
+    seen = []
+    for centre in centres:
+        begin, end = np.searchsorted(ground[:, 0], [centre[0] - half[0], centre[0] + half[0]])
+        rows = begin + np.flatnonzero(np.abs(ground[begin:end, 1] - centre[1]) <= half[1])
+        seen.append(rows)
+    obs_image = np.repeat(np.arange(n_images), [len(rows) for rows in seen])
+    obs_point = np.concatenate(seen).astype(np.int64)
     cam = camera()
-    in_camera = np.einsum("nij,nj->ni", rotations[obs_image], points) + translations[obs_image]
+    in_camera = np.einsum("nij,nj->ni", rotations[obs_image], points[obs_point]) + translations[obs_image]
     xy = np.asarray(cam.img_from_cam(in_camera), dtype=np.float64) + rng.normal(0, 0.5, (len(obs_image), 2))
     return ModelArrays([f"img{i:05d}.jpg" for i in range(n_images)], [cam], np.zeros(n_images, dtype=np.int64),
-                       rotations, translations, np.full(n_images, 3000.0), points, obs_image,
-                       np.arange(len(obs_image)), xy)
+                       rotations, translations, np.full(n_images, 3000.0), points, obs_image, obs_point,
+                       xy), attitudes
+
+
+def numpy_floor(arrays: ModelArrays, repeats: int) -> str:
+    """What numpy and pycolmap themselves cost at this size: one pass, one sort, one projection, the pair products."""
+    depths = arrays.camera_points()
+    out = np.empty(len(depths))
+    flat = np.random.default_rng(2).normal(size=(len(arrays.names), 9)).astype(np.float32)
+    costs = {"one multiply over the observations": lambda: np.multiply(depths[:, 2], 2.0, out=out),
+             "one sort of them": lambda: np.sort(depths[:, 2]),
+             "img_from_cam of them": lambda: arrays.cameras[0].img_from_cam(depths),
+             "the images' n x n float32 pair products": lambda: flat @ flat.T}
+    return ", ".join(f"{name} {best(cost, repeats) * 1e3:.1f} ms" for name, cost in costs.items())
 
 
 def bench_figures(n_images: int, per_image: int, repeats: int) -> None:
-    """GSD, tie points and orientation from the model's arrays."""
-    arrays = synthetic_arrays(n_images, per_image)
-    rng = np.random.default_rng(1)
-    records = np.column_stack([rng.normal(0, 2, n_images), -90 + rng.normal(0, 2, n_images),
-                               rng.normal(0, 2, n_images)])
+    """GSD, tie points and orientation as align computes them, from the model's arrays."""
+    arrays, attitudes = synthetic_arrays(n_images, per_image)
+    records = attitudes + np.random.default_rng(1).normal(0.0, 2.0, attitudes.shape)  # 2-degree gimbal noise
     times = [float(i) for i in range(n_images)]
 
-    def run() -> None:
-        depths = arrays.camera_points()
-        ground_sampling_distance(arrays, 1.0)
-        tie_points(arrays, depths)
-        model = model_rotations(arrays.rotations, np.eye(3))
-        orientation_against_record(arrays.names, model, recorded_rotations(records), 10.0, times)
+    def orientation() -> None:  # align's orientation_fields after reading the record
+        orientation_against_record(arrays.names, model_rotations(arrays.rotations, np.eye(3)),
+                                   recorded_rotations(records), 10.0, times)
 
-    parts = {"gsd": lambda: ground_sampling_distance(arrays, 1.0), "tie points": lambda: tie_points(arrays),
-             "orientation": lambda: orientation_against_record(
-                 arrays.names, model_rotations(arrays.rotations, np.eye(3)), recorded_rotations(records), 10.0,
-                 times)}
+    def run() -> None:
+        image_figures(arrays, 1.0)
+        orientation()
+
+    in_camera = arrays.camera_points()
+    parts = {"camera frame": arrays.camera_points,
+             "gsd": lambda: ground_sampling_distance(arrays, 1.0, in_camera[:, 2]),
+             "tie points": lambda: tie_points(arrays, in_camera), "orientation": orientation}
     detail = ", ".join(f"{name} {best(part, repeats) * 1e3:.1f} ms" for name, part in parts.items())
-    print(f"gsd + tie points + orientation, {n_images} images x {per_image} observations: "
-          f"{best(run, repeats) * 1e3:.1f} ms (target <= 50 ms; {detail})")
+    counts = np.bincount(arrays.obs_image)
+    print(f"gsd + tie points + orientation, {n_images} images x {counts.mean():.0f} observations "
+          f"({counts.min()}-{counts.max()}; {len(arrays.obs_image)} in all, {len(arrays.points)} points, "
+          f"mean track {len(arrays.obs_image) / len(arrays.points):.1f}): {best(run, repeats) * 1e3:.1f} ms "
+          f"(target <= 50 ms; {detail})")
+    print(f"numpy's own cost at this size: {numpy_floor(arrays, repeats)}")
 
 
 def main() -> None:

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 import pycolmap
 
 from colmap_holdout.accuracy.survey_data.medians import Array, Index, group_medians
 from colmap_holdout.io.observations import Observations, PointTable
+
+#: Images whose observations are transformed together (a few hundred kB of temporaries).
+IMAGES_PER_BLOCK = 64
 
 __all__ = ["Array", "Index", "ModelArrays", "group_medians", "model_arrays", "percentiles"]
 
@@ -38,33 +40,43 @@ class ModelArrays:
         """Camera centres in the model frame: ``-R^T t``."""
         return -np.einsum("nji,nj->ni", self.rotations, self.translations)
 
-    @cached_property
-    def grouped_counts(self) -> Index | None:
-        """Observations per image if they are stored image after image (as COLMAP stores them), else None."""
-        if np.any(self.obs_image[1:] < self.obs_image[:-1]):
-            return None
-        return np.bincount(self.obs_image, minlength=len(self.names)).astype(np.int64)
-
-    def per_observation(self, per_image: Array) -> Array:
-        """A per-image value repeated for each of its observations (a cheap repeat when stored image after image)."""
-        counts = self.grouped_counts
-        return np.repeat(per_image, counts) if counts is not None else np.take(per_image, self.obs_image)
-
     def camera_points(self) -> Array:
         """Every observed point in its observing camera's frame (model units).
 
-        Column by column (``x = r00 X + r01 Y + r02 Z + t0``, ...) on flat arrays: a (3, n)
-        array returned as its (n, 3) transpose, which pycolmap's ``img_from_cam`` takes without a copy.
+        Column by column (``x = r00 X + r01 Y + r02 Z + t0``, ...) over blocks of
+        :data:`IMAGES_PER_BLOCK` images, whose observations are contiguous (as COLMAP stores
+        them; others are put in that order and back), so that every temporary stays in the
+        cache. Returned as the (n, 3) transpose of a (3, n) array, which pycolmap's
+        ``img_from_cam`` takes without a copy.
         """
-        world = [np.take(np.ascontiguousarray(self.points[:, k]), self.obs_point) for k in range(3)]
-        out = np.empty((3, len(self.obs_point)))
-        term = np.empty(len(self.obs_point))
-        for row in range(3):
-            np.multiply(self.per_observation(self.rotations[:, row, 0]), world[0], out=out[row])
-            for col in (1, 2):
-                out[row] += np.multiply(self.per_observation(self.rotations[:, row, col]), world[col], out=term)
-            out[row] += self.per_observation(self.translations[:, row])
+        grouped = not np.any(self.obs_image[1:] < self.obs_image[:-1])
+        order = None if grouped else np.argsort(self.obs_image, kind="stable")
+        image, point = (self.obs_image, self.obs_point) if order is None else (self.obs_image[order],
+                                                                               self.obs_point[order])
+        world = np.take(np.ascontiguousarray(self.points.T), point, axis=1)
+        counts = np.bincount(image, minlength=len(self.names))
+        bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
+        out = np.empty((3, len(image)))
+        for first in range(0, len(self.names), IMAGES_PER_BLOCK):
+            last = min(len(self.names), first + IMAGES_PER_BLOCK)
+            start, stop = bounds[first], bounds[last]
+            rigid_transform(self.rotations[first:last], self.translations[first:last], counts[first:last],
+                            world[:, start:stop], out[:, start:stop])
+        if order is not None:
+            unsorted = np.empty_like(out)
+            unsorted[:, order] = out
+            out = unsorted
         return out.T
+
+
+def rigid_transform(rotations: Array, translations: Array, counts: Index, world: Array, out: Array) -> None:
+    """``out[:, k] = R_i world[:, k] + t_i`` over the ``counts[i]`` consecutive columns of each image i."""
+    term = np.empty(world.shape[1])
+    for row in range(3):
+        np.multiply(np.repeat(rotations[:, row, 0], counts), world[0], out=out[row])
+        for col in (1, 2):
+            out[row] += np.multiply(np.repeat(rotations[:, row, col], counts), world[col], out=term)
+        out[row] += np.repeat(translations[:, row], counts)
 
 
 def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observations,

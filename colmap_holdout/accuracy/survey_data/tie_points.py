@@ -69,9 +69,12 @@ def reprojection_errors(arrays: ModelArrays, camera_points: Array) -> Array:
 
 
 def pixel_distances(projected: Array | None, observed: Array) -> Array:
-    """The distance of each projected pixel from its observation (NaN where the projection failed)."""
+    """The distance of each projected pixel from its observation (NaN where the projection failed).
+
+    The (n, 2) differences are read as n complex numbers: their ``abs`` is the hypotenuse in one contiguous pass.
+    """
     difference = np.asarray(projected, dtype=np.float64).reshape(-1, 2) - observed
-    return np.hypot(difference[:, 0], difference[:, 1])
+    return np.abs(difference.view(np.complex128)[:, 0])
 
 
 def tie_points(arrays: ModelArrays, camera_points: Array | None = None) -> TiePoints:
