@@ -15,9 +15,11 @@ points spread over the block. Best of N:
   record (:func:`model_rotations`, :func:`recorded_rotations`, :func:`orientation_against_record`,
   2-degree gimbal noise), for ``--images`` images. The block is tilted 2 degrees off nadir;
   its ground points are shared by every image that sees them (about 8 per point), about
-  ``--per-image`` per image, image after image as COLMAP stores them. Reading the model's
-  files into those arrays and the images' XMP are not timed here. A last line gives what
-  numpy and pycolmap themselves cost at that size (one pass, one sort, one projection).
+  ``--per-image`` per image, image after image as COLMAP stores them. The images' XMP is
+  not read. Then what numpy and pycolmap themselves cost at that size (one pass, one sort,
+  one projection, the n x n pair product), and, outside the target, what align spends
+  getting those arrays from the loaded model (:func:`load_tables` + :func:`model_arrays`),
+  with the block written as a COLMAP binary model.
 
 Targets: the overlap grid <= 1 s at 1000 images; the three together <= 50 ms at 3000 images.
 """
@@ -26,12 +28,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import struct
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pycolmap
 from bench_surface import best
+from scipy.spatial.transform import Rotation
 
-from colmap_holdout.accuracy.survey_data.arrays import ModelArrays
+from colmap_holdout.accuracy.survey_data.arrays import ModelArrays, model_arrays
 from colmap_holdout.accuracy.survey_data.fields import image_figures
 from colmap_holdout.accuracy.survey_data.gsd import ground_sampling_distance
 from colmap_holdout.accuracy.survey_data.orientation import (
@@ -42,6 +48,7 @@ from colmap_holdout.accuracy.survey_data.orientation import (
 )
 from colmap_holdout.accuracy.survey_data.overlap import overlap_grid
 from colmap_holdout.accuracy.survey_data.tie_points import tie_points
+from colmap_holdout.io.observations import load_tables
 
 ALTITUDE_M = 100.0
 LINE_SPACING_M = 40.0
@@ -108,13 +115,57 @@ def synthetic_arrays(n_images: int, per_image: int, seed: int = 0) -> tuple[Mode
         rows = begin + np.flatnonzero(np.abs(ground[begin:end, 1] - centre[1]) <= half[1])
         seen.append(rows)
     obs_image = np.repeat(np.arange(n_images), [len(rows) for rows in seen])
-    obs_point = np.concatenate(seen).astype(np.int64)
+    seen_points, obs_point = np.unique(np.concatenate(seen), return_inverse=True)  # a model holds no unseen point
+    points = points[seen_points]
     cam = camera()
     in_camera = np.einsum("nij,nj->ni", rotations[obs_image], points[obs_point]) + translations[obs_image]
     xy = np.asarray(cam.img_from_cam(in_camera), dtype=np.float64) + rng.normal(0, 0.5, (len(obs_image), 2))
     return ModelArrays([f"img{i:05d}.jpg" for i in range(n_images)], [cam], np.zeros(n_images, dtype=np.int64),
                        rotations, translations, np.full(n_images, 3000.0), points, obs_image, obs_point,
                        xy), attitudes
+
+
+def write_model(arrays: ModelArrays, path: Path) -> None:
+    """The arrays as a COLMAP binary model (cameras.bin, images.bin, points3D.bin; ids from 1)."""
+    cam = arrays.cameras[0]
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "cameras.bin").write_bytes(struct.pack("<QIiQQ", 1, 1, 2, cam.width, cam.height)
+                                       + np.asarray(cam.params, dtype="<f8").tobytes())
+    quaternions = Rotation.from_matrix(arrays.rotations).as_quat()[:, [3, 0, 1, 2]]  # w, x, y, z
+    counts = np.bincount(arrays.obs_image, minlength=len(arrays.names))
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    observation = np.zeros(len(arrays.obs_image), dtype=[("xy", "<f8", 2), ("point", "<u8")])
+    observation["xy"], observation["point"] = arrays.obs_xy, arrays.obs_point + 1
+    chunks = [struct.pack("<Q", len(arrays.names))]
+    for i, name in enumerate(arrays.names):
+        chunks.append(struct.pack("<I4d3dI", i + 1, *quaternions[i], *arrays.translations[i], 1)
+                      + name.encode() + b"\0" + struct.pack("<Q", counts[i]))
+        chunks.append(observation[starts[i]:starts[i + 1]].tobytes())
+    (path / "images.bin").write_bytes(b"".join(chunks))
+    by_point = np.argsort(arrays.obs_point, kind="stable")
+    element = np.zeros(len(by_point), dtype=[("image", "<u4"), ("index", "<u4")])
+    element["image"] = arrays.obs_image[by_point] + 1
+    element["index"] = (np.arange(len(arrays.obs_image)) - starts[arrays.obs_image])[by_point]
+    lengths = np.bincount(arrays.obs_point, minlength=len(arrays.points))
+    bounds = np.concatenate([[0], np.cumsum(lengths)])
+    chunks = [struct.pack("<Q", len(arrays.points))]
+    for k, xyz in enumerate(arrays.points.tolist()):
+        chunks.append(struct.pack("<Q3d3BdQ", k + 1, *xyz, 128, 128, 128, 0.5, lengths[k])
+                      + element[bounds[k]:bounds[k + 1]].tobytes())
+    (path / "points3D.bin").write_bytes(b"".join(chunks))
+
+
+def bench_extraction(arrays: ModelArrays, repeats: int) -> None:
+    """What align spends turning the loaded model into those arrays (the model's files decoded directly)."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder)
+        write_model(arrays, path)
+        reconstruction = pycolmap.Reconstruction(str(path))
+        seconds = best(lambda: model_arrays(reconstruction, *load_tables(reconstruction, path)), repeats)
+        extracted = model_arrays(reconstruction, *load_tables(reconstruction, path))
+    same = np.array_equal(extracted.obs_point, arrays.obs_point) and np.allclose(extracted.rotations, arrays.rotations)
+    print(f"their extraction from a {len(arrays.names)}-image binary model (load_tables + model_arrays): "
+          f"{seconds * 1e3:.1f} ms (not in the target; arrays {'equal' if same else 'DIFFER'})")
 
 
 def numpy_floor(arrays: ModelArrays, repeats: int) -> str:
@@ -154,6 +205,7 @@ def bench_figures(n_images: int, per_image: int, repeats: int) -> None:
           f"mean track {len(arrays.obs_image) / len(arrays.points):.1f}): {best(run, repeats) * 1e3:.1f} ms "
           f"(target <= 50 ms; {detail})")
     print(f"numpy's own cost at this size: {numpy_floor(arrays, repeats)}")
+    bench_extraction(arrays, repeats)
 
 
 def main() -> None:

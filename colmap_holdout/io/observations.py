@@ -48,10 +48,30 @@ class PointTable:
 
     def index_of(self, point_ids: NDArray[np.int64]) -> NDArray[np.intp]:
         """Rows of the given points; a missing id is an error."""
-        index = np.searchsorted(self.ids, point_ids)
-        if len(point_ids) and (index.max() >= len(self.ids) or not np.array_equal(self.ids[index], point_ids)):
+        index = rows_of(self.ids, point_ids)
+        if len(point_ids) and index.min() < 0:
             raise KeyError("observation of a 3D point that the model does not hold")
         return index
+
+
+#: Ids are looked up in a table indexed by id while it is at most this many times longer than the ids.
+DENSE_IDS = 4
+
+
+def rows_of(sorted_ids: NDArray[np.int64], queries: NDArray[np.int64]) -> NDArray[np.intp]:
+    """The row of each query in the sorted, non-negative ``sorted_ids`` (-1 where it is absent).
+
+    A table indexed by id (one gather) when the ids are dense, as COLMAP's are; else a binary search.
+    """
+    if not len(queries) or not len(sorted_ids):
+        return np.full(len(queries), -1, dtype=np.intp)
+    top = max(int(sorted_ids[-1]), int(queries.max()))
+    if int(queries.min()) >= 0 and top < DENSE_IDS * len(sorted_ids) + 1024:
+        table = np.full(top + 1, -1, dtype=np.intp)
+        table[sorted_ids] = np.arange(len(sorted_ids))
+        return table[queries]
+    index = np.minimum(np.searchsorted(sorted_ids, queries), len(sorted_ids) - 1)
+    return np.where(sorted_ids[index] == queries, index, -1)
 
 
 def sorted_table(ids: NDArray[np.int64], xyz: NDArray[np.float64]) -> PointTable:

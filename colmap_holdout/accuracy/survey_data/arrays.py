@@ -8,7 +8,7 @@ import numpy as np
 import pycolmap
 
 from colmap_holdout.accuracy.survey_data.medians import Array, Index, group_medians
-from colmap_holdout.io.observations import Observations, PointTable
+from colmap_holdout.io.observations import Observations, PointTable, rows_of
 
 #: Images whose observations are transformed together (a few hundred kB of temporaries).
 IMAGES_PER_BLOCK = 64
@@ -91,12 +91,14 @@ def model_arrays(reconstruction: pycolmap.Reconstruction, observations: Observat
     translations = np.array([pose.translation for pose in poses], dtype=np.float64).reshape(-1, 3)
     camera_of = np.searchsorted(np.asarray(camera_ids), [image.camera_id for image in images]).astype(np.int64)
     focal = np.array([camera.mean_focal_length() for camera in cameras], dtype=np.float64)
-    keep = np.isin(observations.image_ids, image_ids)
-    obs_image = np.searchsorted(image_ids, observations.image_ids[keep]).astype(np.int64)
-    obs_point = points.index_of(observations.point_ids[keep]).astype(np.int64)
+    slot = rows_of(image_ids, observations.image_ids)
+    keep = slot >= 0
+    everywhere = bool(keep.all())  # the tables hold the registered images only, as load_tables reads them
+    obs_image = (slot if everywhere else slot[keep]).astype(np.int64)
+    obs_point = points.index_of(observations.point_ids if everywhere else observations.point_ids[keep]).astype(np.int64)
     return ModelArrays([image.name for image in images], cameras, camera_of, rotations, translations,
                        focal[camera_of] if len(camera_of) else np.zeros(0), points.xyz, obs_image, obs_point,
-                       observations.xy[keep])
+                       observations.xy if everywhere else observations.xy[keep])
 
 
 def percentiles(values: Array, qs: tuple[float, ...]) -> list[float | None]:
