@@ -122,10 +122,20 @@ def grouped(image_ids: list[int], counts: NDArray[np.int64], point_ids: NDArray[
     return Observations(owner, point_ids, np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2), spans)
 
 
+def id_counts(ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The distinct ids, ascending, and how often each occurs (``np.unique``; a count by id when they are dense)."""
+    if len(ids) and int(ids.min()) >= 0 and int(ids.max()) < DENSE_IDS * len(ids) + 1024:
+        counts = np.bincount(ids)
+        present = np.flatnonzero(counts)
+        return present.astype(np.int64), counts[present].astype(np.int64)
+    distinct, counts = np.unique(ids, return_counts=True)
+    return distinct, counts.astype(np.int64)
+
+
 def record_starts_in_id_order(data: bytes, observations: Observations) -> NDArray[np.int64] | None:
     """Record offsets of ``points3D.bin`` if it stores the points by ascending id (as COLMAP
     writes them), with track lengths equal to the observation counts; None if not."""
-    ids, lengths = np.unique(observations.point_ids, return_counts=True)
+    ids, lengths = id_counts(observations.point_ids)
     sizes = POINT3D_HEADER_BYTES + 8 * lengths
     starts = 8 + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     if len(ids) == 0 or 8 + int(sizes.sum()) != len(data):
