@@ -34,6 +34,7 @@ nav:
       - align: align.md
       - check: check.md
       - points: points.md
+      - survey data: survey_data.md
       - report: report.md
       - remap: remap.md
       - subsample: subsample.md

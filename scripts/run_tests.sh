@@ -28,6 +28,7 @@ DOCS_SITE="$(mktemp -d)"
 NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict -q -d "$DOCS_SITE"
 rm -rf "$DOCS_SITE"
 echo "== pytest"
-# One worker per core (pytest-xdist); whole files go to one worker, so a module's fixtures are
-# built once. The 15 slowest tests are listed at the end.
-"$VENV/bin/python" -m pytest -q -p no:cacheprovider -n auto --dist loadfile --durations=15 "$@"
+# One worker per core (pytest-xdist), tests dealt out one by one; a module with costly
+# module-scoped fixtures is marked xdist_group and runs on one worker, so they are built once.
+# The 15 slowest tests are listed at the end.
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider -n auto --dist loadgroup --durations=15 "$@"

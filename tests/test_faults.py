@@ -377,6 +377,7 @@ def checked_sample(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.mark.xdist_group("check_faults")  # one worker: the fault-free check is computed once
 @pytest.mark.parametrize("fault", [score_internal_error, align_internal_error, score_all_views_fail,
                                    check_database_vanishes, depth_refit_unusable, depth_profile_internal_error],
                          ids=lambda f: f.__name__)

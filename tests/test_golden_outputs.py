@@ -22,6 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
 from make_golden import OUTPUTS, RUNS, run_all  # noqa: E402
 from tolerance import assert_same_data, parse_output  # noqa: E402
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("golden_outputs")
+
 #: Database copies with their ids, counts and hashes: no solver touches them, so every byte holds across CPUs.
 BYTE_EXACT = ("subsample.json", "corrupt.json")
 

@@ -18,6 +18,9 @@ from helpers import assert_one_line_error, run_cli
 
 from colmap_holdout.sample import sample_workspace
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("control")
+
 #: Per-axis survey noise of these GCPs (metres), and a seed whose 12 GCPs hold no control outlier.
 NOISE_M = 0.05
 SEED = 2

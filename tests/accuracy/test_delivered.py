@@ -19,6 +19,9 @@ from colmap_holdout.accuracy.delivered import parse_model_frame
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.sample import sample_workspace
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("delivered")
+
 #: Residuals of a model georeferenced by the least-squares fit equal the fitted ones (ECEF and
 #: ENU are rigid motions of each other) up to float round-off; 1 cm is the contract.
 MATCH_M = 0.01

@@ -22,6 +22,9 @@ from colmap_holdout.io.observations import observations_from_objects
 from colmap_holdout.io.workspace import load_workspace
 from colmap_holdout.sample import sample_workspace
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("depth")
+
 
 @pytest.fixture(scope="module")
 def sample_summary() -> dict[str, Any]:

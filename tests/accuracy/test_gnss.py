@@ -20,6 +20,9 @@ from colmap_holdout.accuracy.gnss.xmp import dji_fields
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import read_model, registered_names
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("gnss")
+
 BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 
 RTK_XMP = b"""<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">

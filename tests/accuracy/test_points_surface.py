@@ -17,6 +17,9 @@ from nadir_scene import FRAME, build_nadir_scene
 from pyproj import Transformer
 from test_surface import SURFACE
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("points_surface")
+
 UTM_30N = "EPSG:32630"  # the nadir scene's frame (50.82 N, 0.14 W) lies in UTM zone 30N
 
 

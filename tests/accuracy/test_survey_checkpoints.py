@@ -20,6 +20,9 @@ from helpers import run_cli
 
 from colmap_holdout.sample import sample_workspace
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("survey_checkpoints")
+
 CHECKPOINT_ACCURACY = (0.02, 0.03)
 
 

@@ -18,6 +18,9 @@ from colmap_holdout.accuracy.survey_data.overlap import map_counts, overlap_grid
 from colmap_holdout.io.workspace import load_workspace
 from colmap_holdout.sample import sample_workspace
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("survey_data")
+
 BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 BACKWARDS = [f"DJI_00{n}.JPG" for n in range(24, 30)]
 #: cam_from_enu of a nadir camera, image top to the north: x east, y south, z down.

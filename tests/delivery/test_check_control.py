@@ -25,6 +25,9 @@ from colmap_holdout.sample import sample_workspace
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "io"))
 from opensfm_writer import write_dataset, write_odm_project  # noqa: E402
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("check_control")
+
 NOISE_M = 0.05
 SEED = 2
 

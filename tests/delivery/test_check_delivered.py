@@ -14,6 +14,9 @@ from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.delivery.check import judged_figure
 from colmap_holdout.delivery.report import survey_section
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("check_delivered")
+
 
 @pytest.fixture(scope="module")
 def copies(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:

@@ -16,6 +16,9 @@ from colmap_holdout.delivery.batch import CheckJob, Target, run_batch
 from colmap_holdout.delivery.check import OUTPUT_NAME, CheckParameters
 from colmap_holdout.io.parallel import DaskExecutor, InlineExecutor
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("dask")
+
 distributed = pytest.importorskip("distributed", reason="dask.distributed not installed (the 'dask' extra)")
 
 

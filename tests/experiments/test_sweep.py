@@ -26,6 +26,9 @@ from colmap_holdout.experiments.sweep import (
     parse_levels,
 )
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("sweep")
+
 TEMPLE_GT = DATA / "temple_ring" / "ground_truth" / "colmap_text"
 TOP_LEVEL = ("schema_version", "tool", "command", "inputs", "parameters", "status", "summary", "levels")
 

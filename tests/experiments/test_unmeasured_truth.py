@@ -30,6 +30,9 @@ from colmap_holdout.experiments.variant_sweep import (
 )
 from colmap_holdout.experiments.variants import Variant
 
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("unmeasured_truth")
+
 GROUND_TRUTH = DATA / "temple_ring" / "ground_truth" / "colmap_text"
 VARIANTS = (Variant(name="rich", max_num_features=512),
             Variant(name="lean", max_num_features=512, pairing="sequential", overlap=2),
