@@ -28,6 +28,7 @@ from colmap_holdout.accuracy.consensus import (
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor
 from colmap_holdout.accuracy.gcps import evaluate_gcps, gcp_list_for
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
@@ -354,8 +355,12 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         fields, surface_notes = surface_fields(reconstruction, alignment, params)
         summary.update(fields)
         notes += surface_notes
+    anchor = GnssAnchor.of(reconstruction, alignment.names, alignment.enu,
+                           [alignment.rows[name]["outlier"] is False for name in alignment.names],
+                           alignment.summary.get("gnss_sigma_m")) if alignment else None
     depth, depth_notes = depth_fields(workspace, alignment.similarity if alignment else None,
-                                      params.depth_request(), alignment.names if alignment else ())
+                                      params.depth_request(), alignment.names if alignment else (), anchor,
+                                      str(summary.get("gnss_sigma_from") or ""))
     summary.update(depth)
     notes += depth_notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}

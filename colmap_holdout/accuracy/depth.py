@@ -4,8 +4,11 @@ In a nadir block at one altitude, a longer focal length puts every point deeper 
 the cameras and moves no camera; the reprojection error barely changes. The profile fixes
 every camera's focal length at ``k`` times its value (principal points as they are),
 refines poses, points and the other intrinsics with pycolmap's bundle adjustment on a
-copy of the model, and measures the reprojection RMS and the scale-free depth ratio. Its
-figures say how far the focal length (and so the depth) could move unseen.
+copy of the model, and measures the reprojection RMS and the scale-free depth ratio. k = 1
+is refit the same way (focal length fixed as delivered), and every part compares with that
+refit. After each refit the camera GNSS part (:mod:`colmap_holdout.accuracy.depth_gnss`)
+fits the consensus inliers' centres to their GNSS by a similarity. The figures say how far
+the focal length (and so the depth) could move unseen by the images and by the camera GNSS.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import numpy as np
 import pycolmap
 from numpy.typing import NDArray
 
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor, GnssWidth, combined_tolerance
 from colmap_holdout.io.observations import Observations, points_from_objects
 
 DEFAULT_DEPTH_FACTORS = (0.9, 1.1)
@@ -49,16 +53,16 @@ class ProfileRun:
     iterations: int
     termination: str
     usable: bool
+    gnss_rmse_m: float | None = None  # the consensus inliers' similarity fit to their GNSS after the refit
 
-    def to_dict(self, delivered: ModelGeometry, metres_per_unit: float | None) -> dict[str, object]:
-        """The run as one JSON row, with its RMS rise and depth relative to the delivered model."""
+    def to_dict(self, reference: ModelGeometry, depth: float) -> dict[str, object]:
+        """The run as one JSON row: its RMS rise and its depth (``depth`` times its ratio) relative to the k = 1 refit."""
         g = self.geometry
-        ratio = g.depth_ratio / delivered.depth_ratio if g is not None else None
+        ratio = g.depth_ratio / reference.depth_ratio if g is not None else None
         return {"factor": self.factor, "reproj_rms_px": g.reproj_rms_px if g else None,
-                "rms_rise": g.reproj_rms_px / delivered.reproj_rms_px - 1 if g else None,
+                "rms_rise": g.reproj_rms_px / reference.reproj_rms_px - 1 if g else None,
                 "depth_ratio": g.depth_ratio if g else None, "depth_ratio_rel": ratio,
-                "depth_m": delivered.median_depth * metres_per_unit * ratio
-                if ratio is not None and metres_per_unit is not None else None,
+                "depth_m": depth * ratio if ratio is not None else None, "gnss_rmse_m": self.gnss_rmse_m,
                 "iterations": self.iterations, "termination": self.termination, "usable": self.usable}
 
 
@@ -158,35 +162,46 @@ def adjust_fixed_focal(model: pycolmap.Reconstruction, seed: int, refine_focal: 
 
 
 def profile_run(reconstruction: pycolmap.Reconstruction, index: ObservationIndex, factors: Mapping[int, float],
-                label_factor: float, seed: int) -> ProfileRun:
-    """One refit with the focal lengths fixed at the given factors; no geometry when the solution is unusable."""
+                label_factor: float, seed: int, anchor: GnssAnchor | None = None) -> ProfileRun:
+    """One refit with the focal lengths fixed at the given factors; no geometry when the solution is unusable.
+
+    With an ``anchor``, also the camera GNSS RMSE of the refit model (a similarity fit, no BA).
+    """
     model = with_focal_factors(reconstruction, factors)
     iterations, termination, usable = adjust_fixed_focal(model, seed)
     geometry = measure(model, index) if usable else None
     if geometry is not None and not all(map(math.isfinite, (geometry.reproj_rms_px, geometry.depth_ratio))):
         geometry, usable = None, False
-    return ProfileRun(label_factor, geometry, iterations, termination, usable)
+    gnss = anchor.rmse_m(model) if anchor is not None and geometry is not None else None
+    return ProfileRun(label_factor, geometry, iterations, termination, usable, gnss)
 
 
 @dataclass(frozen=True)
 class DepthProfile:
-    """The delivered model's geometry, the runs at each factor and (when it differs) at the focal prior."""
+    """The delivered model's geometry, the k = 1 refit, the runs at each factor and (when it differs) at the prior."""
 
     delivered: ModelGeometry
+    refit: ProfileRun
     runs: tuple[ProfileRun, ...]
     prior_run: ProfileRun | None
     epsilon: float
+    anchor: GnssAnchor | None = None
 
     @property
     def usable(self) -> bool:
-        """Every factor run converged to a usable solution with finite figures."""
-        return bool(self.runs) and all(run.geometry is not None for run in self.runs)
+        """The k = 1 refit and every factor run converged to a usable solution with finite figures."""
+        return bool(self.runs) and all(run.geometry is not None for run in (self.refit, *self.runs))
+
+    @property
+    def reference(self) -> ModelGeometry:
+        """What every part compares with: the k = 1 refit (the delivered model while it has none)."""
+        return self.refit.geometry or self.delivered
 
     def stiffness(self) -> float | None:
-        """Mean over the factors of ``reproj_rms_px(k) / reproj_rms_px(1) - 1``."""
+        """Mean over the factors of ``reproj_rms_px(k) / reproj_rms_px(1) - 1`` (1: the k = 1 refit)."""
         if not self.usable:
             return None
-        return float(np.mean([run.geometry.reproj_rms_px / self.delivered.reproj_rms_px - 1
+        return float(np.mean([run.geometry.reproj_rms_px / self.reference.reproj_rms_px - 1
                               for run in self.runs if run.geometry is not None]))
 
     def depth_per_focal(self) -> float | None:
@@ -194,37 +209,63 @@ class DepthProfile:
         if not self.usable:
             return None
         dk = np.array([run.factor - 1 for run in self.runs])
-        dd = np.array([run.geometry.depth_ratio / self.delivered.depth_ratio - 1
+        dd = np.array([run.geometry.depth_ratio / self.reference.depth_ratio - 1
                        for run in self.runs if run.geometry is not None])
         return float(dk @ dd / (dk @ dk))
 
-    def focal_tolerance(self) -> float | None:
-        """``0.1 * sqrt(epsilon / stiffness)``, capped at :data:`FOCAL_TOLERANCE_CAP` (also when stiffness <= 0)."""
+    def focal_tolerance_images(self) -> float | None:
+        """``d * sqrt(epsilon / stiffness)`` with ``d`` the RMS of ``k - 1``; None (unbounded) when stiffness <= 0."""
         stiffness = self.stiffness()
-        if stiffness is None:
+        if stiffness is None or stiffness <= 0:
             return None
-        if stiffness <= 0:
-            return FOCAL_TOLERANCE_CAP
-        return min(FOCAL_TOLERANCE_CAP, 0.1 * math.sqrt(self.epsilon / stiffness))
+        d = math.sqrt(float(np.mean([(run.factor - 1) ** 2 for run in self.runs])))
+        return d * math.sqrt(self.epsilon / stiffness)
+
+    def gnss_width(self) -> GnssWidth | None:
+        """The quadratic fit of ``gnss_rmse_m(k)^2`` over k = 1 and the factors (None without camera GNSS)."""
+        if self.anchor is None or not self.usable:
+            return None
+        rmse = {run.factor: run.gnss_rmse_m for run in (self.refit, *self.runs)}
+        return GnssWidth.fit(rmse, self.anchor.sigma_m, self.anchor.n)
+
+    def focal_tolerance(self) -> float | None:
+        """The images and the camera GNSS combined, ``(tol_i^-2 + tol_g^-2)^-1/2``, capped at 0.2 only after."""
+        if not self.usable:
+            return None
+        width = self.gnss_width()
+        return combined_tolerance((self.focal_tolerance_images(), width.tolerance() if width else None),
+                                  FOCAL_TOLERANCE_CAP)
 
     def summary(self, metres_per_unit: float | None) -> dict[str, object]:
         """The profile's summary fields; depths in metres with a similarity, in model units (labelled) without."""
         scale = metres_per_unit if metres_per_unit is not None else 1.0
         depth = self.delivered.median_depth * scale
-        tolerance, slope = self.focal_tolerance(), self.depth_per_focal()
+        tolerance, slope, width = self.focal_tolerance(), self.depth_per_focal(), self.gnss_width()
         uncertainty = tolerance * abs(slope) * depth if tolerance is not None and slope is not None else None
+        optimum = width.optimum() if width is not None else None
+        offset = (optimum - 1) * slope * depth if optimum is not None and slope is not None else None
         fields: dict[str, object] = {
             "depth_profile_status": "ok" if self.usable else "failed",
             "reproj_rms_px": self.delivered.reproj_rms_px, "depth_ratio": self.delivered.depth_ratio,
             "depth_stiffness": self.stiffness(), "depth_per_focal": slope, "focal_tolerance": tolerance,
+            "focal_tolerance_images": self.focal_tolerance_images(),
+            "focal_tolerance_gnss": width.tolerance() if width is not None else None,
+            "focal_tolerance_gnss_raw": width.raw_tolerance() if width is not None else None,
+            "focal_gnss_optimum": optimum,
+            "focal_gnss_optimum_extrapolated": width.extrapolated() if width is not None else None,
+            "depth_offset_gnss_m": offset,
+            "depth_gnss_fit": {"a": width.a, "b": width.b, "c": width.c} if width is not None else None,
+            "depth_gnss_sigma_m": self.anchor.sigma_m if self.anchor is not None else None,
+            "depth_gnss_n": self.anchor.n if self.anchor is not None else 0,
             "depth_epsilon": self.epsilon, "depth_m": depth,
             "depth_units": "m" if metres_per_unit is not None else "model units",
             "depth_uncertainty_m": uncertainty,
-            "depth_runs": [run.to_dict(self.delivered, scale) for run in self.runs],
+            "depth_refit_run": self.refit.to_dict(self.reference, depth),
+            "depth_runs": [run.to_dict(self.reference, depth) for run in self.runs],
             "depth_at_prior_m": None, "rms_rise_at_prior": None, "focal_factor_at_prior": None,
         }
         if self.prior_run is not None:
-            row = self.prior_run.to_dict(self.delivered, scale)
+            row = self.prior_run.to_dict(self.reference, depth)
             fields.update(depth_at_prior_m=row["depth_m"], rms_rise_at_prior=row["rms_rise"],
                           focal_factor_at_prior=self.prior_run.factor, depth_prior_run=row)
         return fields
@@ -232,21 +273,24 @@ class DepthProfile:
 
 def depth_profile(reconstruction: pycolmap.Reconstruction, observations: Observations,
                   factors: Sequence[float] = DEFAULT_DEPTH_FACTORS, epsilon: float = DEFAULT_DEPTH_EPSILON,
-                  seed: int = 0, prior_factors: Mapping[int, float] | None = None) -> DepthProfile:
-    """Refit the model at each focal factor (and at the focal prior when ``prior_factors`` is given).
+                  seed: int = 0, prior_factors: Mapping[int, float] | None = None,
+                  anchor: GnssAnchor | None = None) -> DepthProfile:
+    """Refit the model at k = 1 and at each focal factor (and at the focal prior when ``prior_factors`` is given).
 
     ``prior_factors`` maps a camera id to ``prior / focal``; the run at the prior is labelled
-    with their mean. The caller's model is never changed: every run works on a copy.
+    with their mean. ``anchor`` (the consensus inliers' GNSS) adds each refit's camera GNSS
+    RMSE. The caller's model is never changed: every run works on a copy.
     """
     index = ObservationIndex.of(observations, reconstruction)
     delivered = measure(reconstruction, index)
     cameras = list(reconstruction.cameras)
-    runs = tuple(profile_run(reconstruction, index, dict.fromkeys(cameras, k), k, seed) for k in factors)
+    refit = profile_run(reconstruction, index, dict.fromkeys(cameras, 1.0), 1.0, seed, anchor)
+    runs = tuple(profile_run(reconstruction, index, dict.fromkeys(cameras, k), k, seed, anchor) for k in factors)
     prior_run = None
     if prior_factors:
         label = float(np.mean(list(prior_factors.values())))
-        prior_run = profile_run(reconstruction, index, prior_factors, label, seed)
-    return DepthProfile(delivered, runs, prior_run, epsilon)
+        prior_run = profile_run(reconstruction, index, prior_factors, label, seed, anchor)
+    return DepthProfile(delivered, refit, runs, prior_run, epsilon, anchor)
 
 
 def camera_heights(reconstruction: pycolmap.Reconstruction, observations: Observations,

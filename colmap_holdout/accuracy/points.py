@@ -12,6 +12,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import pycolmap
+
 from colmap_holdout.accuracy.baro import barometric_evidence, empty_baro, relative_altitudes
 from colmap_holdout.accuracy.depth import (
     DEFAULT_DEPTH_EPSILON,
@@ -20,10 +22,12 @@ from colmap_holdout.accuracy.depth import (
     camera_heights,
     depth_profile,
 )
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor
 from colmap_holdout.accuracy.focal import RED, focal_drift
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.db.cameras import read_camera_priors
-from colmap_holdout.io.observations import load_tables
+from colmap_holdout.io.observations import load_tables, observations_from_objects
+from colmap_holdout.io.opensfm_points import with_points
 from colmap_holdout.io.workspace import Workspace
 
 #: A barometric ratio further than this from 1 is a warning on the 3D points.
@@ -41,19 +45,33 @@ class DepthRequest:
     seed: int = 0
 
 
-#: Why a model without 3D points (an OpenSfM or ODM delivery) has no depth profile.
-NO_POINTS_NOTE = ("depth profile: the model holds no 3D points to bundle-adjust (an OpenSfM or ODM delivery's points "
-                  "are read as observation tables only), so the depth scale is not assessed (never a pass)")
+#: Why a model without 3D points has no depth profile.
+NO_POINTS_NOTE = ("depth profile: the model holds no 3D points to bundle-adjust (an OpenSfM or ODM delivery without "
+                  "tracks.csv, or with --no-depth-profile), so the depth scale is not assessed (never a pass)")
+GNSS_PART_NOTE = ("depth profile: the camera GNSS part fits the consensus inliers' centres to their GNSS after each "
+                  "refit, with sigma {sigma:g} m ({source}) as the noise, not the residual RMS; adding its width to "
+                  "the images' as curvatures (a 1% RMS rise and a chi-square of 4) is a convention")
+
+
+def profiled_model(workspace: Workspace, request: DepthRequest) -> pycolmap.Reconstruction:
+    """The model the profile refits: an OpenSfM/ODM delivery's tracks become pycolmap points here, and only here."""
+    reconstruction = workspace.reconstruction
+    tables = workspace.delivery.tables if workspace.delivery is not None else None
+    if request.enabled and reconstruction.num_points3D() == 0 and tables is not None and len(tables[1].ids):
+        return with_points(reconstruction, *tables)
+    return reconstruction
 
 
 def depth_fields(workspace: Workspace, similarity: Similarity | None, request: DepthRequest,
-                 gnss_names: Sequence[str] = ()) -> tuple[dict[str, Any], list[str]]:
+                 gnss_names: Sequence[str] = (), anchor: GnssAnchor | None = None,
+                 sigma_from: str = "") -> tuple[dict[str, Any], list[str]]:
     """The summary fields and notes of the depth profile, the focal drift and the barometric evidence.
 
     ``similarity`` maps the model to ENU metres (the camera GNSS fit); without it depths
-    are in model units and there is no barometric comparison.
+    are in model units and there is no barometric comparison. ``anchor`` (the consensus
+    inliers' GNSS and sigma, from ``sigma_from``) adds the camera GNSS part of the profile.
     """
-    reconstruction = workspace.reconstruction
+    reconstruction = profiled_model(workspace, request)
     priors = read_camera_priors(workspace.database_path) if workspace.database_path is not None else None
     drift = focal_drift(reconstruction, priors)
     fields: dict[str, Any] = {"depth_factors": list(request.factors), **drift.summary()}
@@ -67,12 +85,17 @@ def depth_fields(workspace: Workspace, similarity: Similarity | None, request: D
         if request.enabled:
             notes.append(NO_POINTS_NOTE)
         return fields, notes
-    observations, _ = load_tables(reconstruction, workspace.scored.path)
+    if reconstruction is workspace.reconstruction:
+        observations, _ = load_tables(reconstruction, workspace.scored.path)
+    else:
+        observations = observations_from_objects(reconstruction)
     if request.enabled:
         profile = depth_profile(reconstruction, observations, request.factors, request.epsilon, request.seed,
-                                drift.prior_factors())
+                                drift.prior_factors(), anchor)
         fields.update(profile.summary(similarity.scale if similarity is not None else None))
         notes.append(EPSILON_NOTE.format(epsilon=request.epsilon, percent=100 * request.epsilon))
+        if anchor is not None:
+            notes.append(GNSS_PART_NOTE.format(sigma=anchor.sigma_m, source=sigma_from or "GNSS accuracy"))
         if not profile.usable:
             notes.append("depth profile: a bundle adjustment at a focal factor gave no usable solution; there is no "
                          "depth uncertainty (never a pass)")
