@@ -56,7 +56,7 @@ class ProfileRun:
     gnss_rmse_m: float | None = None  # the consensus inliers' similarity fit to their GNSS after the refit
 
     def to_dict(self, reference: ModelGeometry, depth: float) -> dict[str, object]:
-        """The run as one JSON row: its RMS rise and its depth (``depth`` times its ratio) relative to the k = 1 refit."""
+        """The run as one JSON row: its RMS rise and depth (``depth`` times its ratio) relative to the k = 1 refit."""
         g = self.geometry
         ratio = g.depth_ratio / reference.depth_ratio if g is not None else None
         return {"factor": self.factor, "reproj_rms_px": g.reproj_rms_px if g else None,

@@ -19,7 +19,8 @@ score certifies nothing.
   ``oos_rmse_m`` is evidence only.
 - **3D points**: the GCP checkpoints (as delivered with ``--model-frame``) and a reference
   surface (``surface_dz_*``) decide: PASS within the tolerance, FAIL beyond it. Without
-  them the depth profile decides: PASS when ``depth_uncertainty_m`` is within the
+  them the depth profile decides: FAIL when the camera GNSS puts the focal length
+  elsewhere, PASS when ``depth_uncertainty_m`` (plus that offset) is within the
   tolerance, otherwise UNVERIFIED (the images and camera GNSS leave the depth free).
   A red focal drift and a barometric ratio off by more than 5% are warnings.
 
@@ -46,6 +47,15 @@ from colmap_holdout.accuracy.points import depth_warnings
 from colmap_holdout.accuracy.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.sim3 import MIN_POINTS
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.delivery.depth_rules import (
+    depth_evidence,
+    depth_line,
+    gnss_elsewhere_line,
+    gnss_places_focal_elsewhere,
+    metric,
+    parts_line,
+    profile_fixes_depth,
+)
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -370,21 +380,6 @@ def surface_figures(s: dict[str, Any]) -> list[tuple[str, float]]:
             (f"NMAD of dz against {where}", s["surface_dz_nmad_m"])]
 
 
-def depth_line(s: dict[str, Any]) -> str | None:
-    """What the depth profile says, in one line (None when it did not run)."""
-    status = s.get("depth_profile_status")
-    if status == "skipped":
-        return "depth scale: not assessed (--no-depth-profile)"
-    if status == "no_points":
-        return "depth scale: not assessed (the model holds no 3D points to bundle-adjust)"
-    if s.get("depth_uncertainty_m") is None:
-        return "depth scale: the depth profile gave no figure (a refit failed): not assessed" if status else None
-    return (f"the images and camera GNSS fix the depth scale only to +-{s['depth_uncertainty_m']:.2f} "
-            f"{s.get('depth_units', 'm')} (depth {s['depth_m']:.2f} {s.get('depth_units', 'm')}, depth_per_focal "
-            f"{s['depth_per_focal']:.3f}, depth_stiffness {s['depth_stiffness']:.4f}, focal tolerance "
-            f"{s['focal_tolerance']:.3f})")
-
-
 def evidence_of_points(s: dict[str, Any]) -> list[str]:
     """The focal drift and the barometric heights: evidence beside the verdict, never one."""
     lines = []
@@ -402,28 +397,28 @@ def evidence_of_points(s: dict[str, Any]) -> list[str]:
 
 
 def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
-    """The 3D points: GCP checkpoints and a reference surface decide; else the depth uncertainty may pass.
+    """The 3D points, by SPEC's rules in order: checkpoints and a surface; the camera GNSS elsewhere; the profile.
 
-    A pure function of the align summary. Without checkpoints or a surface, the finding is
-    PASS only when the metric ``depth_uncertainty_m`` is within the tolerance; it is never
-    raised by a failed or skipped profile.
+    A pure function of the align summary. Without checkpoints or a surface, the finding
+    FAILs when the camera GNSS puts the focal length elsewhere (3 sigma, offset beyond the
+    tolerance), PASSes only when ``depth_uncertainty_m`` plus the counted GNSS offset is
+    within the tolerance, and is otherwise UNVERIFIED; a failed or skipped profile never passes.
     """
     gcp = judged_gcp_figure(s)
     measured = ([gcp] if gcp is not None else []) + surface_figures(s)
-    uncertainty = s.get("depth_uncertainty_m") if s.get("depth_units", "m") == "m" else None
     evidence: dict[str, Any] = {
         "tolerance_m": tolerance_m, "gcp_rmse_m": s.get("gcp_rmse_m"),
         "gcp_delivered_rmse_m": s.get("gcp_delivered_rmse_m"),
         **{key: s.get(key) for key in ("surface_n", "surface_dz_median_m", "surface_dz_rmse_m", "surface_dz_nmad_m",
                                        "surface_dz_p5_m", "surface_dz_p95_m", "surface_n_uncovered")},
-        **{key: s.get(key) for key in ("depth_profile_status", "depth_stiffness", "depth_per_focal",
-                                       "focal_tolerance", "depth_m", "depth_units", "depth_uncertainty_m",
-                                       "depth_at_prior_m", "focal_drift", "focal_drift_band", "focal_prior_px",
-                                       "focal_prior_source", "baro_height_m", "model_height_m", "baro_ratio")}}
+        **depth_evidence(s)}
     lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value in measured]
     line = depth_line(s)
     lines += ([line] if line else []) + evidence_of_points(s)
     warnings = depth_warnings(s)
+    elsewhere = gnss_places_focal_elsewhere(s, tolerance_m)
+    if measured and elsewhere:
+        warnings.append(f"{gnss_elsewhere_line(s)}; the direct measurements decide")
     beyond = [(label, value) for label, value in measured if value > tolerance_m]
     if beyond:
         worst = max(value for _, value in beyond)
@@ -433,17 +428,19 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
         worst = max(value for _, value in measured)
         return Finding(POINTS, PASS, f"3D points verified within tolerance: {worst:.3f} m <= {tolerance_m:g} m "
                        f"({'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
-    if uncertainty is not None and uncertainty <= tolerance_m:
-        return Finding(POINTS, PASS, f"the images and camera GNSS fix the depth scale to +-{uncertainty:.2f} m, "
-                       f"within the tolerance {tolerance_m:g} m", lines, evidence, warnings)
+    if elsewhere:
+        return Finding(POINTS, FAIL, f"{gnss_elsewhere_line(s)}, beyond the tolerance {tolerance_m:g} m",
+                       lines, evidence, warnings)
+    if profile_fixes_depth(s, tolerance_m):
+        return Finding(POINTS, PASS, f"{parts_line(s)}: within the tolerance {tolerance_m:g} m",
+                       lines, evidence, warnings)
     if s.get("depth_profile_status") == "skipped":
         headline = "not assessed (--no-depth-profile), and no GCP checkpoint or reference surface"
-    elif uncertainty is None:
+    elif not metric(s):
         headline = "the depth scale is not assessed (no metric depth profile), and no GCP checkpoint or reference " \
                    "surface"
     else:
-        headline = (f"the images and camera GNSS fix the depth scale only to +-{uncertainty:.2f} m "
-                    f"(tolerance {tolerance_m:g} m)")
+        headline = f"{parts_line(s)}: not within the tolerance {tolerance_m:g} m"
     return Finding(POINTS, UNVERIFIED, f"{headline}; {SETTLE_DEPTH}", lines, evidence, warnings)
 
 
