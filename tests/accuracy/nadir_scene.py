@@ -141,13 +141,16 @@ def write_gnss(path: Path, names: Sequence[str], centres: np.ndarray) -> Path:
 
 
 def build_nadir_scene(root: Path, altitudes: Sequence[float] = (50.0,), focal_factor: float = 1.15,
-                      num_points: int = 600, seed: int = 0, grid: tuple[int, int] = (4, 4)) -> NadirScene:
+                      num_points: int = 600, seed: int = 0, grid: tuple[int, int] = (4, 4),
+                      gnss_noise_m: float = 0.0) -> NadirScene:
     """Write the workspace of a nadir scene: the model with its focal length ``focal_factor`` off, and GNSS.
 
     The model starts from the nadir ambiguity (heights stretched about the first altitude,
     so the first altitude's cameras stay where GNSS puts them) and is bundle-adjusted to its
     optimum with the focal length fixed. Several ``altitudes`` fly the same grid at each:
     the images still cannot see the error, but the camera GNSS heights then can.
+    ``gnss_noise_m`` adds seeded Gaussian noise of that sigma per axis to the GNSS positions
+    (0.05 for an RTK block).
     """
     centres = np.vstack([grid_centres(altitude, grid=grid) for altitude in altitudes])
     margin = GROUND_HALF_WIDTH_M - 1.5 * SPACING_M  # beyond the 4 x 4 grid's half extent
@@ -159,5 +162,6 @@ def build_nadir_scene(root: Path, altitudes: Sequence[float] = (50.0,), focal_fa
     (root / "sparse" / "0").mkdir(parents=True, exist_ok=True)
     delivered.write_binary(str(root / "sparse" / "0"))
     names = [delivered.image(i).name for i in sorted(delivered.reg_image_ids())]
-    gnss = write_gnss(root / "gnss.txt", names, centres)
+    noise = np.random.default_rng(seed + 2).normal(0.0, gnss_noise_m, centres.shape) if gnss_noise_m else 0.0
+    gnss = write_gnss(root / "gnss.txt", names, centres + noise)
     return NadirScene(root, gnss, tuple(altitudes), focal_factor)

@@ -36,6 +36,15 @@ def test_sample_depth_is_free_of_the_images(sample_summary: dict[str, Any]) -> N
     assert 0 < s["depth_stiffness"] < 0.01
     assert 0.6 <= s["depth_per_focal"] <= 1.1
     assert s["focal_tolerance"] == pytest.approx(0.1 * np.sqrt(0.01 / s["depth_stiffness"]), rel=1e-12)
+    assert s["focal_tolerance"] == pytest.approx(0.155, rel=0.05)
+    assert s["depth_uncertainty_m"] == pytest.approx(6.0, abs=0.3)
+    # Consumer GNSS (sigma 5 m): the camera GNSS width is 0.935, beyond 0.2, so it constrains nothing.
+    assert s["depth_gnss_sigma_m"] == 5.0 and s["focal_tolerance_gnss"] is None
+    assert s["focal_tolerance_gnss_raw"] == pytest.approx(0.935, rel=0.05)
+    assert s["focal_tolerance_images"] == s["focal_tolerance"]
+    assert s["focal_gnss_optimum"] == pytest.approx(0.988, abs=0.003)
+    assert s["depth_refit_run"]["factor"] == 1.0 and s["depth_refit_run"]["usable"]
+    assert all(run["gnss_rmse_m"] > s["depth_refit_run"]["gnss_rmse_m"] for run in s["depth_runs"])
     assert 45 < s["depth_m"] < 55  # metres after the GNSS similarity
     assert 3 < s["depth_uncertainty_m"] < 10  # several metres
     assert s["depth_uncertainty_m"] == pytest.approx(s["focal_tolerance"] * s["depth_per_focal"] * s["depth_m"])

@@ -13,7 +13,9 @@ from colmap_holdout.delivery.check import FAIL, PASS, POINTS, UNVERIFIED, WARNIN
 
 #: The sample's depth profile as align reports it (rounded), with no checkpoint and no surface.
 DEPTH = {"depth_profile_status": "ok", "depth_stiffness": 0.0042, "depth_per_focal": 0.764, "focal_tolerance": 0.155,
-         "depth_m": 50.9, "depth_units": "m", "depth_uncertainty_m": 6.02, "depth_at_prior_m": 41.2,
+         "focal_tolerance_images": 0.155, "focal_tolerance_gnss": None, "focal_gnss_optimum": 0.988,
+         "focal_gnss_optimum_extrapolated": False, "depth_offset_gnss_m": -0.45, "depth_m": 50.9, "depth_units": "m",
+         "depth_uncertainty_m": 6.02, "depth_at_prior_m": 41.2,
          "rms_rise_at_prior": 0.0197, "focal_px": 2776.1, "focal_prior_px": 2121.3, "focal_drift": 0.309,
          "focal_drift_band": "red", "focal_prior_source": "the database camera's prior_focal_length",
          "baro_n": 18, "baro_height_m": 40.1, "model_height_m": 45.8, "baro_ratio": 1.143}
@@ -27,11 +29,12 @@ SURFACE_GOOD = {**SURFACE_LOW, "surface_dz_median_m": 0.04, "surface_dz_rmse_m":
 def test_without_a_reference_the_depth_uncertainty_decides() -> None:
     unverified = points_finding(DEPTH, 1.0)
     assert unverified.name == POINTS and unverified.verdict == UNVERIFIED
-    assert "the images and camera GNSS fix the depth scale only to +-6.02 m" in unverified.headline
+    assert ("the images fix the depth scale to +-6.03 m, the camera GNSS not at all, together +-6.02 m: not within "
+            "the tolerance 1 m") in unverified.headline
     assert all(way in unverified.headline for way in ("GCP checkpoints", "reference surface", "oblique images",
                                                        "second flight altitude"))
     passed = points_finding(DEPTH, 12.0)
-    assert passed.verdict == PASS and "+-6.02 m, within the tolerance 12 m" in passed.headline
+    assert passed.verdict == PASS and "together +-6.02 m: within the tolerance 12 m" in passed.headline
     assert points_finding({**DEPTH, "depth_uncertainty_m": 0.99}, 1.0).verdict == PASS
     assert points_finding({**DEPTH, "depth_uncertainty_m": 1.01}, 1.0).verdict == UNVERIFIED
 
@@ -92,9 +95,9 @@ def test_check_sample_is_unverified_then_passes_at_12_m(capsys: pytest.CaptureFi
     assert s["verdict"] == UNVERIFIED and s["findings"] == {
         "completeness": PASS, "internal_consistency": PASS, "external_accuracy": PASS, "points_3d": UNVERIFIED}
     points = document["findings"][3]
-    assert points["title"] == "3D points" and "fix the depth scale only to +-" in points["headline"]
+    assert points["title"] == "3D points" and "the camera GNSS not at all, together +-6.0" in points["headline"]
     assert 3 < s["depth_uncertainty_m"] < 10 and s["focal_drift"] == pytest.approx(0.309, abs=0.001)
-    assert "fix the depth scale only to" in " ".join(run.stdout.split())
+    assert "the images fix the depth scale to +-6.0" in " ".join(run.stdout.split())
     loose = run_cli(capsys, "check", "--sample", "--tolerance", "12", "--json", "-", "-q")
     assert loose.code == 0 and loose.json()["summary"]["verdict"] == PASS
     skipped = run_cli(capsys, "check", "--sample", "--tolerance", "12", "--no-depth-profile", "--json", "-", "-q")

@@ -125,11 +125,20 @@ def test_sample_round_trip_gives_the_same_centres_score_and_align(kind: str, tmp
     assert got.summary["confidence"] == expected.summary["confidence"]
     assert got.summary["n_trusted_points"] == expected.summary["n_trusted_points"]
 
-    align_expected = align_workspace(colmap, AlignParameters()).summary
-    align_got = align_workspace(delivered, AlignParameters()).summary
+    profiled = AlignParameters(depth_profile=kind == "odm")  # one kind is enough for the depth profile
+    align_expected = align_workspace(colmap, profiled).summary
+    align_got = align_workspace(delivered, profiled).summary
     assert align_got["source"] == "opensfm" and align_got["n_common"] == align_expected["n_common"] == 18
     assert abs(align_got["rmse_m"] - align_expected["rmse_m"]) < 1e-6
     assert abs(align_got["cv_rmse_m"] - align_expected["cv_rmse_m"]) < 1e-6
+    if kind != "odm":
+        return
+    # The tracks become pycolmap 3D points for the depth profile: the same figures within 2%.
+    assert align_got["depth_profile_status"] == "ok" and align_got["depth_units"] == "m"
+    for key in ("depth_stiffness", "depth_per_focal", "depth_uncertainty_m"):
+        assert align_got[key] == pytest.approx(align_expected[key], rel=0.02), key
+    assert align_expected["focal_tolerance_gnss"] is None and align_got["focal_tolerance_gnss"] is None
+    assert delivered.reconstruction.num_points3D() == 0  # the workspace itself stays without points
 
 
 @pytest.mark.parametrize(("projection", "model", "params", "expected_model"), CAMERAS,
