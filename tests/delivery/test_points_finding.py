@@ -102,3 +102,36 @@ def test_check_sample_is_unverified_then_passes_at_12_m(capsys: pytest.CaptureFi
     assert loose.code == 0 and loose.json()["summary"]["verdict"] == PASS
     skipped = run_cli(capsys, "check", "--sample", "--tolerance", "12", "--no-depth-profile", "--json", "-", "-q")
     assert skipped.code == 5 and "not assessed" in skipped.json()["findings"][3]["headline"]
+
+
+#: An RTK block at two altitudes whose focal length is 15% long: the camera GNSS fixes the focal length at 0.87.
+ELSEWHERE = {**DEPTH, "focal_tolerance": 0.01, "focal_tolerance_images": None, "focal_tolerance_gnss": 0.01,
+             "focal_gnss_optimum": 0.87, "focal_gnss_optimum_extrapolated": True, "depth_offset_gnss_m": -6.4,
+             "depth_per_focal": 0.764, "depth_m": 64.4, "depth_uncertainty_m": 0.49}
+
+
+def test_the_camera_gnss_placing_the_focal_length_elsewhere_fails() -> None:
+    failed = points_finding(ELSEWHERE, 1.0)
+    assert failed.verdict == FAIL
+    assert ("the camera GNSS puts the focal length at k = 0.87 of the model's (extrapolated beyond the factors): "
+            "its points sit about 6.4 m too deep") in failed.headline
+    assert points_finding(ELSEWHERE, 6.5).verdict == UNVERIFIED  # 6.4 m is within 6.5 m, but 0.49 + 6.4 m is not
+    assert points_finding(ELSEWHERE, 6.5).headline.startswith(
+        "the images fix the depth scale not at all, the camera GNSS to +-0.49 m, together +-0.49 m, and the camera "
+        "GNSS optimum sits 6.40 m away")
+    assert points_finding(ELSEWHERE, 7.5).verdict == PASS  # the offset counts toward the tolerance
+    near = {**ELSEWHERE, "focal_gnss_optimum": 0.986, "depth_offset_gnss_m": -0.69}  # 1.4 x its width
+    assert points_finding(near, 1.0).verdict == UNVERIFIED  # 0.49 + 0.69 m > 1 m, and not 3 sigma away
+    assert points_finding(near, 1.2).verdict == PASS
+
+
+def test_direct_measurements_decide_and_the_gnss_disagreement_is_a_warning() -> None:
+    finding = points_finding({**ELSEWHERE, **SURFACE_GOOD}, 1.0)
+    assert finding.verdict == PASS and any("the camera GNSS puts the focal length at k = 0.87" in w
+                                           for w in finding.warnings)
+
+
+def test_unconstrained_camera_gnss_never_counts_its_offset() -> None:
+    free = {**ELSEWHERE, "focal_tolerance_gnss": None, "depth_uncertainty_m": 0.5}
+    assert points_finding(free, 1.0).verdict == PASS  # the offset counts only where the GNSS constrains
+    assert "the camera GNSS not at all" in points_finding(free, 1.0).headline
