@@ -156,21 +156,37 @@ def surface_rows(s: dict[str, Any]) -> list[tuple[str, Any]]:
     ]
 
 
+def unbounded(s: dict[str, Any], key: str) -> Any:
+    """A part of the focal tolerance, or "no constraint" where it is null after a profile that ran."""
+    return s.get(key) if s.get(key) is not None or s.get("depth_profile_status") != "ok" else "no constraint"
+
+
 def depth_rows(s: dict[str, Any]) -> list[tuple[str, Any]]:
     """The depth profile, the focal drift and the barometric evidence, as key-value rows."""
     units = s.get("depth_units", "m")
     rows: list[tuple[str, Any]] = [("depth profile", s.get("depth_profile_status"))]
     if s.get("depth_profile_status") != "skipped":
         runs = [(f"k {fmt(run['factor'], 4)}", run) for run in s.get("depth_runs", [])]
+        if "depth_refit_run" in s:
+            runs.insert(0, ("k 1 (refit)", s["depth_refit_run"]))
         if "depth_prior_run" in s:
             runs.append((f"at the prior, k {fmt(s['depth_prior_run']['factor'], 4)}", s["depth_prior_run"]))
-        rows += [(f"{label}: RMS px / rise / depth ({units})",
-                  f"{fmt(run['reproj_rms_px'])} / {fmt(run['rms_rise'])} / {fmt(run['depth_m'])}")
+        rows += [(f"{label}: RMS px / rise / depth ({units}) / GNSS RMSE (m)",
+                  f"{fmt(run['reproj_rms_px'])} / {fmt(run['rms_rise'])} / {fmt(run['depth_m'])} / "
+                  f"{fmt(run.get('gnss_rmse_m'))}")
                  for label, run in runs]
         rows += [("reprojection RMS (px), delivered", s.get("reproj_rms_px")),
                  ("depth_stiffness (mean RMS rise)", s.get("depth_stiffness")),
                  ("depth_per_focal (slope through k = 1)", s.get("depth_per_focal")),
-                 (f"focal_tolerance (epsilon {fmt(s.get('depth_epsilon'))}, candidate)", s.get("focal_tolerance")),
+                 (f"focal_tolerance_images (epsilon {fmt(s.get('depth_epsilon'))}, candidate)",
+                  unbounded(s, "focal_tolerance_images")),
+                 (f"focal_tolerance_gnss (sigma {fmt(s.get('depth_gnss_sigma_m'))} m, {s.get('depth_gnss_n', 0)} "
+                  "cameras)", unbounded(s, "focal_tolerance_gnss")),
+                 ("camera GNSS optimum k / depth offset (m)",
+                  f"{fmt(s.get('focal_gnss_optimum'))}"
+                  f"{' (extrapolated)' if s.get('focal_gnss_optimum_extrapolated') else ''}"
+                  f" / {fmt(s.get('depth_offset_gnss_m'))}"),
+                 ("focal_tolerance (combined, capped at 0.2)", s.get("focal_tolerance")),
                  (f"depth_m (median camera-to-point, {units})", s.get("depth_m")),
                  (f"depth_uncertainty ({units})", s.get("depth_uncertainty_m")),
                  (f"depth at the focal prior ({units}) / RMS rise",

@@ -279,12 +279,15 @@ def points_section(align: dict[str, Any]) -> str:
     s = align.get("summary", {})
     out = ['<h2 id="points">3D points: the depth scale</h2>']
     if s.get("depth_profile_status") == "ok" and s.get("depth_m") is not None:
-        out.append(f'<p class="small">Each focal length fixed at k times its value, bundle adjustment re-run on a '
-                   f'copy (pycolmap). depth_stiffness {cell(s.get("depth_stiffness"))}, depth_per_focal '
-                   f'{cell(s.get("depth_per_focal"))}, focal tolerance {cell(s.get("focal_tolerance"))} (epsilon '
-                   f'{cell(s.get("depth_epsilon"))}, a candidate constant): the depth is fixed only to '
-                   f'+-{cell(s.get("depth_uncertainty_m"))} {escape(str(s.get("depth_units")))}. Black: the delivered '
-                   'model; red: the run at the focal prior.</p>')
+        out.append(f'<p class="small">Each focal length fixed at k times its value (k = 1 included), bundle '
+                   f'adjustment re-run on a copy (pycolmap). depth_stiffness {cell(s.get("depth_stiffness"))}, '
+                   f'depth_per_focal {cell(s.get("depth_per_focal"))}, focal tolerance '
+                   f'{cell(s.get("focal_tolerance"))}: the images {cell(s.get("focal_tolerance_images"))} (epsilon '
+                   f'{cell(s.get("depth_epsilon"))}, a candidate constant), the camera GNSS '
+                   f'{cell(s.get("focal_tolerance_gnss"))} (sigma {cell(s.get("depth_gnss_sigma_m"))} m; '
+                   f'optimum k {cell(s.get("focal_gnss_optimum"))}; a dash: no constraint). The depth is fixed only '
+                   f'to +-{cell(s.get("depth_uncertainty_m"))} {escape(str(s.get("depth_units")))}. Black: the '
+                   'delivered model; red: the run at the focal prior.</p>')
         out.append(depth_plot(s))
     else:
         out.append(f'<p class="small">Depth profile: {escape(str(s.get("depth_profile_status")))} (not '
