@@ -27,7 +27,7 @@ from colmap_holdout.accuracy.focal import RED, focal_drift
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.db.cameras import read_camera_priors
 from colmap_holdout.io.observations import load_tables, observations_from_objects
-from colmap_holdout.io.opensfm_points import with_points
+from colmap_holdout.io.opensfm.points import with_points
 from colmap_holdout.io.workspace import Workspace
 
 #: A barometric ratio further than this from 1 is a warning on the 3D points.

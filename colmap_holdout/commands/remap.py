@@ -17,7 +17,7 @@ from colmap_holdout.commands.subsample import new_workspace_options
 from colmap_holdout.db.copy import check_destination
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
 from colmap_holdout.io.model_files import model_format
-from colmap_holdout.io.opensfm_files import reject_without_database
+from colmap_holdout.io.opensfm import reject_without_database
 from colmap_holdout.io.result import STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace
 from colmap_holdout.remap.mapping import MAPPERS, colmap_log_level

@@ -32,7 +32,7 @@ from colmap_holdout.delivery.check import (
 )
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.io.delivered import FORMAT_COLMAP
-from colmap_holdout.io.opensfm_files import locate_delivery
+from colmap_holdout.io.opensfm import locate_delivery
 from colmap_holdout.io.output import write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_ERROR, Result

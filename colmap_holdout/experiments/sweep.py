@@ -50,7 +50,7 @@ from colmap_holdout.harness.degrade import (
 )
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
-from colmap_holdout.io.opensfm_files import reject_without_database
+from colmap_holdout.io.opensfm import reject_without_database
 from colmap_holdout.io.output import fsync_folder, fsync_tree, write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result

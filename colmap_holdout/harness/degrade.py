@@ -29,7 +29,7 @@ from colmap_holdout.db.tables import (
     verified_pair_ids,
 )
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.io.opensfm_files import reject_without_database
+from colmap_holdout.io.opensfm import reject_without_database
 from colmap_holdout.io.output import write_json_atomic
 from colmap_holdout.io.result import STATUS_OK, Result
 

@@ -12,17 +12,9 @@ from colmap_holdout.db import image_names
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.delivered import FORMAT_COLMAP, Delivery
 from colmap_holdout.io.model_files import check_binary_counts, find_model_folders, model_format
+from colmap_holdout.io.models import ModelSummary, choose_scored
 from colmap_holdout.io.observations import Observations, PointTable
-
-
-@dataclass(frozen=True)
-class ModelSummary:
-    """One model found in the workspace."""
-
-    index: int
-    path: Path
-    n_registered: int
-    n_points3D: int
+from colmap_holdout.io.opensfm import locate_delivery, read_delivery
 
 
 @dataclass
@@ -101,11 +93,6 @@ def read_model(path: Path) -> pycolmap.Reconstruction:
         raise BadInputError(f"cannot read model {path}: {first_line}") from exc
 
 
-def choose_scored(models: list[ModelSummary]) -> ModelSummary:
-    """The model with the most registered images; ties go to the lowest folder number."""
-    return min(models, key=lambda m: (-m.n_registered, m.index))
-
-
 def output_root(model_path: Path) -> Path:
     """Where a model's outputs go: the folder that holds its ``sparse/``."""
     if model_path.parent.name == "sparse":
@@ -145,14 +132,15 @@ def load_workspace(workspace: Path | None = None, *, input_path: Path | None = N
     """Load every model, pick the scored one, and read the database's image list if there is one.
 
     An OpenSfM dataset, an ODM project or a reconstruction JSON as ``--input_path`` is read
-    by :mod:`colmap_holdout.io.opensfm` into the same workspace (with no database).
+    by :mod:`colmap_holdout.io.opensfm` (layout, then files, then the model) into the same
+    workspace, with no database.
     """
-    from colmap_holdout.io.opensfm import load_delivery  # it builds on this module
-    from colmap_holdout.io.opensfm_files import locate_delivery
-
     layout = locate_delivery(workspace, input_path)
     if layout is not None:
-        return load_delivery(layout, image_path)
+        read = read_delivery(layout)
+        images = image_path or layout.image_path
+        return Workspace(layout.root, None, images if images is not None and images.is_dir() else None, read.models,
+                         read.scored, read.reconstruction, read.image_names, read.delivery)
     root, folders = discover_models(workspace, input_path)
     if database_path is None and workspace is not None and (workspace / "database.db").is_file():
         database_path = workspace / "database.db"

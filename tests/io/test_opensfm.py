@@ -20,7 +20,7 @@ from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
-from colmap_holdout.io.opensfm_cameras import colmap_camera
+from colmap_holdout.io.opensfm.cameras import colmap_camera
 from colmap_holdout.io.workspace import Workspace, load_workspace
 from colmap_holdout.sample import sample_workspace
 

@@ -1,11 +1,11 @@
-"""Finding an OpenSfM dataset or OpenDroneMap project and reading its files (JSON, tracks.csv).
+"""Reading a delivery's files, each once, in one pass (the reader's second step, after the layout).
 
-Detection (SPEC "OpenSfM and OpenDroneMap deliveries"): an ODM project is a folder with
-``opensfm/`` and ``images/``; an OpenSfM dataset is a folder with ``reconstruction.json``;
-``--input_path`` may name a reconstruction JSON. A folder with ``sparse/`` stays a COLMAP
-workspace. ``tracks.csv`` is parsed without a Python object per line: the tab and newline
-positions give every field's byte range, and the needed columns are gathered as fixed-width
-byte strings that numpy converts at once.
+:func:`read_files` takes the reconstruction JSON, picks the scored component (the largest
+by shots), and reads tracks.csv, reference_lla.json, the component's ``exif/`` files and
+ground_control_points.json as they are; :mod:`colmap_holdout.io.opensfm.model` then
+converts them without touching a file. ``tracks.csv`` is parsed without a Python object
+per line: the tab and newline positions give every field's byte range, and the needed
+columns are gathered as fixed-width byte strings that numpy converts at once.
 """
 
 from __future__ import annotations
@@ -20,99 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.io.delivered import FORMAT_ODM, FORMAT_OPENSFM
-from colmap_holdout.io.model_files import model_format
+from colmap_holdout.io.models import ModelSummary, choose_scored
+from colmap_holdout.io.opensfm.layout import GCP_JSON_NAME, REFERENCE_NAME, TRACKS_NAME, DeliveryLayout
 
-TOPOCENTRIC_NAME = "reconstruction.topocentric.json"
-RECONSTRUCTION_NAME = "reconstruction.json"
-TRACKS_NAME = "tracks.csv"
-REFERENCE_NAME = "reference_lla.json"
-GCP_JSON_NAME = "ground_control_points.json"
 #: Columns of each tracks.csv version: image, track, feature, x, y, size, r, g, b[, segmentation, instance].
 TRACKS_COLUMNS = {b"OPENSFM_TRACKS_VERSION_v1": 9, b"OPENSFM_TRACKS_VERSION_v2": 11}
-IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".dng", ".bmp", ".webp"}
-EXPORT_HINT = ("make a COLMAP workspace from it with OpenSfM's export_colmap (`bin/opensfm export_colmap DATASET`, "
-               "which writes DATASET/colmap_export/ with database.db) and run on that")
-
-
-@dataclass(frozen=True)
-class DeliveryLayout:
-    """Where a delivery's files are: the output root, the OpenSfM dataset folder and the JSON read."""
-
-    format: str
-    root: Path
-    dataset: Path
-    reconstruction: Path
-    projected: bool  # ODM's projected reconstruction.json (no topocentric file)
-    image_path: Path | None
-
-    @property
-    def exif_files(self) -> list[Path]:
-        """``exif/*.exif``, sorted."""
-        folder = self.dataset / "exif"
-        return [folder / name for name in sorted(p.name for p in folder.glob("*.exif"))] if folder.is_dir() else []
-
-    def optional(self, name: str) -> Path | None:
-        """``dataset/name`` when it is a file."""
-        path = self.dataset / name
-        return path if path.is_file() else None
-
-    def files(self) -> list[Path]:
-        """Every file the reader takes, in a fixed order (what ``--skip-done`` hashes)."""
-        named = [self.optional(name) for name in (TRACKS_NAME, REFERENCE_NAME, GCP_JSON_NAME)]
-        return [self.reconstruction, *(p for p in named if p is not None), *self.exif_files]
-
-
-def odm_layout(root: Path, reconstruction: Path | None = None) -> DeliveryLayout:
-    """An ODM project: the topocentric reconstruction when it exists, else the projected one."""
-    dataset = root / "opensfm"
-    if reconstruction is None:
-        reconstruction = dataset / TOPOCENTRIC_NAME
-        if not reconstruction.is_file():
-            reconstruction = dataset / RECONSTRUCTION_NAME
-    if not reconstruction.is_file():
-        raise BadInputError(f"ODM project {root}: no opensfm/{TOPOCENTRIC_NAME} or opensfm/{RECONSTRUCTION_NAME}")
-    return DeliveryLayout(FORMAT_ODM, root, dataset, reconstruction, reconstruction.name != TOPOCENTRIC_NAME,
-                          root / "images")
-
-
-def dataset_layout(dataset: Path, reconstruction: Path) -> DeliveryLayout:
-    """An OpenSfM dataset folder (images in ``dataset/images`` when present)."""
-    images = dataset / "images"
-    return DeliveryLayout(FORMAT_OPENSFM, dataset, dataset, reconstruction, False,
-                          images if images.is_dir() else None)
-
-
-def is_odm_project(folder: Path) -> bool:
-    """A folder with ``opensfm/`` and ``images/``."""
-    return (folder / "opensfm").is_dir() and (folder / "images").is_dir()
-
-
-def locate_delivery(workspace: Path | None, input_path: Path | None) -> DeliveryLayout | None:
-    """The OpenSfM/ODM layout the arguments name, or None for a COLMAP workspace."""
-    if input_path is not None:
-        if not (input_path.is_file() and input_path.suffix.lower() == ".json"):
-            return None
-        dataset = input_path.parent
-        if dataset.name == "opensfm" and is_odm_project(dataset.parent):
-            return odm_layout(dataset.parent, input_path)
-        return dataset_layout(dataset, input_path)
-    if workspace is None or not workspace.is_dir() or (workspace / "sparse").is_dir() or model_format(workspace):
-        return None
-    if is_odm_project(workspace):
-        return odm_layout(workspace)
-    if (workspace / RECONSTRUCTION_NAME).is_file():
-        return dataset_layout(workspace, workspace / RECONSTRUCTION_NAME)
-    return None
-
-
-def reject_without_database(workspace: Path | None, command: str) -> None:
-    """Bad input when ``workspace`` is an OpenSfM dataset or ODM project: ``command`` needs a COLMAP database."""
-    layout = locate_delivery(workspace, None) if workspace is not None else None
-    if layout is not None:
-        kind = "an ODM project" if layout.format == FORMAT_ODM else "an OpenSfM dataset"
-        raise BadInputError(f"{workspace} is {kind}, which has no COLMAP database: {command} needs one; "
-                            f"{EXPORT_HINT}")
 
 
 def read_json(path: Path) -> Any:
@@ -137,17 +49,6 @@ def read_components(path: Path) -> list[dict[str, Any]]:
     if not data:
         raise BadInputError(f"{path}: the reconstruction holds no component")
     return data
-
-
-def lla_of(value: Any, where: str) -> tuple[float, float, float]:
-    """``{"latitude", "longitude", "altitude"}`` as three finite floats, or bad input."""
-    try:
-        lla = (float(value["latitude"]), float(value["longitude"]), float(value.get("altitude", 0.0)))
-    except (TypeError, KeyError, ValueError):
-        raise BadInputError(f"{where}: expected latitude, longitude and altitude") from None
-    if not all(np.isfinite(lla)) or not (-90 <= lla[0] <= 90 and -180 <= lla[1] <= 180):
-        raise BadInputError(f"{where}: latitude {lla[0]} / longitude {lla[1]} is not a WGS84 position")
-    return lla
 
 
 @dataclass(frozen=True)
@@ -230,3 +131,40 @@ def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
     image_names, image_codes = codes(table["image"])
     track_ids, track_codes = codes(table["track"])
     return TrackRows(image_names, image_codes, track_ids, track_codes, np.column_stack([table["x"], table["y"]]))
+
+
+@dataclass(frozen=True)
+class DeliveryFiles:
+    """Every file of a delivery as read: the components, the scored one, its tracks, reference, exif and GCPs."""
+
+    layout: DeliveryLayout
+    components: list[dict[str, Any]]
+    models: list[ModelSummary]
+    scored: ModelSummary
+    tracks: TrackRows | None
+    reference: Any | None  # reference_lla.json
+    exif: dict[str, Any]  # exif/NAME.exif of the scored component's shots, by shot name
+    gcps: Any | None  # ground_control_points.json
+
+    @property
+    def component(self) -> dict[str, Any]:
+        """The scored component."""
+        return self.components[self.scored.index]
+
+
+def read_files(layout: DeliveryLayout) -> DeliveryFiles:
+    """Read the delivery's files once each; the tracks only of the scored component's shots' name width."""
+    components = read_components(layout.reconstruction)
+    models = [ModelSummary(index, layout.reconstruction, len(c["shots"]), len(c.get("points") or {}))
+              for index, c in enumerate(components)]
+    scored = choose_scored(models)
+    if scored.n_registered == 0:
+        raise BadInputError(f"the reconstruction has no shots: {layout.reconstruction}")
+    shots = components[scored.index]["shots"]
+    tracks_path = layout.optional(TRACKS_NAME)
+    tracks = read_tracks(tracks_path, max(len(name.encode()) for name in shots) + 1) if tracks_path else None
+    reference, gcps = (read_json(path) if (path := layout.optional(name)) is not None else None
+                       for name in (REFERENCE_NAME, GCP_JSON_NAME))
+    exif = {name: read_json(path) for name in sorted(shots)
+            if (path := layout.dataset / "exif" / f"{name}.exif").is_file()}
+    return DeliveryFiles(layout, components, models, scored, tracks, reference, exif, gcps)

@@ -1,17 +1,19 @@
-"""An OpenSfM dataset or OpenDroneMap project as a :class:`Workspace` (SPEC "OpenSfM and
-OpenDroneMap deliveries").
+"""The files of an OpenSfM dataset or OpenDroneMap project as a model and its extras (the reader's
+third step: SPEC "OpenSfM and OpenDroneMap deliveries"). Nothing here reads a file.
 
 The scored component becomes a pycolmap reconstruction holding its cameras and posed images
 (``rotation`` is the angle-axis of world-to-camera, ``translation`` is t), and the
 observation and point tables that ``score`` reads, built from ``tracks.csv`` in COLMAP
 pixels. The 3D points live in those tables, not as pycolmap objects: nothing downstream
 needs them there, and building a million track elements one by one would cost more than
-reading the files. GNSS positions (``exif/*.exif``, else ``gps_position``) and GCPs
+reading the files (the depth profile builds them when it runs:
+:mod:`colmap_holdout.io.opensfm.points`). GNSS positions (``exif/*.exif``, else ``gps_position``) and GCPs
 (``ground_control_points.json``) travel in :class:`Delivery` for ``align``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,25 +22,27 @@ import pycolmap
 
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.delivered import DeliveredGcp, DeliveredPosition, Delivery
+from colmap_holdout.io.models import ModelSummary
 from colmap_holdout.io.observations import Observations, PointTable, grouped, sorted_table
-from colmap_holdout.io.opensfm_cameras import colmap_camera, opensfm_size
-from colmap_holdout.io.opensfm_files import (
-    GCP_JSON_NAME,
-    IMAGE_SUFFIXES,
-    REFERENCE_NAME,
-    TRACKS_NAME,
-    DeliveryLayout,
-    lla_of,
-    read_components,
-    read_json,
-    read_tracks,
-)
-from colmap_holdout.io.workspace import ModelSummary, Workspace, choose_scored
+from colmap_holdout.io.opensfm.cameras import colmap_camera, opensfm_size
+from colmap_holdout.io.opensfm.files import DeliveryFiles, TrackRows, read_files
+from colmap_holdout.io.opensfm.layout import GCP_JSON_NAME, REFERENCE_NAME, DeliveryLayout
 
 PROJECTED_NOTE = ("ODM project without opensfm/reconstruction.topocentric.json: read the projected "
                   "reconstruction.json, whose linearised transform leaves position-dependent scale errors of up to "
                   "metres (ODM PR 1851); its gps_position is not used (it stays topocentric) and there is no "
                   "as-delivered figure")
+
+
+def lla_of(value: Any, where: str) -> tuple[float, float, float]:
+    """``{"latitude", "longitude", "altitude"}`` as three finite floats, or bad input."""
+    try:
+        lla = (float(value["latitude"]), float(value["longitude"]), float(value.get("altitude", 0.0)))
+    except (TypeError, KeyError, ValueError):
+        raise BadInputError(f"{where}: expected latitude, longitude and altitude") from None
+    if not all(np.isfinite(lla)) or not (-90 <= lla[0] <= 90 and -180 <= lla[1] <= 180):
+        raise BadInputError(f"{where}: latitude {lla[0]} / longitude {lla[1]} is not a WGS84 position")
+    return lla
 
 
 def vector3(value: Any, where: str) -> np.ndarray:
@@ -106,11 +110,10 @@ def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], 
     return dict(zip(points, ids.tolist(), strict=True)), sorted_table(ids, xyz)
 
 
-def observation_table(tracks_path: Path, reconstruction: pycolmap.Reconstruction,
+def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction,
                       point_ids: dict[str, int]) -> Observations:
     """The tracks of the component's points in its images, in COLMAP pixels, grouped by image."""
     by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
-    rows = read_tracks(tracks_path, max(len(name.encode()) for name in by_name) + 1)
     image_of = np.array([by_name[n].image_id if n in by_name else -1 for n in rows.image_names], dtype=np.int64)
     point_of = np.array([point_ids.get(t, -1) for t in rows.track_ids], dtype=np.int64)
     image_ids = image_of[rows.image_codes] if len(image_of) else np.zeros(0, np.int64)
@@ -130,22 +133,21 @@ def observation_table(tracks_path: Path, reconstruction: pycolmap.Reconstruction
     return grouped(present.tolist(), counts, points[order], pixels[order])
 
 
-def read_reference(layout: DeliveryLayout, component: dict[str, Any]) -> tuple[float, float, float] | None:
+def read_reference(files: DeliveryFiles) -> tuple[float, float, float] | None:
     """``reference_lla.json``, else the component's own ``reference_lla``, else None."""
-    path = layout.optional(REFERENCE_NAME)
-    if path is not None:
-        return lla_of(read_json(path), str(path))
-    if "reference_lla" in component:
-        return lla_of(component["reference_lla"], f"{layout.reconstruction}: reference_lla")
+    if files.reference is not None:
+        return lla_of(files.reference, str(files.layout.dataset / REFERENCE_NAME))
+    if "reference_lla" in files.component:
+        return lla_of(files.component["reference_lla"], f"{files.layout.reconstruction}: reference_lla")
     return None
 
 
-def exif_position(layout: DeliveryLayout, name: str) -> DeliveredPosition | None:
+def exif_position(files: DeliveryFiles, name: str) -> DeliveredPosition | None:
     """``exif/NAME.exif``'s ``gps`` (latitude, longitude, altitude, dop), when it has a position."""
-    path = layout.dataset / "exif" / f"{name}.exif"
-    if not path.is_file():
+    if name not in files.exif:
         return None
-    data = read_json(path)
+    path = files.layout.dataset / "exif" / f"{name}.exif"
+    data = files.exif[name]
     gps = data.get("gps") if isinstance(data, dict) else None
     if not isinstance(gps, dict) or "latitude" not in gps or "longitude" not in gps:
         return None
@@ -166,25 +168,24 @@ def shot_position(name: str, shot: dict[str, Any], path: Path) -> DeliveredPosit
                              sigma_m=sigma)
 
 
-def delivered_positions(layout: DeliveryLayout, component: dict[str, Any],
-                        topocentric: bool) -> tuple[DeliveredPosition, ...]:
+def delivered_positions(files: DeliveryFiles, topocentric: bool) -> tuple[DeliveredPosition, ...]:
     """Per shot: its exif/ position, else (in a topocentric model) its gps_position."""
     found = []
-    for name in sorted(component["shots"]):
-        position = exif_position(layout, name)
+    shots = files.component["shots"]
+    for name in sorted(shots):
+        position = exif_position(files, name)
         if position is None and topocentric:
-            position = shot_position(name, component["shots"][name], layout.reconstruction)
+            position = shot_position(name, shots[name], files.layout.reconstruction)
         if position is not None:
             found.append(position)
     return tuple(found)
 
 
-def delivered_gcps(layout: DeliveryLayout, reconstruction: pycolmap.Reconstruction) -> tuple[DeliveredGcp, ...]:
+def delivered_gcps(files: DeliveryFiles, reconstruction: pycolmap.Reconstruction) -> tuple[DeliveredGcp, ...]:
     """The surveyed points of ``ground_control_points.json`` with their observations in COLMAP pixels."""
-    path = layout.optional(GCP_JSON_NAME)
-    if path is None:
+    if files.gcps is None:
         return ()
-    data = read_json(path)
+    path, data = files.layout.dataset / GCP_JSON_NAME, files.gcps
     points = data.get("points") if isinstance(data, dict) else None
     if not isinstance(points, list):
         raise BadInputError(f"{path}: expected an object with a list of points")
@@ -207,36 +208,33 @@ def delivered_gcps(layout: DeliveryLayout, reconstruction: pycolmap.Reconstructi
     return tuple(gcps)
 
 
-def image_names(layout: DeliveryLayout) -> list[str] | None:
-    """The images of the capture (the "database images" of completeness): ``images/``, else ``exif/``."""
-    if layout.image_path is not None and layout.image_path.is_dir():
-        return sorted(p.name for p in layout.image_path.iterdir()
-                      if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES)
-    exif = layout.exif_files
-    return [p.name[: -len(".exif")] for p in exif] or None
+@dataclass(frozen=True)
+class DeliveredModel:
+    """What the reader gives the workspace: every component's summary, the scored one, its model and extras."""
+
+    models: list[ModelSummary]
+    scored: ModelSummary
+    reconstruction: pycolmap.Reconstruction
+    delivery: Delivery
+    image_names: list[str] | None
 
 
-def load_delivery(layout: DeliveryLayout, image_path: Path | None = None) -> Workspace:
-    """Read the delivery's components and build the workspace of the largest (by shots)."""
-    components = read_components(layout.reconstruction)
-    summaries = [ModelSummary(index, layout.reconstruction, len(c["shots"]), len(c.get("points") or {}))
-                 for index, c in enumerate(components)]
-    scored = choose_scored(summaries)
-    if scored.n_registered == 0:
-        raise BadInputError(f"the reconstruction has no shots: {layout.reconstruction}")
-    component = components[scored.index]
+def build_delivery(files: DeliveryFiles) -> DeliveredModel:
+    """Convert the files read into the scored component's model and the delivery's extras."""
+    layout, component = files.layout, files.component
     check_rig_instances(component, layout.reconstruction)
     reconstruction = build_reconstruction(component, build_cameras(component, layout.reconstruction),
                                           layout.reconstruction)
     point_ids, points = point_table(component, layout.reconstruction)
-    tracks = layout.optional(TRACKS_NAME)
-    tables = (observation_table(tracks, reconstruction, point_ids), points) if tracks is not None else None
-    reference = read_reference(layout, component)
+    tables = (observation_table(files.tracks, reconstruction, point_ids), points) if files.tracks else None
+    reference = read_reference(files)
     topocentric = not layout.projected and reference is not None
     notes = (PROJECTED_NOTE,) if layout.projected else ()
     delivery = Delivery(layout.format, layout.reconstruction, tuple(layout.files()), reference, topocentric,
-                        delivered_positions(layout, component, topocentric), delivered_gcps(layout, reconstruction),
-                        notes, tables)
-    images = image_path or layout.image_path
-    return Workspace(layout.root, None, images if images is not None and images.is_dir() else None, summaries,
-                     scored, reconstruction, image_names(layout), delivery)
+                        delivered_positions(files, topocentric), delivered_gcps(files, reconstruction), notes, tables)
+    return DeliveredModel(files.models, files.scored, reconstruction, delivery, layout.image_names())
+
+
+def read_delivery(layout: DeliveryLayout) -> DeliveredModel:
+    """Read a delivery in one pass: its files (each once), then the model built from them."""
+    return build_delivery(read_files(layout))
