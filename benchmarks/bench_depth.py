@@ -9,8 +9,10 @@ a grid of straight-down cameras at 50 m over flat ground (15 x 20 cameras for 30
 one pycolmap bundle adjustment of the noisy model with the focal length refined (default
 Ceres options, at most 100 iterations): the delivery's own final adjustment, which gives
 the delivered model. ``profile`` is :func:`colmap_holdout.accuracy.depth.depth_profile`
-on that delivered model at the default factors 0.9 and 1.1 (two adjustments with the
-focal length fixed, each warm-started from the delivered model, and the measurements).
+on that delivered model at k = 1 and the default factors 0.9 and 1.1 (three adjustments
+with the focal length fixed, each warm-started from the delivered model, and the
+measurements), with the camera GNSS part: after each refit a similarity fit of every
+camera centre to its true position (no further adjustment).
 Each is timed once (the machine is shared); ``ratio`` is profile / full BA. The full BA
 of a nadir block crawls along the focal-depth valley (it may use all 100 iterations), so
 the seconds per iteration are printed too: they compare the work per step.
@@ -32,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "accur
 from nadir_scene import grid_centres, ground_points, true_reconstruction  # noqa: E402
 
 from colmap_holdout.accuracy.depth import adjust_fixed_focal, depth_profile  # noqa: E402
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor  # noqa: E402
 from colmap_holdout.io.observations import observations_from_objects  # noqa: E402
 
 TARGET_RATIO = 2.5
@@ -51,10 +54,14 @@ def measure(n_images: int) -> tuple[float, float, int, int, int]:
     if not usable:
         raise RuntimeError(f"{n_images} images: the full bundle adjustment gave no usable solution")
     observations = observations_from_objects(model)
+    ids = sorted(model.reg_image_ids())
+    anchor = GnssAnchor.of(model, [model.image(i).name for i in ids], centres[np.array(ids) - 1],
+                           [True] * len(ids), 0.05)
     start = time.perf_counter()
-    profile = depth_profile(model, observations)
+    profile = depth_profile(model, observations, anchor=anchor)
     profile_s = time.perf_counter() - start
-    return full_s, profile_s, iterations, sum(run.iterations for run in profile.runs), len(observations.point_ids)
+    refits = (profile.refit, *profile.runs)
+    return full_s, profile_s, iterations, sum(run.iterations for run in refits), len(observations.point_ids)
 
 
 def main() -> None:

@@ -5,7 +5,8 @@ capture order:
 
 - **runs**: maximal sequences of 3 or more consecutive outliers; a run is ``smooth`` when
   its residual magnitudes change monotonically and no step between consecutive residual
-  vectors exceeds half the range of those magnitudes (drift, a converging fix, a bend);
+  vectors exceeds half the range of those magnitudes (for a run of 3, the range) (drift,
+  a converging fix, a bend);
 - **time correlation**: ``residual_autocorr_enu``, the lag-1 autocorrelation of the inliers'
   residual components;
 - **timing offset**: ``along_m = -speed * dt`` through the origin over the inliers, the
@@ -162,13 +163,18 @@ def capture_order(names: Sequence[str], times: Sequence[float | None] | None) ->
 
 
 def is_smooth(vectors: Array) -> bool:
-    """Magnitudes monotonic along the run, and no step between consecutive vectors above half their range."""
+    """Magnitudes monotonic along the run, and no step between consecutive vectors above half their range.
+
+    For a run of 3 no step may exceed the range: an evenly drifting fix's two steps are
+    exactly half of it, the boundary itself.
+    """
     norms = np.linalg.norm(vectors, axis=1)
     steps = np.diff(norms)
     if not (np.all(steps >= 0) or np.all(steps <= 0)):
         return False
     jumps = np.linalg.norm(np.diff(vectors, axis=0), axis=1)
-    return bool(np.all(jumps <= 0.5 * (norms.max() - norms.min())))
+    share = 1.0 if len(vectors) == MIN_RUN else 0.5
+    return bool(np.all(jumps <= share * (norms.max() - norms.min())))
 
 
 def find_runs(names: Sequence[str], vectors: Array, outliers: NDArray[np.bool_], order: Sequence[int]) -> list[Run]:

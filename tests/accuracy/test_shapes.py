@@ -231,6 +231,16 @@ def test_smoothness_rule() -> None:
     assert not is_smooth(jump)
 
 
+def test_an_evenly_drifting_run_of_3_is_smooth() -> None:
+    """SPEC: for a run of 3 no step may exceed the range; the half-range rule sat on its boundary."""
+    even = np.array([[0.0, 0.0, 0.3], [0.0, 0.0, 0.2], [0.0, 0.0, 0.1]])  # steps 0.1, half of the range 0.2
+    assert is_smooth(even) and is_smooth(even[::-1])
+    uneven = np.array([[0.0, 0.0, 8.0], [0.0, 0.0, 6.9], [0.0, 0.0, 6.0]])  # a 1.1 m step, over half the 2 m range
+    assert is_smooth(uneven)
+    assert not is_smooth(np.vstack([uneven, [[0.0, 0.0, 5.9]]]))  # 4 images: half the range again (1.05 m)
+    assert not is_smooth(np.array([[0.0, 0.0, 8.0], [0.0, 8.0, 0.0], [6.0, 0.0, 0.0]]))  # steps beyond the range
+
+
 def test_fits_are_exact_on_exact_lines() -> None:
     x = np.array([1.0, 2.0, 3.0, 4.0])
     through = slope_through_origin(x, 2.5 * x)

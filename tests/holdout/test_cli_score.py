@@ -195,3 +195,16 @@ def test_thread_count_does_not_change_the_json(capsys: pytest.CaptureFixture[str
         assert run.code == 0
         outputs.append(run.stdout)
     assert outputs[0] == outputs[1] == outputs[2]
+
+
+def test_no_more_retained_images_than_tau_fails_closed(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """SPEC v1: 16 retained images and tau = 16 test nothing (every trusted point is seen by all): exit 3."""
+    monkeypatch.chdir(tmp_path)
+    starved = run_cli(capsys, "score", "--sample", "--tau", "16", "--json", "-", "-q")
+    assert starved.code == 3
+    document = starved.json()
+    assert document["summary"]["confidence"] is None and document["status"] == "no_evaluable_views"
+    assert all("too few retained images (16) for tau = 16" in view["reason"] for view in document["views"])
+    above = run_cli(capsys, "score", "--sample", "--tau", "15", "--json", "-", "-q")  # 16 > 15: the views are tried
+    assert not any("too few retained" in (view["reason"] or "") for view in above.json()["views"])
