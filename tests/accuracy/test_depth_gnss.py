@@ -11,6 +11,7 @@ from nadir_scene import build_nadir_scene
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.depth import FOCAL_TOLERANCE_CAP
 from colmap_holdout.accuracy.depth_gnss import GnssWidth, combined_tolerance
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.check import FAIL, PASS, UNVERIFIED, points_finding
 from colmap_holdout.delivery.depth_rules import gnss_places_focal_elsewhere, profile_fixes_depth
 from colmap_holdout.io.workspace import load_workspace
@@ -23,7 +24,8 @@ POINTS = 1500
 
 def test_sample_with_the_residual_rms_as_sigma_fixes_the_depth_to_2_8_m() -> None:
     """``--gnss-accuracy 0.435`` (the consensus RMS): the issue's figures from the definition."""
-    s = align_workspace(load_workspace(sample_workspace()), AlignParameters(gnss_accuracy_m=0.435)).summary
+    params = AlignParameters(ReferenceOptions(gnss_accuracy_m=0.435))
+    s = align_workspace(load_workspace(sample_workspace()), params).summary
     assert s["depth_gnss_sigma_m"] == 0.435 and s["depth_gnss_n"] == 18
     assert s["focal_tolerance_gnss"] == pytest.approx(0.081, rel=0.15)
     assert s["focal_tolerance_images"] == pytest.approx(0.155, rel=0.05)
@@ -56,8 +58,8 @@ def rtk_scene(tmp_path: Path, altitudes: tuple[float, ...], focal_factor: float,
               inlier_threshold_m: float | None = None) -> dict[str, Any]:
     """A nadir scene with 5 cm GNSS, aligned with sigma 0.05 m (RTK), and its 3D-points finding at 1 m."""
     scene = build_nadir_scene(tmp_path / "ws", altitudes, focal_factor, num_points=POINTS, gnss_noise_m=0.05)
-    params = AlignParameters(gnss_source="file", gnss_file=scene.gnss_file, gnss_accuracy_m=0.05,
-                             inlier_threshold_m=inlier_threshold_m)
+    params = AlignParameters(ReferenceOptions(gnss_source="file", gnss_file=scene.gnss_file, gnss_accuracy_m=0.05,
+                                              inlier_threshold_m=inlier_threshold_m))
     return align_workspace(load_workspace(scene.root), params).summary
 
 

@@ -18,6 +18,7 @@ from opensfm_writer import write_dataset, write_odm_project
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.io.opensfm.cameras import colmap_camera
@@ -125,7 +126,7 @@ def test_sample_round_trip_gives_the_same_centres_score_and_align(kind: str, tmp
     assert got.summary["confidence"] == expected.summary["confidence"]
     assert got.summary["n_trusted_points"] == expected.summary["n_trusted_points"]
 
-    profiled = AlignParameters(depth_profile=kind == "odm")  # one kind is enough for the depth profile
+    profiled = AlignParameters(ReferenceOptions(depth_profile=kind == "odm"))  # one kind profiles the depth
     align_expected = align_workspace(colmap, profiled).summary
     align_got = align_workspace(delivered, profiled).summary
     assert align_got["source"] == "opensfm" and align_got["n_common"] == align_expected["n_common"] == 18
