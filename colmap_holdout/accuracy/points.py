@@ -47,7 +47,7 @@ class DepthRequest:
 
 #: Why a model without 3D points has no depth profile.
 NO_POINTS_NOTE = ("depth profile: the model holds no 3D points to bundle-adjust (an OpenSfM or ODM delivery without "
-                  "tracks.csv, or with --no-depth-profile), so the depth scale is not assessed (never a pass)")
+                  "tracks.csv), so the depth scale is not assessed (never a pass)")
 GNSS_PART_NOTE = ("depth profile: the camera GNSS part fits the consensus inliers' centres to their GNSS after each "
                   "refit, with sigma {sigma:g} m ({source}) as the noise, not the residual RMS; adding its width to "
                   "the images' as curvatures (a 1% RMS rise and a chi-square of 4) is a convention")
@@ -79,10 +79,10 @@ def depth_fields(workspace: Workspace, similarity: Similarity | None, request: D
     if not request.enabled:
         fields.update({"depth_profile_status": "skipped", "depth_uncertainty_m": None})
         notes.append(SKIPPED_NOTE)
-    if reconstruction.num_points3D() == 0:  # e.g. an OpenSfM delivery, whose points are read as tables only
-        fields.update({"depth_profile_status": "no_points", "depth_uncertainty_m": None})
+    if reconstruction.num_points3D() == 0:  # no tracks, or a delivery's tracks left as tables (profile skipped)
         fields.update(empty_baro("the model holds no 3D points: no camera heights above them"))
         if request.enabled:
+            fields.update({"depth_profile_status": "no_points", "depth_uncertainty_m": None})
             notes.append(NO_POINTS_NOTE)
         return fields, notes
     if reconstruction is workspace.reconstruction:
