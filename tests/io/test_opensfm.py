@@ -222,10 +222,11 @@ def enu_odm_project(tmp_path: Path, name: str, shift_deg: float = 0.0) -> Path:
 
 def test_odm_enu_project_is_judged_as_delivered_and_a_shifted_reference_fails(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    good = run_cli(capsys, "check", enu_odm_project(tmp_path, "good"), "--json", "-", "-q")
-    shifted = run_cli(capsys, "check", enu_odm_project(tmp_path, "shifted", 1e-4), "--json", "-", "-q")
+    good = run_cli(capsys, "check", enu_odm_project(tmp_path, "good"), "--no-depth-profile", "--json", "-", "-q")
+    shifted = run_cli(capsys, "check", enu_odm_project(tmp_path, "shifted", 1e-4), "--no-depth-profile", "--json",
+                      "-", "-q")
     evidence = good.json()["findings"][2]["evidence"]
-    # the cameras pass as delivered; the 3D points stay UNVERIFIED (no points in the model to profile, no GCPs)
+    # the cameras pass as delivered; the 3D points stay UNVERIFIED (profile skipped here: the round trip profiles it)
     findings = good.json()["summary"]["findings"]
     assert good.code == 5 and findings["external_accuracy"] == "PASS" and findings["points_3d"] == "UNVERIFIED"
     assert evidence["judged"] == "delivered_rmse_m" and evidence["delivered_rmse_m"] < 1.0
@@ -239,7 +240,7 @@ def test_odm_projected_reconstruction_is_read_with_the_pitfall_said(tmp_path: Pa
     project = write_odm_project(load_workspace(sample_workspace()).reconstruction, tmp_path / "p", sample_gnss())
     (project / "opensfm" / "reconstruction.topocentric.json").rename(project / "opensfm" / "reconstruction.json")
     workspace = load_workspace(project)
-    result = align_workspace(workspace, AlignParameters())
+    result = align_workspace(workspace, AlignParameters(ReferenceOptions(depth_profile=False)))
     assert any("PR 1851" in note for note in result.notes)
     assert "delivered_rmse_m" not in result.summary and result.summary["n_common"] == 18
 
