@@ -28,7 +28,7 @@ def depth_evidence(s: dict[str, Any]) -> dict[str, Any]:
     return {**{key: s.get(key) for key in DEPTH_EVIDENCE}, **{key: s[key] for key in PART_EVIDENCE if key in s}}
 
 
-def metric(s: dict[str, Any]) -> bool:
+def metric_profile(s: dict[str, Any]) -> bool:
     """The profile ran and its depths are in metres (a camera GNSS similarity exists)."""
     return s.get("depth_profile_status") == "ok" and s.get("depth_units", "m") == "m" \
         and s.get("depth_uncertainty_m") is not None
@@ -43,7 +43,7 @@ def part_metres(s: dict[str, Any], tolerance: float | None) -> float | None:
 
 def gnss_constrains(s: dict[str, Any]) -> bool:
     """The camera GNSS part constrains the focal length (``focal_tolerance_gnss`` is not null)."""
-    return metric(s) and s.get("focal_tolerance_gnss") is not None and s.get("focal_gnss_optimum") is not None
+    return metric_profile(s) and s.get("focal_tolerance_gnss") is not None and s.get("focal_gnss_optimum") is not None
 
 
 def counted_offset(s: dict[str, Any]) -> float:
@@ -113,4 +113,4 @@ def depth_line(s: dict[str, Any]) -> str | None:
 
 def profile_fixes_depth(s: dict[str, Any], tolerance_m: float) -> bool:
     """Rule 3: ``depth_uncertainty_m + |depth_offset_gnss_m|`` within the tolerance (offset 0 where GNSS is free)."""
-    return metric(s) and float(s["depth_uncertainty_m"]) + counted_offset(s) <= tolerance_m
+    return metric_profile(s) and float(s["depth_uncertainty_m"]) + counted_offset(s) <= tolerance_m
