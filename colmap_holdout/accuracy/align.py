@@ -26,6 +26,7 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor
 from colmap_holdout.accuracy.gcp_inputs import gcp_step
 from colmap_holdout.accuracy.gcp_reference import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
@@ -366,8 +367,12 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         fields, surface_notes = surface_fields(reconstruction, metric, params)
         summary.update(fields)
         notes += surface_notes
+    anchor = GnssAnchor.of(reconstruction, alignment.names, alignment.enu,
+                           [alignment.rows[name]["outlier"] is False for name in alignment.names],
+                           alignment.summary.get("gnss_sigma_m")) if alignment else None
     depth, depth_notes = depth_fields(workspace, metric[0] if metric else None,
-                                      params.depth_request(), alignment.names if alignment else ())
+                                      params.depth_request(), alignment.names if alignment else (), anchor,
+                                      str(summary.get("gnss_sigma_from") or ""))
     summary.update(depth)
     notes += depth_notes
     survey, survey_rows = survey_data_fields(

@@ -18,9 +18,10 @@ from opensfm_writer import write_dataset, write_odm_project
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.gnss.delivered import delivered_fixes
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
-from colmap_holdout.io.opensfm_cameras import colmap_camera
+from colmap_holdout.io.opensfm.cameras import colmap_camera
 from colmap_holdout.io.workspace import Workspace, load_workspace
 from colmap_holdout.sample import sample_workspace
 
@@ -125,11 +126,20 @@ def test_sample_round_trip_gives_the_same_centres_score_and_align(kind: str, tmp
     assert got.summary["confidence"] == expected.summary["confidence"]
     assert got.summary["n_trusted_points"] == expected.summary["n_trusted_points"]
 
-    align_expected = align_workspace(colmap, AlignParameters()).summary
-    align_got = align_workspace(delivered, AlignParameters()).summary
+    profiled = AlignParameters(ReferenceOptions(depth_profile=kind == "odm"))  # one kind profiles the depth
+    align_expected = align_workspace(colmap, profiled).summary
+    align_got = align_workspace(delivered, profiled).summary
     assert align_got["source"] == "opensfm" and align_got["n_common"] == align_expected["n_common"] == 18
     assert abs(align_got["rmse_m"] - align_expected["rmse_m"]) < 1e-6
     assert abs(align_got["cv_rmse_m"] - align_expected["cv_rmse_m"]) < 1e-6
+    if kind != "odm":
+        return
+    # The tracks become pycolmap 3D points for the depth profile: the same figures within 2%.
+    assert align_got["depth_profile_status"] == "ok" and align_got["depth_units"] == "m"
+    for key in ("depth_stiffness", "depth_per_focal", "depth_uncertainty_m"):
+        assert align_got[key] == pytest.approx(align_expected[key], rel=0.02), key
+    assert align_expected["focal_tolerance_gnss"] is None and align_got["focal_tolerance_gnss"] is None
+    assert delivered.reconstruction.num_points3D() == 0  # the workspace itself stays without points
 
 
 @pytest.mark.parametrize(("projection", "model", "params", "expected_model"), CAMERAS,
@@ -212,10 +222,11 @@ def enu_odm_project(tmp_path: Path, name: str, shift_deg: float = 0.0) -> Path:
 
 def test_odm_enu_project_is_judged_as_delivered_and_a_shifted_reference_fails(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    good = run_cli(capsys, "check", enu_odm_project(tmp_path, "good"), "--json", "-", "-q")
-    shifted = run_cli(capsys, "check", enu_odm_project(tmp_path, "shifted", 1e-4), "--json", "-", "-q")
+    good = run_cli(capsys, "check", enu_odm_project(tmp_path, "good"), "--no-depth-profile", "--json", "-", "-q")
+    shifted = run_cli(capsys, "check", enu_odm_project(tmp_path, "shifted", 1e-4), "--no-depth-profile", "--json",
+                      "-", "-q")
     evidence = good.json()["findings"][2]["evidence"]
-    # the cameras pass as delivered; the 3D points stay UNVERIFIED (no points in the model to profile, no GCPs)
+    # the cameras pass as delivered; the 3D points stay UNVERIFIED (profile skipped here: the round trip profiles it)
     findings = good.json()["summary"]["findings"]
     assert good.code == 5 and findings["external_accuracy"] == "PASS" and findings["points_3d"] == "UNVERIFIED"
     assert evidence["judged"] == "delivered_rmse_m" and evidence["delivered_rmse_m"] < 1.0
@@ -229,7 +240,7 @@ def test_odm_projected_reconstruction_is_read_with_the_pitfall_said(tmp_path: Pa
     project = write_odm_project(load_workspace(sample_workspace()).reconstruction, tmp_path / "p", sample_gnss())
     (project / "opensfm" / "reconstruction.topocentric.json").rename(project / "opensfm" / "reconstruction.json")
     workspace = load_workspace(project)
-    result = align_workspace(workspace, AlignParameters())
+    result = align_workspace(workspace, AlignParameters(ReferenceOptions(depth_profile=False)))
     assert any("PR 1851" in note for note in result.notes)
     assert "delivered_rmse_m" not in result.summary and result.summary["n_common"] == 18
 
