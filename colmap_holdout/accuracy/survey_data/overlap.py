@@ -20,7 +20,6 @@ from typing import Any
 import numpy as np
 import pycolmap
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from colmap_holdout.accuracy.survey_data.arrays import Array, Index, group_medians
 
@@ -99,6 +98,8 @@ def cell_heights(points: Array, origin: tuple[float, float], side: float, shape:
     medians = group_medians(rows * shape[1] + cols, points[:, 2], shape[0] * shape[1]).reshape(shape)
     empty = ~np.isfinite(medians)
     if empty.any():
+        from scipy import ndimage  # 1 s to import: only where a cell needs its neighbour's height
+
         nearest = ndimage.distance_transform_edt(empty, return_distances=False, return_indices=True)
         medians = medians[nearest[0], nearest[1]]
     return medians
