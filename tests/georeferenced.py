@@ -162,3 +162,12 @@ def without_gnss(destination: Path) -> Path:
         connection.execute("DELETE FROM pose_priors")
     connection.close()
     return destination
+
+
+def utm_delivery(destination: Path, sample: Sample) -> Path:
+    """The sample georeferenced in UTM 15N (a Sim3 from its centres to its GNSS), without its database."""
+    east, north, _ = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(sample.lon, sample.lat,
+                                                                                      sample.h)
+    copy = georeferenced_copy(destination, sample.centres, np.column_stack([east, north, sample.h]))
+    (copy / "database.db").unlink()  # no database, no images: no camera GNSS at all
+    return copy

@@ -14,9 +14,8 @@ from typing import Any
 import numpy as np
 import pycolmap
 import pytest
-from georeferenced import UTM, Sample, georeferenced_copy, read_sample, write_checkpoints
+from georeferenced import Sample, georeferenced_copy, read_sample, utm_delivery, write_checkpoints
 from helpers import run_cli
-from pyproj import Transformer
 
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.io.workspace import load_workspace
@@ -50,9 +49,7 @@ def verdicts(document: dict[str, Any]) -> tuple[str, str]:
 
 def test_delivery_in_utm_is_accepted_on_its_checkpoints_alone(sample: Sample, tmp_path: Path,
                                                                capsys: pytest.CaptureFixture[str]) -> None:
-    east, north, _ = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(sample.lon, sample.lat, sample.h)
-    utm = georeferenced_copy(tmp_path / "utm", sample.centres, np.column_stack([east, north, sample.h]))
-    (utm / "database.db").unlink()  # no database, no images: no camera GNSS at all
+    utm = utm_delivery(tmp_path / "utm", sample)  # no database, no images: no camera GNSS at all
     good, shifted = tmp_path / "checkpoints.txt", tmp_path / "shifted.txt"
     write_checkpoints(good, sample, 12, SEED, NOISE_M)
     write_checkpoints(shifted, sample, 12, SEED, NOISE_M, shift_enu=dict.fromkeys(range(12), np.array([0.0, 1.0, 0])))
