@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import json
+import sqlite3
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -52,3 +53,28 @@ def test_the_walkthrough_scripts_write_what_the_pages_show(tmp_path: Path, monke
     assert workspace.format == "odm" and len(workspace.registered_names) == 18
     reference = json.loads((project / "opensfm" / "reference_lla.json").read_text())
     assert reference["latitude"] == pytest.approx(46.84260708385044, abs=1e-12)
+
+
+def test_the_checkpoint_script_writes_the_deliveries_without_camera_gnss(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(georeferenced, "read_sample", functools.cache(georeferenced.read_sample))  # one align run
+    monkeypatch.chdir(tmp_path)
+    printed = run(monkeypatch, capsys, "sample_checkpoints", "gcp_list.txt", "--without-gnss", "sample_nognss",
+                  "--utm-delivery", "delivery_utm")
+    page = (REPO / "docs" / "walkthroughs" / "colmap-delivery.md").read_text()
+    assert printed.strip() in page and len(printed.splitlines()) == 3
+    bare = load_workspace(tmp_path / "sample_nognss")
+    with sqlite3.connect(tmp_path / "sample_nognss" / "database.db") as connection:
+        assert connection.execute("SELECT COUNT(*) FROM pose_priors").fetchone() == (0,)
+    connection.close()
+    assert len(bare.registered_names) == 18
+    assert not (tmp_path / "delivery_utm" / "database.db").exists()
+    utm = load_workspace(tmp_path / "delivery_utm")
+    east = sorted(image.projection_center()[0] for image in utm.reconstruction.images.values())
+    assert 576_600 < east[0] < east[-1] < 576_800  # camera centres in UTM 15N metres, near the sample's GNSS
+
+    printed = run(monkeypatch, capsys, "sample_checkpoints", "checkpoints.txt", "--count", "5", "--seed", "4",
+                  "--unnamed")
+    assert printed.strip() in (REPO / "docs" / "walkthroughs" / "opendronemap.md").read_text()
+    lines = (tmp_path / "checkpoints.txt").read_text().splitlines()
+    assert lines[0] == "WGS84 UTM 15N" and {len(line.split()) for line in lines[1:]} == {6}  # no GCP names
