@@ -281,6 +281,8 @@ def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -
         assert gcps.frame is not None
         return gcps.similarity, gcps.frame, "control similarity (in-sample control fit)"
     if alignment is None:
+        if gcps is not None and gcps.similarity is not None and gcps.frame is not None:  # --model-frame, no GNSS
+            return gcps.similarity, gcps.frame, "the declared frame (--model-frame, no fit to any reference)"
         return None
     return alignment.similarity, alignment.frame, "camera similarity (in-sample GNSS fit)"
 

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.accuracy.control import columns_swapped, control_fit, leave_one_out
-from colmap_holdout.accuracy.delivered import delivered_gcps, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.delivered import ModelFrame, delivered_gcps, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.gcps import (
     CHECKPOINT,
     CONTROL,
@@ -32,7 +32,7 @@ from colmap_holdout.accuracy.gcps import (
     survey_enu,
 )
 from colmap_holdout.accuracy.gnss.frames import LocalFrame
-from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, rms, vector_fields
+from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, fit_similarity, rms, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError
 
@@ -286,8 +286,22 @@ def delivered_outcome(placed: list[PlacedGcp], camera: CameraReference | None, r
         summary.update({key.replace("checkpoint_", "gcp_"): summary[key] for key in
                         ("checkpoint_rmse_m", "checkpoint_rmse_h_m", "checkpoint_rmse_v_m")})
     sample_of = {"control_rmse_m": "in_sample", "checkpoint_rmse_m": "delivered"}
-    return GcpOutcome(MODEL_FRAME, summary, rows, notes, camera.similarity if camera else None,
-                      frame, sample_of)
+    similarity = camera.similarity if camera else declared_similarity(model_frame, request.centres, frame)
+    return GcpOutcome(MODEL_FRAME, summary, rows, notes, similarity, frame, sample_of)
+
+
+def declared_similarity(model_frame: ModelFrame, centres: Array, frame: LocalFrame) -> Similarity | None:
+    """The declared frame itself as a similarity to ENU metres (a fit of the cameras to their own conversion).
+
+    No data enters it: it only turns the delivery's metres (UTM, ECEF, ...) into a local up-axis frame,
+    for what needs metres and an up axis (survey data, depth in metres). None with too few cameras.
+    """
+    if len(centres) < 3:
+        return None
+    try:
+        return fit_similarity(centres, model_to_local(model_frame, centres, frame), "--model-frame")
+    except BadInputError:
+        return None
 
 
 def judge_gcps(placed: list[PlacedGcp], camera: CameraReference | None, request: GcpRequest) -> GcpOutcome:

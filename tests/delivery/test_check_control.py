@@ -59,6 +59,11 @@ def test_delivery_in_utm_is_accepted_on_its_checkpoints_alone(sample: Sample, tm
     assert s["n_checkpoints"] == 12 and s["checkpoint_rmse_m"] < 0.2
     assert "judged: 12 checkpoints (control: 0 points)" in document["findings"][2]["lines"]
     assert any("judged as a checkpoint" in note for note in document["align"]["notes"])
+    # the declared frame gives metres and an up axis: the survey data are the sample's own, in metres
+    sample_gsd = run_cli(capsys, "align", sample_workspace(), "--no-depth-profile", "--json", "-").json()["summary"]
+    assert s["survey_data_units"] == sample_gsd["survey_data_units"] == "m"
+    assert s["gsd_median_m"] == pytest.approx(sample_gsd["gsd_median_m"], rel=0.01)
+    assert s["overlap_ge5_share"] == pytest.approx(sample_gsd["overlap_ge5_share"], abs=0.05)
     _, moved = check(capsys, utm, "--model-frame", "EPSG:32615", "--gcps", shifted)
     assert verdicts(moved) == ("FAIL", "FAIL")
     assert moved["align"]["summary"]["checkpoint_rmse_m"] == pytest.approx(1.0, abs=0.1)
