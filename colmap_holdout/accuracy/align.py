@@ -380,7 +380,8 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     survey, survey_rows = survey_data_fields(
         reconstruction, workspace.scored.path, metric[0] if metric else None,
         SurveyDataRequest(workspace.image_path, params.options.orientation_threshold_deg,
-                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"))
+                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"),
+        workspace.delivery.tables if workspace.delivery is not None else None)
     summary.update(survey)
     for name, row in survey_rows.items():
         rows[name].update(row)

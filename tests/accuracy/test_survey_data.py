@@ -3,6 +3,8 @@ against the gimbal record; on the bundled sample (direct counts from the model) 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pycolmap
 import pytest
@@ -189,3 +191,18 @@ def test_distortion_does_not_fold_far_cells_into_the_frame() -> None:
     assert (lands & ~true_view).sum() > 100  # many far cells would fold in without the round trip
     np.testing.assert_array_equal(grid.counts, true_view.astype(int))
     assert grid.counts[r2 > np.tan(np.radians(62.0)) ** 2].sum() == 0
+
+
+def test_an_odm_project_has_the_survey_data_of_the_colmap_sample(tmp_path: Path) -> None:
+    """An ODM delivery keeps its points as tables, not pycolmap points: its survey data come from the tables."""
+    from opensfm_writer import write_odm_project
+    from test_opensfm import sample_gnss
+
+    project = write_odm_project(load_workspace(sample_workspace()).reconstruction, tmp_path / "p", sample_gnss())
+    options = AlignParameters(ReferenceOptions(depth_profile=False))
+    odm = align_workspace(load_workspace(project), options).summary
+    colmap = align_workspace(load_workspace(sample_workspace()), options).summary
+    assert odm["survey_data_units"] == "m" and odm["survey_data_reason"] is None
+    for key in ("gsd_median_m", "tie_points_median", "track_length_histogram", "overlap_ge5_share",
+                "area_covered_m2"):
+        assert odm[key] == pytest.approx(colmap[key], rel=1e-9), key

@@ -28,7 +28,7 @@ from colmap_holdout.accuracy.survey_data.orientation import (
 )
 from colmap_holdout.accuracy.survey_data.overlap import LOW_OVERLAP, OverlapGrid, overlap_grid
 from colmap_holdout.accuracy.survey_data.tie_points import TiePoints, tie_points
-from colmap_holdout.io.observations import load_tables
+from colmap_holdout.io.observations import Observations, PointTable, load_tables
 
 METRES = "m"
 MODEL_UNITS = "model units"
@@ -115,11 +115,18 @@ def image_rows(arrays: ModelArrays, gsd: Gsd, ties: TiePoints, grid: OverlapGrid
 def survey_data_fields(reconstruction: pycolmap.Reconstruction, model_path: Path | None,
                        similarity: Similarity | None, request: SurveyDataRequest,
                        gcp_points: Sequence[dict[str, Any]] | None = None,
+                       tables: tuple[Observations, PointTable] | None = None,
                        ) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
-    """Every survey-data summary field and the per-image rows (by name)."""
-    if reconstruction.num_points3D() == 0:
+    """Every survey-data summary field and the per-image rows (by name).
+
+    ``tables``: an OpenSfM/ODM delivery's observation and point tables, whose model holds no
+    pycolmap points; otherwise the model's own are read.
+    """
+    if tables is None:
+        tables = load_tables(reconstruction, model_path) if reconstruction.num_points3D() else None
+    if tables is None or not len(tables[1].ids):
         return empty_fields("the model holds no 3D points: no GSD, tie points or overlap"), {}
-    arrays = model_arrays(reconstruction, *load_tables(reconstruction, model_path))
+    arrays = model_arrays(reconstruction, *tables)
     in_camera = arrays.camera_points()
     gsd = ground_sampling_distance(arrays, similarity.scale if similarity is not None else 1.0, in_camera[:, 2])
     ties = tie_points(arrays, in_camera)
