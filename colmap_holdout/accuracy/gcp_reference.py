@@ -282,7 +282,7 @@ def delivered_outcome(placed: list[PlacedGcp], camera: CameraReference | None, r
                     "checkpoint_reason": None if checkpoint_fields["gcp_delivered_rmse_m"] is not None else (
                         "the GCPs are the delivery's own control (in-sample)" if request.in_sample
                         else "no checkpoint was triangulated")})
-    if camera is None or request.named:  # gcp_rmse_m never includes control points
+    if camera is None or request.named or request.in_sample:  # gcp_rmse_m never includes control points
         summary.update({key.replace("checkpoint_", "gcp_"): summary[key] for key in
                         ("checkpoint_rmse_m", "checkpoint_rmse_h_m", "checkpoint_rmse_v_m")})
     sample_of = {"control_rmse_m": "in_sample", "checkpoint_rmse_m": "delivered"}

@@ -91,6 +91,7 @@ def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
     assert own["inputs"]["format"] == "odm" and s["gcp_reference"] == "model_frame" and s["gcp_in_sample"]
     assert code == 5 and verdicts(own)[0] == "UNVERIFIED" and "in-sample" in own["findings"][2]["headline"]
     assert s["checkpoint_rmse_m"] is None and s["control_rmse_m"] < 0.2 and s["n_control"] == 12
+    assert s["gcp_rmse_m"] is None  # never the in-sample control points (SPEC: gcp_rmse_m)
     assert own["findings"][3]["verdict"] != "PASS"
     checkpoints = tmp_path / "checkpoints.txt"
     write_checkpoints(checkpoints, sample, 5, SEED + 1, NOISE_M, prefix=None)
@@ -99,3 +100,21 @@ def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
     assert verdicts(beside) == ("PASS", "PASS") and (b["n_checkpoints"], b["n_control"]) == (5, 12)
     assert sorted(row["gcp"] for row in b["gcp_points"] if row["role"] == "checkpoint") == [
         f"chk{k}" for k in range(1, 6)]
+
+
+def test_odm_own_gcps_with_camera_gnss_never_fill_gcp_rmse(sample: Sample, tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """With camera GNSS too, the project's own (in-sample) GCPs are reported as control, never as gcp_rmse_m."""
+    from test_opensfm import sample_gnss
+
+    enu = LocalFrame(*sample.enu_origin).enu(sample.lat, sample.lon, sample.h)
+    copy = georeferenced_copy(tmp_path / "colmap", sample.centres, enu)
+    project = write_odm_project(pycolmap.Reconstruction(str(copy / "sparse" / "0")), tmp_path / "project",
+                                sample_gnss(), sample.enu_origin)
+    write_checkpoints(project / "gcp_list.txt", sample, 12, SEED, NOISE_M)
+    code, own = check(capsys, project)
+    s = own["align"]["summary"]
+    assert s["n_common"] == 18 and s["gcp_in_sample"] and s["gcp_reference"] == "model_frame"
+    assert s["control_rmse_m"] < 0.2 and s["n_control"] == 12 and s["checkpoint_rmse_m"] is None
+    assert s["gcp_rmse_m"] is None  # SPEC: gcp_rmse_m never includes control points
+    assert code == 5 and own["findings"][3]["verdict"] == "UNVERIFIED"
