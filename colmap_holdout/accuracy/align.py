@@ -26,6 +26,7 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.depth_gnss import GnssAnchor
 from colmap_holdout.accuracy.gcp_inputs import gcp_step
 from colmap_holdout.accuracy.gcp_reference import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
@@ -280,6 +281,8 @@ def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -
         assert gcps.frame is not None
         return gcps.similarity, gcps.frame, "control similarity (in-sample control fit)"
     if alignment is None:
+        if gcps is not None and gcps.similarity is not None and gcps.frame is not None:  # --model-frame, no GNSS
+            return gcps.similarity, gcps.frame, "the declared frame (--model-frame, no fit to any reference)"
         return None
     return alignment.similarity, alignment.frame, "camera similarity (in-sample GNSS fit)"
 
@@ -366,14 +369,19 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         fields, surface_notes = surface_fields(reconstruction, metric, params)
         summary.update(fields)
         notes += surface_notes
+    anchor = GnssAnchor.of(reconstruction, alignment.names, alignment.enu,
+                           [alignment.rows[name]["outlier"] is False for name in alignment.names],
+                           alignment.summary.get("gnss_sigma_m")) if alignment else None
     depth, depth_notes = depth_fields(workspace, metric[0] if metric else None,
-                                      params.depth_request(), alignment.names if alignment else ())
+                                      params.depth_request(), alignment.names if alignment else (), anchor,
+                                      str(summary.get("gnss_sigma_from") or ""))
     summary.update(depth)
     notes += depth_notes
     survey, survey_rows = survey_data_fields(
         reconstruction, workspace.scored.path, metric[0] if metric else None,
         SurveyDataRequest(workspace.image_path, params.options.orientation_threshold_deg,
-                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"))
+                          alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"),
+        workspace.delivery.tables if workspace.delivery is not None else None)
     summary.update(survey)
     for name, row in survey_rows.items():
         rows[name].update(row)

@@ -14,9 +14,8 @@ from typing import Any
 import numpy as np
 import pycolmap
 import pytest
-from georeferenced import UTM, Sample, georeferenced_copy, read_sample, write_checkpoints
+from georeferenced import Sample, georeferenced_copy, read_sample, utm_delivery, write_checkpoints
 from helpers import run_cli
-from pyproj import Transformer
 
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.io.workspace import load_workspace
@@ -24,6 +23,9 @@ from colmap_holdout.sample import sample_workspace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "io"))
 from opensfm_writer import write_dataset, write_odm_project  # noqa: E402
+
+#: One xdist worker runs this module, so its module-scoped fixtures are built once.
+pytestmark = pytest.mark.xdist_group("check_control")
 
 NOISE_M = 0.05
 SEED = 2
@@ -47,9 +49,7 @@ def verdicts(document: dict[str, Any]) -> tuple[str, str]:
 
 def test_delivery_in_utm_is_accepted_on_its_checkpoints_alone(sample: Sample, tmp_path: Path,
                                                                capsys: pytest.CaptureFixture[str]) -> None:
-    east, north, _ = Transformer.from_crs("EPSG:4979", UTM, always_xy=True).transform(sample.lon, sample.lat, sample.h)
-    utm = georeferenced_copy(tmp_path / "utm", sample.centres, np.column_stack([east, north, sample.h]))
-    (utm / "database.db").unlink()  # no database, no images: no camera GNSS at all
+    utm = utm_delivery(tmp_path / "utm", sample)  # no database, no images: no camera GNSS at all
     good, shifted = tmp_path / "checkpoints.txt", tmp_path / "shifted.txt"
     write_checkpoints(good, sample, 12, SEED, NOISE_M)
     write_checkpoints(shifted, sample, 12, SEED, NOISE_M, shift_enu=dict.fromkeys(range(12), np.array([0.0, 1.0, 0])))
@@ -59,6 +59,11 @@ def test_delivery_in_utm_is_accepted_on_its_checkpoints_alone(sample: Sample, tm
     assert s["n_checkpoints"] == 12 and s["checkpoint_rmse_m"] < 0.2
     assert "judged: 12 checkpoints (control: 0 points)" in document["findings"][2]["lines"]
     assert any("judged as a checkpoint" in note for note in document["align"]["notes"])
+    # the declared frame gives metres and an up axis: the survey data are the sample's own, in metres
+    sample_gsd = run_cli(capsys, "align", sample_workspace(), "--no-depth-profile", "--json", "-").json()["summary"]
+    assert s["survey_data_units"] == sample_gsd["survey_data_units"] == "m"
+    assert s["gsd_median_m"] == pytest.approx(sample_gsd["gsd_median_m"], rel=0.01)
+    assert s["overlap_ge5_share"] == pytest.approx(sample_gsd["overlap_ge5_share"], abs=0.05)
     _, moved = check(capsys, utm, "--model-frame", "EPSG:32615", "--gcps", shifted)
     assert verdicts(moved) == ("FAIL", "FAIL")
     assert moved["align"]["summary"]["checkpoint_rmse_m"] == pytest.approx(1.0, abs=0.1)
@@ -86,6 +91,7 @@ def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
     assert own["inputs"]["format"] == "odm" and s["gcp_reference"] == "model_frame" and s["gcp_in_sample"]
     assert code == 5 and verdicts(own)[0] == "UNVERIFIED" and "in-sample" in own["findings"][2]["headline"]
     assert s["checkpoint_rmse_m"] is None and s["control_rmse_m"] < 0.2 and s["n_control"] == 12
+    assert s["gcp_rmse_m"] is None  # never the in-sample control points (SPEC: gcp_rmse_m)
     assert own["findings"][3]["verdict"] != "PASS"
     checkpoints = tmp_path / "checkpoints.txt"
     write_checkpoints(checkpoints, sample, 5, SEED + 1, NOISE_M, prefix=None)
@@ -94,3 +100,21 @@ def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
     assert verdicts(beside) == ("PASS", "PASS") and (b["n_checkpoints"], b["n_control"]) == (5, 12)
     assert sorted(row["gcp"] for row in b["gcp_points"] if row["role"] == "checkpoint") == [
         f"chk{k}" for k in range(1, 6)]
+
+
+def test_odm_own_gcps_with_camera_gnss_never_fill_gcp_rmse(sample: Sample, tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """With camera GNSS too, the project's own (in-sample) GCPs are reported as control, never as gcp_rmse_m."""
+    from test_opensfm import sample_gnss
+
+    enu = LocalFrame(*sample.enu_origin).enu(sample.lat, sample.lon, sample.h)
+    copy = georeferenced_copy(tmp_path / "colmap", sample.centres, enu)
+    project = write_odm_project(pycolmap.Reconstruction(str(copy / "sparse" / "0")), tmp_path / "project",
+                                sample_gnss(), sample.enu_origin)
+    write_checkpoints(project / "gcp_list.txt", sample, 12, SEED, NOISE_M)
+    code, own = check(capsys, project)
+    s = own["align"]["summary"]
+    assert s["n_common"] == 18 and s["gcp_in_sample"] and s["gcp_reference"] == "model_frame"
+    assert s["control_rmse_m"] < 0.2 and s["n_control"] == 12 and s["checkpoint_rmse_m"] is None
+    assert s["gcp_rmse_m"] is None  # SPEC: gcp_rmse_m never includes control points
+    assert code == 5 and own["findings"][3]["verdict"] == "UNVERIFIED"
