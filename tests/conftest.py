@@ -20,6 +20,7 @@ import pycolmap
 import pytest
 
 from colmap_holdout.io.reconstruct import ReconstructionSettings, reconstruct_workspace
+from colmap_holdout.sample import sample_workspace
 
 REPO = Path(__file__).resolve().parent.parent
 #: Test modules of one part use helpers of another (``from test_align import ...``): every part's
@@ -31,7 +32,6 @@ SHARED = Path(os.environ.get("COLMAP_HOLDOUT_SHARED", REPO.parent / "shared"))
 DATA = SHARED / "data"
 CACHE = REPO / "tests" / ".cache"
 
-BRIGHTON_SETTINGS = ReconstructionSettings(max_image_size=1600, max_num_features=2048, seed=0)
 TEMPLE_SETTINGS = ReconstructionSettings(max_image_size=640, max_num_features=4096, seed=0)
 
 
@@ -67,6 +67,27 @@ def cached_workspace(name: str, images: Path, settings: ReconstructionSettings) 
     return target
 
 
+def cached_copy(name: str, source: Path) -> Path:
+    """A read-only-by-convention copy of ``source`` in the cache, keyed by its files' contents."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in source.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(source)).encode() + b"\0" + path.read_bytes())
+    target = CACHE / f"{name}-copy-{digest.hexdigest()[:12]}"
+    if target.is_dir():
+        return target
+    CACHE.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
+    try:
+        shutil.copytree(source, scratch / "ws")
+        os.replace(scratch / "ws", target)
+    except OSError:
+        if not target.is_dir():  # not just a concurrent copy that finished first
+            raise
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return target
+
+
 def copy_workspace(source: Path, destination: Path) -> Path:
     """A private, writable copy of a workspace."""
     shutil.copytree(source, destination, symlinks=False)
@@ -75,9 +96,15 @@ def copy_workspace(source: Path, destination: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def brighton_workspace() -> Path:
-    """brighton_beach: 18 drone images with GPS EXIF (database, sparse/0; images in shared)."""
-    data = require_data("brighton_beach")
-    return cached_workspace("brighton_beach", data / "images", BRIGHTON_SETTINGS)
+    """brighton_beach: the bundled sample (database, sparse/0; images in shared), as a private cached copy.
+
+    The sample is the workspace ``scripts/build_sample.py`` builds with pycolmap from the 18 real
+    drone images (SIFT at 1600 px, 2048 features, exhaustive matching, incremental mapping, seed 0).
+    Building it again here cost three CPU-minutes of every fresh run; the build itself stays tested
+    through temple_ring, which is built from its images.
+    """
+    require_data("brighton_beach")
+    return cached_copy("brighton_beach", sample_workspace())
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,8 @@
-"""The real workspaces build and register every image (they underpin the other tests)."""
+"""The real workspaces register every image (they underpin the other tests).
+
+temple_ring is built here from its images with pycolmap; brighton_beach is the bundled sample,
+built from its images by ``scripts/build_sample.py`` with the same pipeline.
+"""
 
 from pathlib import Path
 

@@ -302,6 +302,7 @@ def test_copy_carries_a_pending_wal_without_touching_the_input(brighton_workspac
     """A database with committed pages still in its -wal file is copied whole (backup API)."""
     source = copied_database(brighton_workspace, tmp_path / "wal") / "database.db"
     writer = sqlite3.connect(source, isolation_level=None)
+    writer.execute("PRAGMA journal_mode = WAL")  # as COLMAP leaves its databases (the shipped sample is not)
     writer.execute("PRAGMA wal_autocheckpoint = 0")
     writer.execute("UPDATE cameras SET prior_focal_length = 1 - prior_focal_length")
     wal = source.with_name("database.db-wal")

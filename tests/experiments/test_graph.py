@@ -123,7 +123,7 @@ def test_min_inliers_drops_the_weak_bridge(tmp_path: Path) -> None:
 
 def test_real_brighton_profile(brighton_workspace: Path) -> None:
     database = brighton_workspace / "database.db"
-    before = digest(database)
+    before, listing = digest(database), sorted(p.name for p in brighton_workspace.iterdir())
     result = graph_database(database)
     s = result.summary
     assert s["n_images"] == 18 and s["n_components"] == 1 and s["n_isolated"] == 0
@@ -140,7 +140,7 @@ def test_real_brighton_profile(brighton_workspace: Path) -> None:
     assert s["median_inliers_per_pair"] == float(np.median(list(edges.values())))
     assert (s["articulation_points"], s["bridges"]) == cut_vertices_and_bridges(names, set(edges)) == ([], [])
     assert digest(database) == before
-    assert sorted(p.name for p in brighton_workspace.iterdir()) == ["database.db", "sparse"]
+    assert sorted(p.name for p in brighton_workspace.iterdir()) == listing  # no -wal / -shm left beside it
 
 
 def test_cli_writes_the_workspace_json(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
