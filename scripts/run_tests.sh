@@ -28,6 +28,10 @@ DOCS_SITE="$(mktemp -d)"
 NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict -q -d "$DOCS_SITE"
 rm -rf "$DOCS_SITE"
 echo "== pytest"
+# Each worker owns one core: numpy's BLAS and OpenMP single-threaded there (on 2 cores, two
+# workers with two spinning BLAS threads each took 7 min 15 s; single-threaded, 5 min 17 s).
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}" OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}" \
+       MKL_NUM_THREADS="${MKL_NUM_THREADS:-1}"
 # One worker per core (pytest-xdist), tests dealt out one by one; a module with costly
 # module-scoped fixtures is marked xdist_group and runs on one worker, so they are built once.
 # The 15 slowest tests are listed at the end.

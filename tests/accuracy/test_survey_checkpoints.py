@@ -32,7 +32,7 @@ def sample() -> Sample:
 
 
 def align_summary(capsys: pytest.CaptureFixture[str], workspace: Path, *args: str | Path) -> dict[str, Any]:
-    run = run_cli(capsys, "align", workspace, *args, "--json", "-")
+    run = run_cli(capsys, "align", workspace, *args, "--no-depth-profile", "--json", "-")  # no depth figure read
     assert run.code == 0, run.stderr
     return dict(run.json()["summary"])
 
