@@ -116,7 +116,8 @@ def test_ctrl_c_at_any_moment_is_exit_130_and_one_line(synthetic_workspace: Call
     """SIGINT while the command loads (pycolmap's import included) or runs: exit 130, one line, no traceback.
 
     A Ctrl-C inside pycolmap's import used to come out as an internal error (exit 70), or as a death
-    by SIGINT (-2) after the line was printed.
+    by SIGINT (-2) after the line was printed; one after the command finished, as a death by SIGINT
+    during the interpreter's shutdown. A run that finished before the signal exits 0.
     """
     workspace = synthetic_workspace(30, 400)
     command = CLI + ["score", str(workspace), "-q", "--json", "-"]
@@ -124,7 +125,7 @@ def test_ctrl_c_at_any_moment_is_exit_130_and_one_line(synthetic_workspace: Call
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     duration = time.monotonic() - started
     codes = []
-    for fraction in (0.15, 0.3, 0.45, 0.6, 0.75, 0.9):
+    for fraction in (0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.1):
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         time.sleep(fraction * duration)
         process.send_signal(signal.SIGINT)

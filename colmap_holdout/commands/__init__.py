@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -133,7 +134,9 @@ def run() -> None:
 
     A Ctrl-C that lands while an extension module runs Python code (pycolmap during its import)
     makes CPython kill itself with SIGINT at exit, whatever the exit code asked for: so an
-    interrupted run leaves at once, its one line flushed.
+    interrupted run leaves at once, its one line flushed. Once the command has finished (its
+    output written), a Ctrl-C during the interpreter's shutdown is ignored, so the exit code
+    stays the command's own.
     """
     try:
         main()
@@ -142,7 +145,9 @@ def run() -> None:
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(EXIT_INTERRUPTED)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # finished: a late Ctrl-C no longer changes the exit code
         raise
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def interrupted_inside(exc: BaseException) -> bool:
