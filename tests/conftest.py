@@ -43,28 +43,33 @@ def require_data(name: str) -> Path:
     return folder
 
 
-def cached_workspace(name: str, images: Path, settings: ReconstructionSettings) -> Path:
-    """Build a workspace once; later calls (and later runs) reuse it.
+def cached(folder: str, build: Callable[[Path], object]) -> Path:
+    """``CACHE/folder``, made once by ``build(scratch)`` and renamed into place; later calls reuse it.
 
     Under pytest-xdist several workers may ask at once: a lock file makes the others wait for
-    the first build instead of repeating it (each build takes a core for a minute).
+    the first build instead of repeating it (a workspace build takes a core for a minute).
     """
-    key = hashlib.sha256(f"{name}:{settings}:{pycolmap.__version__}".encode()).hexdigest()[:12]
-    target = CACHE / f"{name}-{key}"
-    if (target / "sparse" / "0").is_dir():
+    target = CACHE / folder
+    if target.is_dir():
         return target
     CACHE.mkdir(parents=True, exist_ok=True)
-    with open(CACHE / f".{name}-{key}.lock", "w") as lock:
+    with open(CACHE / f".{folder}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if (target / "sparse" / "0").is_dir():  # another worker built it while this one waited
+        if target.is_dir():  # another worker made it while this one waited
             return target
-        scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
+        scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{folder}-"))
         try:
-            reconstruct_workspace(images, scratch / "ws", settings)
+            build(scratch / "ws")
             os.replace(scratch / "ws", target)
         finally:
             shutil.rmtree(scratch, ignore_errors=True)
     return target
+
+
+def cached_workspace(name: str, images: Path, settings: ReconstructionSettings) -> Path:
+    """A workspace built once from its images, keyed by the build settings and the pycolmap version."""
+    key = hashlib.sha256(f"{name}:{settings}:{pycolmap.__version__}".encode()).hexdigest()[:12]
+    return cached(f"{name}-{key}", lambda folder: reconstruct_workspace(images, folder, settings))
 
 
 def cached_copy(name: str, source: Path) -> Path:
@@ -72,20 +77,7 @@ def cached_copy(name: str, source: Path) -> Path:
     digest = hashlib.sha256()
     for path in sorted(p for p in source.rglob("*") if p.is_file()):
         digest.update(str(path.relative_to(source)).encode() + b"\0" + path.read_bytes())
-    target = CACHE / f"{name}-copy-{digest.hexdigest()[:12]}"
-    if target.is_dir():
-        return target
-    CACHE.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(dir=CACHE, prefix=f".{name}-"))
-    try:
-        shutil.copytree(source, scratch / "ws")
-        os.replace(scratch / "ws", target)
-    except OSError:
-        if not target.is_dir():  # not just a concurrent copy that finished first
-            raise
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
-    return target
+    return cached(f"{name}-copy-{digest.hexdigest()[:12]}", lambda folder: shutil.copytree(source, folder))
 
 
 def copy_workspace(source: Path, destination: Path) -> Path:

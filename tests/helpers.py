@@ -28,13 +28,18 @@ class CliRun:
 def run_cli(capsys: pytest.CaptureFixture[str], *args: str | Path) -> CliRun:
     """Run ``colmap-holdout ARGS`` in-process and capture its exit code and streams."""
     capsys.readouterr()
-    try:
-        main([str(a) for a in args])
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
+    code = cli_exit_code(*args)
     captured = capsys.readouterr()
     return CliRun(code, captured.out, captured.err)
+
+
+def cli_exit_code(*args: str | Path) -> int:
+    """Run ``colmap-holdout ARGS`` in-process (streams left to pytest) and return its exit code."""
+    try:
+        main([str(a) for a in args])
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
 
 
 def assert_one_line_error(run: CliRun, code: int = 2) -> None:

@@ -363,17 +363,13 @@ def checked_sample(tmp_path_factory: pytest.TempPathFactory) -> Path:
     3D points at 12 m; at 1 m they are UNVERIFIED), computed once for all of them.
     """
     from conftest import copy_workspace
+    from helpers import cli_exit_code
 
-    from colmap_holdout.commands import main
     from colmap_holdout.sample import sample_workspace
 
     root = copy_workspace(sample_workspace(), tmp_path_factory.mktemp("checked") / "ws")
-    try:
-        main(["check", str(root), "--tolerance", "12", "-q"])
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    assert code == 0 and json.loads((root / "holdout_check.json").read_text())["summary"]["verdict"] == "PASS"
+    assert cli_exit_code("check", root, "--tolerance", "12", "-q") == 0
+    assert json.loads((root / "holdout_check.json").read_text())["summary"]["verdict"] == "PASS"
     return root
 
 

@@ -145,9 +145,9 @@ def run() -> None:
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(EXIT_INTERRUPTED)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # finished: a late Ctrl-C no longer changes the exit code
         raise
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    finally:  # finished: a late Ctrl-C no longer changes the exit code
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def interrupted_inside(exc: BaseException) -> bool:
