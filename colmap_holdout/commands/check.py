@@ -19,6 +19,7 @@ from colmap_holdout.commands.options import (
     PathType,
     compose,
     consensus_options,
+    dask_timeout_option,
     depth_options,
     gcp_options,
     output_options,
@@ -56,7 +57,7 @@ from colmap_holdout.delivery.check import (
 from colmap_holdout.delivery.tolerance import GsdMultiple
 from colmap_holdout.errors import BadInputError, CheckFailedError, UnverifiedError
 from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic
-from colmap_holdout.io.parallel import make_executor
+from colmap_holdout.io.parallel import Executor, make_executor
 from colmap_holdout.io.workspace import load_workspace, output_root
 from colmap_holdout.meta import CAVEAT
 from colmap_holdout.sample import sample_workspace
@@ -222,13 +223,12 @@ def run_single(target: Target, params: CheckParameters, skip_done: bool, json_ta
     raise_for(verdict, f"check: {verdict} ({document['summary']['headline']})")
 
 
-def run_many(jobs: list[CheckJob], workers: int, dask_scheduler: str | None, summary: Path | None,
-             json_target: str | None, quiet: bool) -> None:
+def run_many(jobs: list[CheckJob], executor: Executor, summary: Path | None, json_target: str | None,
+             quiet: bool) -> None:
     """Many workspaces: a progress bar, the summary table and CSV, exit by the worst verdict."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     console = common.console_for(json_target)
-    executor = make_executor(workers, dask_scheduler)
     columns = (TextColumn("checking workspaces ({task.fields[where]})"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True, disable=quiet) as progress:
@@ -287,6 +287,7 @@ def targets_from_options(workspaces: tuple[Path, ...], from_file: Path | None, s
               help="Check this many workspaces at once, in worker processes.")
 @click.option("--dask-scheduler", "dask_scheduler", metavar="ADDRESS",
               help="Send the workspaces to this Dask scheduler (tcp://host:8786; needs the dask extra).")
+@dask_timeout_option
 @click.option("--summary", type=PathType, help="Write the summary table to this CSV file.")
 @click.option("--skip-done", "skip_done", is_flag=True,
               help="Reuse a workspace's holdout_check.json when its parameters and input hashes still match.")
@@ -301,8 +302,8 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
           no_depth_profile: bool, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
-          summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None, force: bool,
-          quiet: bool) -> None:
+          dask_timeout: float, summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None,
+          force: bool, quiet: bool) -> None:
     """Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.
 
     \b
@@ -353,5 +354,5 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     if dask_scheduler is not None:  # the workers may run elsewhere: give them absolute paths
         targets = [Target(*(path.absolute() if path is not None else None for path in astuple(t)))
                    for t in targets]
-    run_many([CheckJob(t, params, skip_done) for t in targets], workers, dask_scheduler, summary_path,
-             json_target, quiet)
+    run_many([CheckJob(t, params, skip_done) for t in targets], make_executor(workers, dask_scheduler, dask_timeout),
+             summary_path, json_target, quiet)

@@ -12,6 +12,7 @@ import click
 from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
+from colmap_holdout.io.parallel import DASK_CONNECT_TIMEOUT_S
 
 PathType = click.Path(path_type=Path)
 
@@ -171,6 +172,11 @@ split_options = compose(
     click.option("--holdout-list", "holdout_list", type=PathType,
                  help="File of image names to hold out, one per line; replaces the hashed split."),
 )
+
+#: How long ``--dask-scheduler`` waits for the scheduler before the address is bad input.
+dask_timeout_option = click.option(
+    "--dask-timeout", "dask_timeout", type=click.FloatRange(min=0, min_open=True), default=DASK_CONNECT_TIMEOUT_S,
+    show_default=True, metavar="SECONDS", help="Give up on an unreachable --dask-scheduler after this long.")
 
 output_options = compose(
     click.option("--output", "-o", "output", type=PathType,

@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from colmap_holdout.commands.common import console_for, emit
-from colmap_holdout.commands.options import PathType, parse_thresholds
+from colmap_holdout.commands.options import PathType, dask_timeout_option, parse_thresholds
 from colmap_holdout.commands.render import fmt, rows_table
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
 from colmap_holdout.experiments.sweep import (
@@ -134,6 +134,7 @@ def render(console: Console, result: Result, output: Path) -> None:
               help="Levels computed in parallel, in local processes.")
 @click.option("--dask-scheduler", "dask_scheduler", metavar="ADDRESS",
               help="Compute the levels on this Dask cluster (needs the dask extra and a shared file system).")
+@dask_timeout_option
 @click.option("--threads", type=int, default=1, show_default=True,
               help="Mapper and scoring threads per level (-1: all cores). More than one thread makes the "
                    "mapper's result vary from run to run; use --workers to use more cores reproducibly.")
@@ -145,10 +146,10 @@ def render(console: Console, result: Result, output: Path) -> None:
 def sweep(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           mode: str, levels: str | None, output: Path, reference: Path | None, fraction: float, seed: int, tau: int,
           corrupt_seed: int, max_runtime: float | None, structure_less_fallback: bool | None, capture: str | None,
-          workers: int, dask_scheduler: str | None, threads: int, json_target: str | None, force: bool,
-          quiet: bool, verbose: bool, variants_file: Path | None = None, truth_thresholds: str = "1,2,5,10",
-          max_image_size: int | None = None, extraction_threads: int = 1, matching_threads: int = -1,
-          reevaluate: bool = False) -> None:
+          workers: int, dask_scheduler: str | None, dask_timeout: float, threads: int, json_target: str | None,
+          force: bool, quiet: bool, verbose: bool, variants_file: Path | None = None,
+          truth_thresholds: str = "1,2,5,10", max_image_size: int | None = None, extraction_threads: int = 1,
+          matching_threads: int = -1, reevaluate: bool = False) -> None:
     """Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.
 
     sparsity keeps every k-th image of the database (subsample) and maps it again;
@@ -183,8 +184,9 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
                                    matching_threads)
         params = SweepParameters(mode=mode, levels=parse_levels(mode, levels), fraction=fraction, seed=seed, tau=tau,
                                  reference=reference, threads=threads, capture=capture)
+        executor = make_executor(workers, dask_scheduler, dask_timeout)
         run_variants(resolve_variant_input(workspace, database_path, image_path), params, settings, output,
-                     force, reevaluate, make_executor(workers, dask_scheduler), json_target, quiet, verbose)
+                     force, reevaluate, executor, json_target, quiet, verbose)
         return
     if variants_file is not None or reevaluate:
         raise BadInputError("--variants and --reevaluate apply to --mode variants only")
@@ -193,7 +195,7 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
                              structure_less_fallback=structure_less_fallback,
                              threads=threads, capture=capture)
     source = resolve_input(mode, workspace, input_path, database_path, image_path)
-    executor = make_executor(workers, dask_scheduler)
+    executor = make_executor(workers, dask_scheduler, dask_timeout)
     plan = plan_sweep(source, params, output, force, verbose)
     console = console_for(json_target)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -33,7 +33,7 @@ OnDone = Callable[[int, "TaskOutcome[Any]"], None]
 #: The guard comes first: the server dies with its owner (see :mod:`colmap_holdout.io.lifetime`).
 PRELOAD = ["colmap_holdout.io.fork_server_guard", "colmap_holdout.delivery.check", "colmap_holdout.delivery.batch"]
 DASK_EXTRA = "dask"
-DASK_CONNECT_TIMEOUT_S = 10
+DASK_CONNECT_TIMEOUT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -151,8 +151,9 @@ class ProcessExecutor:
 class DaskExecutor:
     """An existing Dask cluster (``--dask-scheduler ADDRESS``); needs the ``dask`` extra."""
 
-    def __init__(self, address: str) -> None:
+    def __init__(self, address: str, timeout_s: float = DASK_CONNECT_TIMEOUT_S) -> None:
         self.address = address
+        self.timeout_s = timeout_s
         self.description = f"Dask scheduler {address}"
         self.local_cores = 0
 
@@ -165,7 +166,7 @@ class DaskExecutor:
             raise BadInputError("--dask-scheduler needs dask.distributed: "
                                 f"pip install 'colmap-holdout[{DASK_EXTRA}]'") from None
         try:
-            client = Client(self.address, timeout=DASK_CONNECT_TIMEOUT_S)
+            client = Client(self.address, timeout=self.timeout_s)
         except (OSError, TimeoutError, ValueError) as exc:
             raise BadInputError(f"cannot reach the Dask scheduler at {self.address}: {describe(exc)}") from exc
         outcomes: dict[int, TaskOutcome[R]] = {}
@@ -186,10 +187,11 @@ class DaskExecutor:
         return [outcomes[index] for index in range(len(items))]
 
 
-def make_executor(workers: int = 1, dask_scheduler: str | None = None) -> Executor:
-    """A Dask executor when a scheduler is given, else a process pool for several workers, else inline."""
+def make_executor(workers: int = 1, dask_scheduler: str | None = None,
+                  dask_timeout_s: float = DASK_CONNECT_TIMEOUT_S) -> Executor:
+    """A Dask executor when a scheduler is given (waited for ``dask_timeout_s``), else a process pool, else inline."""
     if dask_scheduler is not None:
-        return DaskExecutor(dask_scheduler)
+        return DaskExecutor(dask_scheduler, dask_timeout_s)
     if workers < 1:
         raise BadInputError(f"--workers must be at least 1, got {workers}")
     return InlineExecutor() if workers == 1 else ProcessExecutor(workers)

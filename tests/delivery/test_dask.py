@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from tolerance import assert_same_data
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.delivery.batch import CheckJob, Target, run_batch
 from colmap_holdout.delivery.check import OUTPUT_NAME, CheckParameters
-from colmap_holdout.io.parallel import DaskExecutor, InlineExecutor
+from colmap_holdout.io.parallel import DASK_CONNECT_TIMEOUT_S, DaskExecutor, InlineExecutor
 
 #: One xdist worker runs this module, so its module-scoped fixtures are built once.
 pytestmark = pytest.mark.xdist_group("dask")
@@ -74,5 +75,8 @@ def test_cli_with_dask(scheduler: str, tmp_path: Path, capsys: pytest.CaptureFix
 def test_unreachable_scheduler_is_bad_input(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     from helpers import run_cli
     sample_copies(tmp_path, 2)
-    run = run_cli(capsys, "check", str(tmp_path / "ws*"), "--dask-scheduler", "tcp://127.0.0.1:9")
+    started = time.monotonic()
+    run = run_cli(capsys, "check", str(tmp_path / "ws*"), "--dask-scheduler", "tcp://127.0.0.1:9",
+                  "--dask-timeout", "1")
     assert run.code == 2 and "cannot reach the Dask scheduler" in run.stderr
+    assert time.monotonic() - started < DASK_CONNECT_TIMEOUT_S  # --dask-timeout, not the default, was waited
