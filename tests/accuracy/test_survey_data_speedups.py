@@ -6,9 +6,11 @@ import dataclasses
 
 import numpy as np
 import pycolmap
+from scipy.spatial.transform import Rotation
 
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays
 from colmap_holdout.accuracy.survey_data.medians import group_medians
+from colmap_holdout.accuracy.survey_data.orientation import chordal_mean, robust_bias, rotation_angles_deg
 from colmap_holdout.accuracy.survey_data.tie_points import reprojection_errors
 
 
@@ -71,3 +73,48 @@ def test_camera_points_and_reprojection_equal_the_per_observation_computation() 
     unsorted = dataclasses.replace(arrays, obs_image=arrays.obs_image[shuffled], obs_point=arrays.obs_point[shuffled],
                                    obs_xy=arrays.obs_xy[shuffled])
     np.testing.assert_array_equal(unsorted.camera_points(), in_camera[shuffled])
+
+
+def direct_bias(differences: np.ndarray, threshold_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """SPEC's robust bias, pair by pair in double precision: every D a candidate, most within, ties by summed angle."""
+    angles = np.array([rotation_angles_deg(np.transpose(d)[None] @ differences) for d in differences])
+    np.fill_diagonal(angles, 0.0)  # a D's angle to itself is 0 (not arccos's rounding)
+    within = angles <= threshold_deg
+    counts = within.sum(axis=1)
+    tied = np.flatnonzero(counts == counts.max())
+    best = tied[np.argmin(np.where(within[tied], angles[tied], 0.0).sum(axis=1))]
+    return chordal_mean(differences[within[best]]), within[best]
+
+
+def test_robust_bias_equals_every_pair_compared_directly() -> None:
+    """The triangle-inequality shortcut changes no choice: tight, wide, split and random sets, several thresholds."""
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        n = int(rng.integers(3, 400))
+        spread = [0.5, 2.0, 5.0, 20.0, 180.0][trial % 5]
+        rotvecs = rng.normal(0.0, np.radians(spread), (n, 3))
+        if trial % 3 == 0:  # a run of images flown the other way
+            rotvecs[: n // 4] += [0.0, 0.0, np.pi]
+        differences = Rotation.from_rotvec(rotvecs).as_matrix()
+        threshold = [1.0, 5.0, 10.0, 30.0][trial % 4]
+        if trial % 4 == 3:  # one axis: there the triangle inequality is tight, a_i + a_j is the angle between
+            angles = rng.uniform(-1.5, 1.5, n) * np.radians(threshold)
+            differences = Rotation.from_rotvec(np.outer(angles, [0.3, -0.4, np.sqrt(0.75)])).as_matrix()
+        bias, kept = robust_bias(differences, threshold)
+        expected_bias, expected_kept = direct_bias(differences, threshold)
+        assert np.array_equal(kept, expected_kept), trial
+        np.testing.assert_allclose(bias, expected_bias, rtol=0, atol=1e-12)
+
+
+def test_robust_bias_where_the_triangle_inequality_is_tight() -> None:
+    """Two runs just beyond the threshold of each other on one axis, either side of the pivot: exactly SPEC's choice."""
+    rng = np.random.default_rng(5)
+    axis = np.array([0.3, -0.4, np.sqrt(0.75)])
+    for threshold in (1.0, 10.0, 30.0):
+        half = 0.505 * np.radians(threshold)  # the runs are 1.01 thresholds apart
+        angles = np.concatenate([np.full(20, half), np.full(30, -half)]) + rng.normal(0, 1e-7, 50)
+        differences = Rotation.from_rotvec(np.outer(angles, axis)).as_matrix()
+        bias, kept = robust_bias(differences, threshold)
+        expected_bias, expected_kept = direct_bias(differences, threshold)
+        assert np.array_equal(kept, expected_kept) and kept.sum() == 30, threshold
+        np.testing.assert_allclose(bias, expected_bias, rtol=0, atol=1e-12)

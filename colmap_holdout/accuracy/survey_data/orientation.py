@@ -68,8 +68,8 @@ def chordal_mean(rotations: Array) -> Array:
     return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
 
 
-#: Rows of the pair products computed per BLAS call: OpenBLAS runs a product of at most 2**18
-#: multiply-adds on one thread, and on a loaded machine its thread hand-off costs more than the product.
+#: Multiply-adds of the pair products per BLAS call: OpenBLAS runs a product of at most 2**18 on one
+#: thread, and on a loaded machine its thread hand-off costs more than the product.
 PAIR_PRODUCT_SIZE = 1 << 18
 
 
@@ -81,26 +81,69 @@ def pair_traces(flat: NDArray[np.float32], rows: NDArray[np.int64]) -> Iterator[
         yield flat[rows[start:start + step]] @ transposed
 
 
+def bound_margin_deg(threshold_deg: float) -> float:
+    """How far the single-precision test's edge may lie from the threshold, in degrees (with room to spare).
+
+    Its limit sits 1e-6 below ``1 + 2 cos(threshold)``, a float32 trace is good to about
+    2e-6, and the trace moves by ``2 sin(angle)`` per radian there.
+    """
+    return 1e-3 + math.degrees(1e-5 / max(2.0 * math.sin(math.radians(min(threshold_deg, 90.0))), 1e-6))
+
+
+def within_counts(flat: NDArray[np.float32], differences: Array, limit: np.float32,
+                  threshold_deg: float) -> NDArray[np.int64]:
+    """For each D, how many D pass ``trace(Di^T Dj) >= limit`` (itself included).
+
+    Each D's angle ``a`` from one pivot (their chordal mean) settles most pairs by the
+    triangle inequality: D_j is within the threshold T of D_i when ``a_i + a_j <= T``. In
+    order of ``a`` those are a prefix of the columns for every row, shrinking down the rows;
+    only the rest are multiplied out, a block of rows at a time.
+    """
+    angles = rotation_angles_deg(chordal_mean(differences).T @ differences)
+    order = np.argsort(angles, kind="stable")
+    ordered = angles[order]
+    settled = np.searchsorted(ordered, threshold_deg - bound_margin_deg(threshold_deg) - ordered, side="right")
+    rows = flat[order]
+    transposed = np.ascontiguousarray(rows.T)
+    unsettled = len(rows) - settled  # grows down the rows
+    counts = np.empty(len(flat), dtype=np.int64)
+    start = 0
+    while start < len(rows):  # blocks of rows whose products stay within PAIR_PRODUCT_SIZE
+        sizes = np.arange(1, len(rows) - start + 1)
+        stop = start + max(1, int(np.count_nonzero(9 * sizes * unsettled[start:] <= PAIR_PRODUCT_SIZE)))
+        first = int(settled[stop - 1])  # the shortest settled prefix of the block's rows
+        block = rows[start:stop] @ transposed[:, first:]
+        counts[order[start:stop]] = first + np.count_nonzero(block >= limit, axis=1)
+        start = stop
+    return counts
+
+
+def summed_angles(differences: Array, rows: NDArray[np.int64], within: NDArray[np.bool_]) -> Array:
+    """Each row's summed angle (double precision) to the D within the threshold of it; its own counts 0."""
+    flat = differences.reshape(len(differences), 9)
+    angles = np.arccos(np.clip((flat[rows] @ flat.T - 1.0) / 2.0, -1.0, 1.0))
+    angles[np.arange(len(rows)), rows] = 0.0
+    return np.where(within, angles, 0.0).sum(axis=1)
+
+
 def robust_bias(differences: Array, threshold_deg: float) -> tuple[Array, NDArray[np.bool_]]:
     """B and the images it is the mean of: the candidate D with the most D within the threshold of it.
 
-    Ties go to the smaller summed angle. ``trace(Di^T Dj) = 1 + 2 cos(angle)``, so matrix
-    products compare every pair; in single precision (an angle to about 1e-6 rad near 10
-    degrees), which halves the n x n work. Tied candidates with the same images within the
-    threshold give the same B, so their summed angles are only computed when those sets differ.
+    Ties go to the smaller summed angle, then to the first. ``trace(Di^T Dj) = 1 + 2
+    cos(angle)``, so matrix products compare the pairs (those :func:`within_counts` cannot
+    settle beforehand); in single precision (an angle to about 1e-6 rad near 10 degrees),
+    which halves the work. Tied candidates with the same images within the threshold give
+    the same B, so their summed angles are only computed when those sets differ.
     """
     flat = differences.reshape(len(differences), 9).astype(np.float32)
     limit = np.float32(1.0 + 2.0 * math.cos(math.radians(threshold_deg)) - 1e-6)
-    counts = np.concatenate([np.count_nonzero(block >= limit, axis=1)
-                             for block in pair_traces(flat, np.arange(len(flat)))])
+    counts = within_counts(flat, differences, limit, threshold_deg)
     tied = np.flatnonzero(counts == counts.max())
     best = int(tied[0])
     if len(tied) > 1 and counts[best] < len(flat):
-        traces = np.concatenate(list(pair_traces(flat, tied)))
-        within = traces >= limit
+        within = np.concatenate(list(pair_traces(flat, tied))) >= limit
         if not np.all(within == within[0]):
-            cosines = np.where(within, (traces - np.float32(1.0)) * np.float32(0.5), np.float32(1.0))
-            best = int(tied[int(np.argmin(np.arccos(np.clip(cosines, -1.0, 1.0)).sum(axis=1, dtype=np.float64)))])
+            best = int(tied[int(np.argmin(summed_angles(differences, tied, within)))])
     kept = next(pair_traces(flat, np.array([best])))[0] >= limit
     return chordal_mean(differences[kept]), kept
 
