@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The survey quality report's figures on synthetic nadir blocks: the overlap grid, and GSD + tie points + orientation.
 
-    python benchmarks/bench_survey_data.py [--grid-images 1000] [--images 3000] [--per-image 300] [--repeats 5]
+    python benchmarks/bench_survey_data.py [--grid-images 1000] [--images 3000] [--per-image 300] [--repeats 30]
 
 Each block is a lawnmower of nadir cameras (SIMPLE_RADIAL, 4000 x 3000 px, f = 3000 px,
 k = 0.01) 100 m above flat ground, flight lines 40 m apart, images 30 m apart, with ground
@@ -10,8 +10,8 @@ points spread over the block. Best of N:
 - ``overlap grid``: :func:`overlap_grid` at the default cell side (100 GSD, or 1/200 of the
   block's longer side), for ``--grid-images`` images;
 - ``gsd + tie points + orientation``: what align computes from the model's arrays:
-  :func:`image_figures` (the observations in their cameras' frames once, then
-  :func:`ground_sampling_distance` and :func:`tie_points`) and the orientation against the
+  :func:`image_figures` (each observation's depth and reprojection error, block by block
+  of images, and their medians per image, :func:`per_image_medians`) and the orientation against the
   record (:func:`model_rotations`, :func:`recorded_rotations`, :func:`orientation_against_record`,
   2-degree gimbal noise), for ``--images`` images. The block is tilted 2 degrees off nadir;
   its ground points are shared by every image that sees them (about 8 per point), about
@@ -21,15 +21,19 @@ points spread over the block. Best of N:
   getting those arrays from the loaded model (:func:`load_tables` + :func:`model_arrays`),
   with the block written as a COLMAP binary model.
 
-Targets: the overlap grid <= 1 s at 1000 images; the three together <= 50 ms at 3000 images.
+Targets: the overlap grid <= 1 s at 1000 images; the three together <= 50 ms at 3000 images
+(best and median of the runs; each run gets a fresh copy of the arrays).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import struct
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +43,6 @@ from scipy.spatial.transform import Rotation
 
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays, model_arrays
 from colmap_holdout.accuracy.survey_data.fields import image_figures
-from colmap_holdout.accuracy.survey_data.gsd import ground_sampling_distance
 from colmap_holdout.accuracy.survey_data.orientation import (
     NED_FROM_ENU,
     model_rotations,
@@ -47,7 +50,7 @@ from colmap_holdout.accuracy.survey_data.orientation import (
     recorded_rotations,
 )
 from colmap_holdout.accuracy.survey_data.overlap import overlap_grid
-from colmap_holdout.accuracy.survey_data.tie_points import tie_points
+from colmap_holdout.accuracy.survey_data.per_image import depths_and_reprojection_errors, per_image_medians
 from colmap_holdout.io.observations import load_tables
 
 ALTITUDE_M = 100.0
@@ -180,9 +183,20 @@ def numpy_floor(arrays: ModelArrays, repeats: int) -> str:
     return ", ".join(f"{name} {best(cost, repeats) * 1e3:.1f} ms" for name, cost in costs.items())
 
 
+def timed(function: Callable[[], object]) -> float:
+    """Seconds one call takes."""
+    start = time.perf_counter()
+    function()
+    return time.perf_counter() - start
+
+
 def bench_figures(n_images: int, per_image: int, repeats: int) -> None:
     """GSD, tie points and orientation as align computes them, from the model's arrays."""
     arrays, attitudes = synthetic_arrays(n_images, per_image)
+
+    def fresh() -> ModelArrays:  # a new instance each run, so that its grouping by image is computed each time
+        return dataclasses.replace(arrays)
+
     records = attitudes + np.random.default_rng(1).normal(0.0, 2.0, attitudes.shape)  # 2-degree gimbal noise
     times = [float(i) for i in range(n_images)]
 
@@ -191,19 +205,19 @@ def bench_figures(n_images: int, per_image: int, repeats: int) -> None:
                                    recorded_rotations(records), 10.0, times)
 
     def run() -> None:
-        image_figures(arrays, 1.0)
+        image_figures(fresh(), 1.0)
         orientation()
 
-    in_camera = arrays.camera_points()
-    parts = {"camera frame": arrays.camera_points,
-             "gsd": lambda: ground_sampling_distance(arrays, 1.0, in_camera[:, 2]),
-             "tie points": lambda: tie_points(arrays, in_camera), "orientation": orientation}
+    parts = {"per-image medians of the depths and reprojection errors": lambda: per_image_medians(fresh()),
+             "of which the depths and errors alone": lambda: depths_and_reprojection_errors(fresh()),
+             "orientation": orientation}
     detail = ", ".join(f"{name} {best(part, repeats) * 1e3:.1f} ms" for name, part in parts.items())
     counts = np.bincount(arrays.obs_image)
+    seconds = sorted(timed(run) for _ in range(repeats))
     print(f"gsd + tie points + orientation, {n_images} images x {counts.mean():.0f} observations "
           f"({counts.min()}-{counts.max()}; {len(arrays.obs_image)} in all, {len(arrays.points)} points, "
-          f"mean track {len(arrays.obs_image) / len(arrays.points):.1f}): {best(run, repeats) * 1e3:.1f} ms "
-          f"(target <= 50 ms; {detail})")
+          f"mean track {len(arrays.obs_image) / len(arrays.points):.1f}): best {seconds[0] * 1e3:.1f} ms, median "
+          f"{float(np.median(seconds)) * 1e3:.1f} ms of {repeats} (target <= 50 ms; best of each part: {detail})")
     print(f"numpy's own cost at this size: {numpy_floor(arrays, repeats)}")
     bench_extraction(arrays, repeats)
 
@@ -213,7 +227,7 @@ def main() -> None:
     parser.add_argument("--grid-images", type=int, default=1000)
     parser.add_argument("--images", type=int, default=3000)
     parser.add_argument("--per-image", type=int, default=300)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=30)
     args = parser.parse_args()
     bench_grid(args.grid_images, args.repeats)
     bench_figures(args.images, args.per_image, args.repeats)

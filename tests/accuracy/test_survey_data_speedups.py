@@ -11,7 +11,11 @@ from scipy.spatial.transform import Rotation
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays
 from colmap_holdout.accuracy.survey_data.medians import group_medians
 from colmap_holdout.accuracy.survey_data.orientation import chordal_mean, robust_bias, rotation_angles_deg
-from colmap_holdout.accuracy.survey_data.tie_points import reprojection_errors
+from colmap_holdout.accuracy.survey_data.per_image import (
+    depths_and_reprojection_errors,
+    per_image_medians,
+    reprojection_errors,
+)
 
 
 def direct_medians(groups: np.ndarray, values: np.ndarray, n_groups: int) -> np.ndarray:
@@ -61,7 +65,13 @@ def test_camera_points_and_reprojection_equal_the_per_observation_computation() 
     direct = np.array([arrays.rotations[i] @ arrays.points[p] + arrays.translations[i]
                        for i, p in zip(arrays.obs_image, arrays.obs_point, strict=True)])
     np.testing.assert_allclose(in_camera, direct, rtol=0, atol=1e-12)
-    errors = reprojection_errors(arrays, in_camera)
+    errors = reprojection_errors(arrays.cameras, arrays.camera_of[arrays.obs_image], in_camera, arrays.obs_xy)
+    depths, fused = depths_and_reprojection_errors(arrays)  # block by block, the same numbers
+    np.testing.assert_array_equal(depths, in_camera[:, 2])
+    np.testing.assert_array_equal(fused, errors)
+    median_depths, median_errors = per_image_medians(arrays)  # each block's medians on a second thread
+    np.testing.assert_array_equal(median_depths, direct_medians(arrays.obs_image, depths, len(arrays.names)))
+    np.testing.assert_array_equal(median_errors, direct_medians(arrays.obs_image, errors, len(arrays.names)))
     for k in range(0, len(errors), 97):
         camera = arrays.cameras[arrays.camera_of[arrays.obs_image[k]]]
         projected = camera.img_from_cam(direct[k])
@@ -73,6 +83,9 @@ def test_camera_points_and_reprojection_equal_the_per_observation_computation() 
     unsorted = dataclasses.replace(arrays, obs_image=arrays.obs_image[shuffled], obs_point=arrays.obs_point[shuffled],
                                    obs_xy=arrays.obs_xy[shuffled])
     np.testing.assert_array_equal(unsorted.camera_points(), in_camera[shuffled])
+    shuffled_depths, shuffled_errors = depths_and_reprojection_errors(unsorted)
+    np.testing.assert_array_equal(shuffled_depths, depths[shuffled])
+    np.testing.assert_array_equal(shuffled_errors, errors[shuffled])
 
 
 def direct_bias(differences: np.ndarray, threshold_deg: float) -> tuple[np.ndarray, np.ndarray]:

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.survey_data.medians import Array, Index, group_medians
+from colmap_holdout.accuracy.survey_data.medians import Array, GroupLayout, Index, group_counts, group_medians
 from colmap_holdout.io.observations import Observations, PointTable, rows_of
 
-#: Images whose observations are transformed together (a few hundred kB of temporaries).
-IMAGES_PER_BLOCK = 64
+#: Images whose observations are transformed together (a few hundred kB per temporary at 300 observations).
+IMAGES_PER_BLOCK = 256
 
-__all__ = ["Array", "Index", "ModelArrays", "group_medians", "model_arrays", "percentiles"]
+__all__ = ["Array", "GroupLayout", "Index", "ModelArrays", "group_medians", "model_arrays", "percentiles"]
 
 
 @dataclass(frozen=True)
@@ -35,38 +37,57 @@ class ModelArrays:
     obs_point: Index
     obs_xy: Array
 
+    @cached_property
+    def image_order(self) -> tuple[Index | None, Index]:
+        """The stable order that groups the observations by image (None: they are, as COLMAP stores them), and
+        the number of each image's observations."""
+        return group_counts(self.obs_image, len(self.names))
+
+    @cached_property
+    def by_image(self) -> GroupLayout:
+        """The layout of per-image medians of the observations."""
+        return GroupLayout.arranged(*self.image_order)
+
     @property
     def centres(self) -> Array:
         """Camera centres in the model frame: ``-R^T t``."""
         return -np.einsum("nji,nj->ni", self.rotations, self.translations)
 
-    def camera_points(self) -> Array:
-        """Every observed point in its observing camera's frame (model units).
+    def camera_frame_blocks(self) -> Iterator[tuple[slice, slice, Array]]:
+        """Every observed point in its observing camera's frame (model units), a block of images at a time.
 
-        Column by column (``x = r00 X + r01 Y + r02 Z + t0``, ...) over blocks of
-        :data:`IMAGES_PER_BLOCK` images, whose observations are contiguous (as COLMAP stores
-        them; others are put in that order and back), so that every temporary stays in the
-        cache. Returned as the (n, 3) transpose of a (3, n) array, which pycolmap's
-        ``img_from_cam`` takes without a copy.
+        Yields the block's images, its observations in image order (``obs_image`` sorted
+        stably; COLMAP already stores them so) and their (3, m) camera-frame points: column
+        by column (``x = r00 X + r01 Y + r02 Z + t0``, ...) over :data:`IMAGES_PER_BLOCK`
+        images, so that every temporary stays in the cache.
         """
-        grouped = not np.any(self.obs_image[1:] < self.obs_image[:-1])
-        order = None if grouped else np.argsort(self.obs_image, kind="stable")
-        image, point = (self.obs_image, self.obs_point) if order is None else (self.obs_image[order],
-                                                                               self.obs_point[order])
-        world = np.take(np.ascontiguousarray(self.points.T), point, axis=1)
-        counts = np.bincount(image, minlength=len(self.names))
+        order, counts = self.image_order
+        point = self.obs_point if order is None else self.obs_point[order]
+        points = np.ascontiguousarray(self.points.T)
         bounds = np.concatenate([[0], np.cumsum(counts)]).tolist()
-        out = np.empty((3, len(image)))
         for first in range(0, len(self.names), IMAGES_PER_BLOCK):
             last = min(len(self.names), first + IMAGES_PER_BLOCK)
             start, stop = bounds[first], bounds[last]
+            out = np.empty((3, stop - start))
             rigid_transform(self.rotations[first:last], self.translations[first:last], counts[first:last],
-                            world[:, start:stop], out[:, start:stop])
-        if order is not None:
-            unsorted = np.empty_like(out)
-            unsorted[:, order] = out
-            out = unsorted
-        return out.T
+                            np.take(points, point[start:stop], axis=1), out)
+            yield slice(first, last), slice(start, stop), out
+
+    def in_observation_order(self, values: Array) -> Array:
+        """Values of the observations in image order (:meth:`camera_frame_blocks`) put back in their own order."""
+        order = self.image_order[0]
+        if order is None:
+            return values
+        unsorted = np.empty_like(values)
+        unsorted[order] = values
+        return unsorted
+
+    def camera_points(self) -> Array:
+        """Every observed point in its observing camera's frame (model units), as an (n, 3) array."""
+        out = np.empty((len(self.obs_image), 3))
+        for _images, rows, points in self.camera_frame_blocks():
+            out[rows] = points.T
+        return self.in_observation_order(out)
 
 
 def rigid_transform(rotations: Array, translations: Array, counts: Index, world: Array, out: Array) -> None:

@@ -18,7 +18,7 @@ from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.gimbal import SOURCE_GIMBAL, read_gimbal
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.accuracy.survey_data.arrays import ModelArrays, model_arrays
-from colmap_holdout.accuracy.survey_data.gsd import Gsd, ground_sampling_distance
+from colmap_holdout.accuracy.survey_data.gsd import Gsd, gsd_from_median_depths
 from colmap_holdout.accuracy.survey_data.orientation import (
     DEFAULT_THRESHOLD_DEG,
     MIN_RECORDS,
@@ -27,7 +27,8 @@ from colmap_holdout.accuracy.survey_data.orientation import (
     recorded_rotations,
 )
 from colmap_holdout.accuracy.survey_data.overlap import LOW_OVERLAP, OverlapGrid, overlap_grid
-from colmap_holdout.accuracy.survey_data.tie_points import TiePoints, tie_points
+from colmap_holdout.accuracy.survey_data.per_image import per_image_medians
+from colmap_holdout.accuracy.survey_data.tie_points import TiePoints, tie_points_from_medians
 from colmap_holdout.io.observations import Observations, PointTable, load_tables
 
 METRES = "m"
@@ -113,9 +114,9 @@ def image_rows(arrays: ModelArrays, gsd: Gsd, ties: TiePoints, grid: OverlapGrid
 
 
 def image_figures(arrays: ModelArrays, scale: float = 1.0) -> tuple[Gsd, TiePoints]:
-    """GSD and tie points, from the observations in their cameras' frames computed once."""
-    in_camera = arrays.camera_points()
-    return ground_sampling_distance(arrays, scale, in_camera[:, 2]), tie_points(arrays, in_camera)
+    """GSD and tie points, from the per-image medians of the observations' depths and reprojection errors."""
+    median_depths, median_errors = per_image_medians(arrays)
+    return gsd_from_median_depths(arrays, median_depths, scale), tie_points_from_medians(arrays, median_errors)
 
 
 def survey_data_fields(reconstruction: pycolmap.Reconstruction, model_path: Path | None,

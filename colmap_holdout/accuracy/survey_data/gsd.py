@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from colmap_holdout.accuracy.survey_data.arrays import Array, ModelArrays, group_medians, percentiles
+from colmap_holdout.accuracy.survey_data.arrays import Array, ModelArrays, percentiles
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,11 @@ class Gsd:
 def ground_sampling_distance(arrays: ModelArrays, scale: float = 1.0, depths: Array | None = None) -> Gsd:
     """The GSD of every registered image; ``depths`` are the observations' camera-frame z when known."""
     z = arrays.camera_points()[:, 2] if depths is None else depths
-    per_image = scale * group_medians(arrays.obs_image, z, len(arrays.names)) / arrays.focal_px
+    return gsd_from_median_depths(arrays, arrays.by_image.medians(z), scale)
+
+
+def gsd_from_median_depths(arrays: ModelArrays, median_depths: Array, scale: float = 1.0) -> Gsd:
+    """The GSD of every registered image from the median depth of its observations (model units)."""
+    per_image = scale * median_depths / arrays.focal_px
     p10, median, p90 = percentiles(per_image, (10, 50, 90))
     return Gsd(per_image, median, p10, p90)

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.survey_data.arrays import Array, Index, ModelArrays, group_medians
+from colmap_holdout.accuracy.survey_data.arrays import Array, Index, ModelArrays
+from colmap_holdout.accuracy.survey_data.per_image import depths_and_reprojection_errors
 
 MIN_TIE_POINTS = 100
 #: Under this share of the median count an image is weakly tied too.
@@ -52,38 +53,21 @@ class TiePoints:
         }
 
 
-def reprojection_errors(arrays: ModelArrays, camera_points: Array) -> Array:
-    """Each observation's reprojection error in pixels (NaN where the point is behind its camera).
+def tie_points(arrays: ModelArrays, errors: Array | None = None) -> TiePoints:
+    """Tie points and reprojection errors per image, and every 3D point's track length.
 
-    One ``img_from_cam`` call per camera; a model with one camera projects every observation at once.
+    ``errors``: every observation's reprojection error, when known
+    (:func:`~colmap_holdout.accuracy.survey_data.per_image.depths_and_reprojection_errors`).
     """
-    if len(arrays.cameras) == 1:
-        return pixel_distances(arrays.cameras[0].img_from_cam(camera_points), arrays.obs_xy)
-    errors = np.full(len(camera_points), np.nan)
-    by_camera = arrays.camera_of[arrays.obs_image]
-    for index, camera in enumerate(arrays.cameras):
-        rows = np.flatnonzero(by_camera == index)
-        if rows.size:
-            errors[rows] = pixel_distances(camera.img_from_cam(camera_points[rows]), arrays.obs_xy[rows])
-    return errors
+    if errors is None:
+        errors = depths_and_reprojection_errors(arrays)[1]
+    return tie_points_from_medians(arrays, arrays.by_image.medians(errors))
 
 
-def pixel_distances(projected: Array | None, observed: Array) -> Array:
-    """The distance of each projected pixel from its observation (NaN where the projection failed).
-
-    The (n, 2) differences are read as n complex numbers: their ``abs`` is the hypotenuse in one contiguous pass.
-    """
-    difference = np.asarray(projected, dtype=np.float64).reshape(-1, 2) - observed
-    return np.abs(difference.view(np.complex128)[:, 0])
-
-
-def tie_points(arrays: ModelArrays, camera_points: Array | None = None) -> TiePoints:
-    """Tie points and reprojection errors per image, and every 3D point's track length."""
-    n = len(arrays.names)
-    counts = np.bincount(arrays.obs_image, minlength=n).astype(np.int64)
-    in_camera = arrays.camera_points() if camera_points is None else camera_points
-    medians = group_medians(arrays.obs_image, reprojection_errors(arrays, in_camera), n)
+def tie_points_from_medians(arrays: ModelArrays, reproj_medians: Array) -> TiePoints:
+    """Tie points per image, its median reprojection error (given), weakly tied, and the track lengths."""
+    counts = arrays.image_order[1]
     lengths = np.bincount(arrays.obs_point, minlength=len(arrays.points)).astype(np.int64)
-    median = float(np.median(counts)) if n else 0.0
+    median = float(np.median(counts)) if len(counts) else 0.0
     weak = (counts < MIN_TIE_POINTS) | (counts < MEDIAN_SHARE * median)
-    return TiePoints(counts, medians, weak, lengths[lengths > 0])
+    return TiePoints(counts, reproj_medians, weak, lengths[lengths > 0])
