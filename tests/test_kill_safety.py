@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from helpers import run_cli
 
 KILLS_PER_COMMAND = 6
 CLI = [sys.executable, "-m", "colmap_holdout"]
@@ -49,7 +50,7 @@ SCENE = {"remap": (16, 300)}
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_sigkill_leaves_no_complete_looking_output(command: str, synthetic_workspace: Callable[..., Path],
-                                                   tmp_path: Path) -> None:
+                                                   tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     workspace = synthetic_workspace(*SCENE.get(command, (40, 600)))
     source_digest = digest(workspace / "database.db")
     template, record = COMMANDS[command]
@@ -69,9 +70,8 @@ def test_sigkill_leaves_no_complete_looking_output(command: str, synthetic_works
         if finished:
             assert looks_complete_workspace(out, record), f"{command}: {out} exists but is incomplete"
         outcomes.append(finished)
-        rerun = subprocess.run(CLI + args + (["--force"] if finished else []), capture_output=True, text=True,
-                               check=False)
-        assert rerun.returncode == 0, rerun.stderr
+        rerun = run_cli(capsys, *args, *(["--force"] if finished else []))  # in this process: no start-up to pay
+        assert rerun.code == 0, rerun.stderr
         assert looks_complete_workspace(out, record)
         assert digest(workspace / "database.db") == source_digest
     assert not all(outcomes), f"{command}: every kill came too late to test anything"

@@ -85,9 +85,7 @@ def looks_like_data(fields: list[str]) -> bool:
 
 
 def header_crs(line: str, path: Path, what: str = "--gcps") -> CRS:
-    """The CRS of an OpenDroneMap header line."""
-    from pyproj import CRS
-
+    """The CRS of an OpenDroneMap header line ("WGS84 UTM 15N" is EPSG:32615)."""
     if looks_like_data(line.split()):
         raise BadInputError(f"{what} {path.name} line 1: no CRS header (the first line must name the CRS of the "
                             "coordinates, e.g. EPSG:32615 or WGS84 UTM 15N)")
@@ -96,7 +94,7 @@ def header_crs(line: str, path: Path, what: str = "--gcps") -> CRS:
         zone = int(match.group(1))
         if not 1 <= zone <= 60:
             raise BadInputError(f"{what} {path.name} line 1: UTM zone {zone} out of range")
-        return CRS.from_epsg((32600 if match.group(2).upper() == "N" else 32700) + zone)
+        line = f"EPSG:{(32600 if match.group(2).upper() == 'N' else 32700) + zone}"
     return parse_crs(line, f"{what} {path.name} line 1")
 
 

@@ -112,17 +112,20 @@ def test_global_mapper(brighton_workspace: Path, tmp_path: Path, capsys: pytest.
 
 def test_d2_corruption_then_remap_then_score(temple_workspace: Path, tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    """D2 at f = 0.8 on a 10-image subsample of temple: every step completes and says what it found."""
+    """D2 at f = 0.8 on a 7-image subsample of temple: every step completes and says what it found.
+
+    (Mapping a corrupted graph is slow: 10 images took 12 s, 7 take 6.)
+    """
     before = folder_digest(temple_workspace)
-    sparse, corrupted, mapped = tmp_path / "every2", tmp_path / "f08", tmp_path / "f08_mapped"
-    assert run_cli(["subsample", temple_workspace, "--every", "2", "-o", sparse, "-q"], capsys)[0] == 0
+    sparse, corrupted, mapped = tmp_path / "every3", tmp_path / "f08", tmp_path / "f08_mapped"
+    assert run_cli(["subsample", temple_workspace, "--every", "3", "-o", sparse, "-q"], capsys)[0] == 0
     assert run_cli(["corrupt", sparse, "--fraction", "0.8", "--seed", "1", "-o", corrupted, "-q"], capsys)[0] == 0
     record = json.loads((corrupted / "holdout_corrupt.json").read_text())["summary"]
     assert record["n_chosen"] == round(0.8 * record["n_verified_pairs"])
     document, _out = remap([corrupted, "--no-structure-less-fallback", "--max-runtime", "60", "-o", mapped], capsys)
     s = document["summary"]
     assert document["status"] == "ok" and s["n_shared"] is None  # nothing to compare with: mapping only
-    assert 2 <= s["n_reregistered"] < 10  # the corruption costs registrations
+    assert 2 <= s["n_reregistered"] < 7  # the corruption costs registrations
     code, _out, err = run_cli(["score", mapped], capsys)
     assert code in (0, 3), err
     score = json.loads((mapped / "holdout_score.json").read_text())
