@@ -122,7 +122,8 @@ class AlignParameters:
 
 @dataclass
 class GnssAlignment:
-    """The in-sample fit, the split fit, and their statistics; the images with GNSS, their centres and positions."""
+    """The camera fit into metres, the split fit, and their statistics; the images with GNSS, their centres and
+    positions. ``similarity`` is the fit over the consensus inliers (over every image without a consensus)."""
 
     frame: LocalFrame
     similarity: Similarity
@@ -133,6 +134,7 @@ class GnssAlignment:
     centres: np.ndarray
     enu: np.ndarray
     times: CaptureTimes = field(default_factory=CaptureTimes.none)
+    similarity_label: str = "camera similarity"
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -151,10 +153,10 @@ def camera_survey(vectors: np.ndarray | None, inliers: np.ndarray, what: str) ->
 
 def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str], fixes: Sequence[GnssFix],
                      options: ConsensusOptions, times: CaptureTimes | None = None,
-                     ) -> tuple[dict[str, Any], list[dict[str, Any]], list[str]]:
+                     ) -> tuple[dict[str, Any], list[dict[str, Any]], list[str], Similarity | None]:
     """The consensus fit, its K-fold CV, their survey statistics and the residual shapes.
 
-    Summary fields, per-image rows, notes.
+    Summary fields, per-image rows, notes, and the consensus similarity (None without a consensus).
     """
     sigma = choose_sigma(fixes, options)
     consensus = consensus_fit(centres, enu, sigma.threshold_m, options.seed)
@@ -173,7 +175,7 @@ def consensus_and_cv(centres: np.ndarray, enu: np.ndarray, names: Sequence[str],
         notes.append("the consensus inlier set had not settled after the last refit round")
     if cv.reason and not consensus.reason:
         notes.append(f"no cross-validation figure: {cv.reason}")
-    return summary, rows, notes
+    return summary, rows, notes, consensus.similarity
 
 
 def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], held_out: Sequence[str],
@@ -197,8 +199,14 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
     stats = ResidualStats.of(full_vectors)
     robust = robust_refit(centres, enu, full, drop_fraction)
     extent = bounding_box_diagonal(enu)
-    camera_summary, camera_rows, camera_notes = consensus_and_cv(centres, enu, common, [fixes[n] for n in common],
-                                                                 consensus or ConsensusOptions(), times)
+    camera_summary, camera_rows, camera_notes, consensus_similarity = consensus_and_cv(
+        centres, enu, common, [fixes[n] for n in common], consensus or ConsensusOptions(), times)
+    # What takes the model into metres for the GCPs, the 3D points and the survey data: the fit over
+    # the consensus inliers, so that one misplaced camera does not bend it; every image without one.
+    camera_fit, camera_fit_label = ((consensus_similarity, f"camera similarity (GNSS fit over the "
+                                     f"{camera_summary['n_inliers']} consensus inliers)")
+                                    if consensus_similarity is not None else
+                                    (full, "camera similarity (GNSS fit over every image: no consensus)"))
 
     held = set(held_out)
     test = np.array([name in held for name in common])
@@ -261,8 +269,9 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
         shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
         notes.insert(0, f"partial GNSS coverage: {len(missing)} of {len(names)} registered images have no "
                         f"position and are not in the fit ({shown})")
-    return GnssAlignment(frame, full, summary, rows, camera_notes + notes, common, centres, enu,
-                         times or CaptureTimes.none())
+    summary["camera_fit"] = camera_fit_label
+    return GnssAlignment(frame, camera_fit, summary, rows, camera_notes + notes, common, centres, enu,
+                         times or CaptureTimes.none(), camera_fit_label)
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -284,7 +293,7 @@ def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -
         if gcps is not None and gcps.similarity is not None and gcps.frame is not None:  # --model-frame, no GNSS
             return gcps.similarity, gcps.frame, "the declared frame (--model-frame, no fit to any reference)"
         return None
-    return alignment.similarity, alignment.frame, "camera similarity (in-sample GNSS fit)"
+    return alignment.similarity, alignment.frame, alignment.similarity_label
 
 
 def surface_fields(reconstruction: pycolmap.Reconstruction, metric: Metric | None,

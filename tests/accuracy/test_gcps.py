@@ -103,6 +103,26 @@ def test_gcp_errors_equal_the_injected_survey_errors(gcp_scene: tuple[Path, Path
     assert s["gcps_low_overlap"] == [row["gcp"] for row in s["gcp_points"] if row["low_overlap"]]
 
 
+def test_one_misplaced_camera_does_not_bend_the_gcp_errors(gcp_scene: tuple[Path, Path, pycolmap.Reconstruction],
+                                                           tmp_path: Path) -> None:
+    """The GCPs go into metres through the fit over the consensus inliers, not one dragged by an outlier camera."""
+    root, _gnss, reconstruction = gcp_scene
+    centres = centres_by_name(reconstruction)
+    truth = {n: true_metric(c[None])[0] for n, c in centres.items()}
+    misplaced = sorted(truth)[3]
+    truth[misplaced] = truth[misplaced] + np.array([400.0, -300.0, 50.0])  # its GNSS tag is 500 m off
+    gnss = write_gnss_file(tmp_path / "gnss_off.txt", truth)
+    points = gcp_points(reconstruction, len(INJECTED))
+    gcps = write_gcp_list(tmp_path / "gcp_list.txt", "WGS84 UTM 32N", points, INJECTED)
+    s = align_workspace(load_workspace(root), AlignParameters(ReferenceOptions(gnss_file=gnss, gcps=gcps))).summary
+    assert s["n_outliers"] == 1 and s["outliers"] == [misplaced]
+    assert s["camera_fit"] == f"camera similarity (GNSS fit over the {len(truth) - 1} consensus inliers)"
+    assert s["rmse_m"] > 50  # the least-squares fit over every image is dragged by metres ...
+    rows = {row["gcp"]: row for row in s["gcp_points"]}
+    for k, error in enumerate(INJECTED):  # ... the GCP errors are still exactly the injected survey errors
+        assert np.allclose(rows[f"gcp{k}"]["error_enu_m"], -error, atol=1e-6), (k, rows[f"gcp{k}"])
+
+
 def test_gcp_cli_and_untriangulable_points(gcp_scene: tuple[Path, Path, pycolmap.Reconstruction],
                                            tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     root, gnss, reconstruction = gcp_scene
