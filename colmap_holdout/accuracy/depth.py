@@ -126,8 +126,17 @@ def focal_values(camera: pycolmap.Camera, params: Sequence[float] | None = None)
 
 def with_focal_factors(reconstruction: pycolmap.Reconstruction,
                        factors: Mapping[int, float]) -> pycolmap.Reconstruction:
-    """A copy of the model with each listed camera's focal lengths (fx and fy alike) multiplied."""
+    """A copy of the model with each listed camera's focal lengths (fx and fy alike) multiplied.
+
+    The copy is moved so that its camera centres' mean is the origin: a georeferenced model
+    (UTM, ECEF: coordinates of 10^5 to 10^7 m) left where it is conditions the bundle
+    adjustment so badly that it stops at its iteration cap short of the minimum (the sample in
+    UTM gave a depth bound 2.5 times too tight). Nothing the profile measures moves with it.
+    """
     model = pycolmap.Reconstruction(reconstruction)
+    centres = np.array([model.image(i).projection_center() for i in model.reg_image_ids()], dtype=np.float64)
+    if len(centres):
+        model.transform(pycolmap.Sim3d(1.0, pycolmap.Rotation3d(), -centres.reshape(-1, 3).mean(axis=0)))
     for camera_id, factor in factors.items():
         camera = model.camera(camera_id)
         params = np.array(camera.params, dtype=np.float64)

@@ -15,8 +15,11 @@ from conftest import DATA
 from georeferenced import UTM, Sample, make_copies, read_sample
 from helpers import assert_one_line_error, run_cli
 
+from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.delivered import parse_model_frame
+from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.errors import BadInputError
+from colmap_holdout.io.workspace import load_workspace
 from colmap_holdout.sample import sample_workspace
 
 #: One xdist worker runs this module, so its module-scoped fixtures are built once.
@@ -82,6 +85,21 @@ def test_a_3m_east_shift_shows_as_delivered_and_not_after_the_fit(copies: dict[s
     assert survey["mean_e"] == pytest.approx(3.0, abs=0.1)
     assert any("systematic offset of 3 m east" in w for w in survey["warnings"])
     assert not any("systematic" in w for w in clean["survey_delivered"]["warnings"])
+
+
+def test_the_depth_profile_is_the_same_in_a_georeferenced_frame(copies: dict[str, Path]) -> None:
+    """UTM and ECEF coordinates (10^5 to 10^7 m) refit as well as the local model: the same depth bound.
+
+    Before the refits were centred, the UTM copy's bundle adjustments stopped at their iteration
+    cap (a bound of 2.45 m instead of 6.02 m, too tight) and the ECEF copy's were unusable.
+    """
+    keys = ("depth_uncertainty_m", "depth_stiffness", "focal_tolerance", "depth_per_focal")
+    local = align_workspace(load_workspace(sample_workspace()), AlignParameters(ReferenceOptions())).summary
+    assert local["depth_uncertainty_m"] == pytest.approx(6.02, abs=0.01)
+    for copy in ("utm", "ecef"):
+        s = align_workspace(load_workspace(copies[copy]), AlignParameters(ReferenceOptions())).summary
+        for key in keys:
+            assert s[key] == pytest.approx(local[key], rel=1e-5), (copy, key, s[key], local[key])
 
 
 @pytest.mark.parametrize(("copy", "frame", "message"), [
