@@ -206,6 +206,11 @@ def registered_image_names(reconstruction: pycolmap.Reconstruction) -> set[str]:
     return {reconstruction.image(i).name for i in reconstruction.reg_image_ids()}
 
 
+#: glog's FATAL: without --verbose COLMAP prints nothing of its own, not even its errors ("Failed to
+#: create any sparse model"): the tool reports every outcome itself, in one line.
+QUIET_LOG_LEVEL = 3
+
+
 @contextmanager
 def colmap_log_level(level: int) -> Iterator[None]:
     """Raise COLMAP's (glog) minimum log level for the duration, e.g. to keep a progress bar readable."""
