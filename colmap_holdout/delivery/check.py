@@ -51,6 +51,7 @@ from colmap_holdout.delivery.checkpoints import (
     GCP_CHECK_FIELDS,
     external_from_checkpoints,
     gcps_judge_external,
+    missing_reason,
     points_figure,
 )
 from colmap_holdout.delivery.depth_rules import (
@@ -414,6 +415,8 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
                                        "surface_dz_p5_m", "surface_dz_p95_m", "surface_n_uncovered")},
         **depth_evidence(s)}
     lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value in measured]
+    if gcp is None and s.get("gcp_in_sample"):  # an ODM project's own GCPs: say why they do not decide
+        lines.append(f"GCP checkpoints: none, {missing_reason(s)}")
     line = depth_line(s)
     lines += ([line] if line else []) + evidence_of_points(s)
     warnings = depth_warnings(s)
