@@ -177,8 +177,12 @@ class CheckResult(Result):
         return document
 
 
-def completeness_finding(score_summary: dict[str, Any], min_registration: float) -> Finding:
-    """Registration rate, number of models and the scored model's share of the registered images."""
+def completeness_finding(score_summary: dict[str, Any], min_registration: float,
+                         images: str = "database images") -> Finding:
+    """Registration rate, number of models and the scored model's share of the registered images.
+
+    ``images`` names what the rate counts: a COLMAP database's images, an OpenSfM/ODM project's.
+    """
     models = score_summary["models"]
     n_models = len(models)
     total_registered = sum(model["n_registered"] for model in models)
@@ -190,7 +194,7 @@ def completeness_finding(score_summary: dict[str, Any], min_registration: float)
                 "n_models": n_models, "scored_model": score_summary["scored_model"],
                 "scored_model_share": share, "min_registration": min_registration,
                 "models": [{"index": m["index"], "n_registered": m["n_registered"]} for m in models]}
-    lines = [f"registration rate: {rate:.3f} ({scored}/{n_database} database images in the scored model)"
+    lines = [f"registration rate: {rate:.3f} ({scored}/{n_database} {images} in the scored model)"
              if rate is not None else f"registration rate: unknown (no database); {scored} images registered",
              f"models: {n_models}" + (f" (the scored model holds {share:.1%} of the {total_registered} registered "
                                       "images)" if n_models > 1 and share is not None else "")]
@@ -563,7 +567,8 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     if params.tolerance_gsd is not None and not referenced:
         raise no_reference_error(params.tolerance_gsd, reason or "no external reference")
     score = score_workspace(workspace, params.score_parameters(), progress)
-    findings = [completeness_finding(score.summary, params.min_registration), internal_finding(score)]
+    counted = "images of the project" if workspace.delivery is not None else "database images"  # OpenSfM/ODM
+    findings = [completeness_finding(score.summary, params.min_registration, counted), internal_finding(score)]
     notes: list[str] = []
     align: Result | None = None
     tolerance_m, tolerance_label = params.tolerance_m, None
