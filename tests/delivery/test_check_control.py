@@ -118,6 +118,7 @@ def test_odm_own_gcps_with_camera_gnss_never_fill_gcp_rmse(sample: Sample, tmp_p
     assert s["control_rmse_m"] < 0.2 and s["n_control"] == 12 and s["checkpoint_rmse_m"] is None
     assert s["gcp_rmse_m"] is None  # SPEC: gcp_rmse_m never includes control points
     assert code == 5 and own["findings"][3]["verdict"] == "UNVERIFIED"
-    assert own["findings"][0]["lines"][0] == "registration rate: 1.000 (18/18 images of the project in the scored model)"
+    completeness = own["findings"][0]["lines"][0]
+    assert completeness == "registration rate: 1.000 (18/18 images of the project in the scored model)"
     assert "GCP checkpoints: none, only the delivery's own GCPs (in-sample: ODM fitted the model to them); name " \
            "checkpoints or give them in their own file (--checkpoints)" in own["findings"][3]["lines"]
