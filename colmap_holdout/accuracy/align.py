@@ -123,7 +123,8 @@ class AlignParameters:
 @dataclass
 class GnssAlignment:
     """The camera fit into metres, the split fit, and their statistics; the images with GNSS, their centres and
-    positions. ``similarity`` is the fit over the consensus inliers (over every image without a consensus)."""
+    positions. ``similarity`` is the fit over the consensus inliers (over every image without a consensus), named
+    by ``summary["camera_fit"]``."""
 
     frame: LocalFrame
     similarity: Similarity
@@ -134,7 +135,6 @@ class GnssAlignment:
     centres: np.ndarray
     enu: np.ndarray
     times: CaptureTimes = field(default_factory=CaptureTimes.none)
-    similarity_label: str = "camera similarity"
 
 
 def fix_row(fix: GnssFix, enu: np.ndarray) -> dict[str, Any]:
@@ -271,7 +271,7 @@ def align_gnss(reconstruction: pycolmap.Reconstruction, names: Sequence[str], he
                         f"position and are not in the fit ({shown})")
     summary["camera_fit"] = camera_fit_label
     return GnssAlignment(frame, camera_fit, summary, rows, camera_notes + notes, common, centres, enu,
-                         times or CaptureTimes.none(), camera_fit_label)
+                         times or CaptureTimes.none())
 
 
 def empty_gnss_summary() -> dict[str, Any]:
@@ -293,7 +293,7 @@ def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -
         if gcps is not None and gcps.similarity is not None and gcps.frame is not None:  # --model-frame, no GNSS
             return gcps.similarity, gcps.frame, "the declared frame (--model-frame, no fit to any reference)"
         return None
-    return alignment.similarity, alignment.frame, alignment.similarity_label
+    return alignment.similarity, alignment.frame, alignment.summary["camera_fit"]
 
 
 def surface_fields(reconstruction: pycolmap.Reconstruction, metric: Metric | None,

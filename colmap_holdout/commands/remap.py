@@ -20,7 +20,7 @@ from colmap_holdout.io.model_files import model_format
 from colmap_holdout.io.opensfm import reject_without_database
 from colmap_holdout.io.result import STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace
-from colmap_holdout.remap.mapping import MAPPERS, QUIET_LOG_LEVEL, colmap_log_level
+from colmap_holdout.remap.mapping import MAPPERS, colmap_log
 from colmap_holdout.remap.stability import OUTPUT_NAME, RemapInput, RemapParameters, plan_images, remap_workspace
 
 IMAGE_COLUMNS = (("name", "image"), ("reregistered", "re-reg."), ("rot_err_deg", "rot°"), ("dir_err_deg", "dir°"),
@@ -165,7 +165,7 @@ def remap(workspace: Path | None, input_path: Path | None, database_path: Path |
     plan = plan_images(source, params)  # every bad input fails here, before any progress display
     check_destination(output, force)
     console = Console(highlight=False)
-    with colmap_log_level(0 if verbose else QUIET_LOG_LEVEL), \
+    with colmap_log(verbose), \
             Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                      console=console, transient=True, disable=quiet) as progress:
         result = remap_workspace(source, output, params, force, progress_factory(progress), plan)

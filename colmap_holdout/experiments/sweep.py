@@ -57,7 +57,7 @@ from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_execu
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace, load_workspace, read_model, registered_names
 from colmap_holdout.meta import __version__
-from colmap_holdout.remap.mapping import QUIET_LOG_LEVEL, colmap_log_level
+from colmap_holdout.remap.mapping import colmap_log
 from colmap_holdout.remap.stability import RemapInput, RemapParameters, remap_workspace
 
 MODES = ("sparsity", "corruption", "fraction", "tau", "seeds", "variants")
@@ -509,7 +509,7 @@ def run_level(job: LevelJob) -> dict[str, Any]:
     """A worker's job: compute one level and write its ``row.json`` (atomically, last)."""
     job.folder.mkdir(parents=True, exist_ok=True)
     clear_partials(job.folder)
-    with colmap_log_level(0 if job.verbose else QUIET_LOG_LEVEL):
+    with colmap_log(job.verbose):
         row = compute_level(job)
     commit_level(job.folder, row_document(job, row))
     return row

@@ -84,7 +84,7 @@ from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_execu
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.io.workspace import load_workspace, read_model
 from colmap_holdout.meta import __version__
-from colmap_holdout.remap.mapping import QUIET_LOG_LEVEL, colmap_log_level
+from colmap_holdout.remap.mapping import colmap_log
 
 MODE = "variants"
 FEATURES_FOLDER = "features"
@@ -289,7 +289,7 @@ def run_variant(job: VariantJob, on_stage: VariantStageCallback | None = None) -
     job.folder.mkdir(parents=True, exist_ok=True)
     clear_staging(job.folder)
     callback = partial(on_stage, job.label) if on_stage is not None else None
-    with colmap_log_level(0 if job.verbose else QUIET_LOG_LEVEL):
+    with colmap_log(job.verbose):
         row = compute_variant(job, callback)
     commit_level(job.folder, row_document(job, row))
     return row
@@ -309,7 +309,7 @@ class ExtractionJob:
 
 def run_extraction(job: ExtractionJob) -> Features:
     """Build (or find) one shared feature database."""
-    with colmap_log_level(0 if job.verbose else QUIET_LOG_LEVEL):
+    with colmap_log(job.verbose):
         return extract_shared(job.folder, job.image_path, job.variant, job.camera, job.num_threads)
 
 

@@ -220,3 +220,8 @@ def colmap_log_level(level: int) -> Iterator[None]:
         yield
     finally:
         pycolmap.logging.minloglevel = previous
+
+
+def colmap_log(verbose: bool) -> contextlib.AbstractContextManager[None]:
+    """COLMAP's own log as the user asked: all of it with ``--verbose``, else nothing below FATAL."""
+    return colmap_log_level(0 if verbose else QUIET_LOG_LEVEL)
