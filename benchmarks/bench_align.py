@@ -37,12 +37,12 @@ import pycolmap
 from synthetic_strip import strip_reconstruction
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace, consensus_and_cv
-from colmap_holdout.accuracy.consensus import ConsensusOptions, choose_sigma, consensus_fit
-from colmap_holdout.accuracy.crossval import cross_validate
+from colmap_holdout.accuracy.cameras.consensus import ConsensusOptions, choose_sigma, consensus_fit
+from colmap_holdout.accuracy.cameras.crossval import cross_validate
+from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
 from colmap_holdout.accuracy.gnss import GnssFix, LocalFrame
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import fit_similarity, residual_vectors, robust_refit
 from colmap_holdout.holdout.split import hashed_holdout
 from colmap_holdout.io.workspace import load_workspace

@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from colmap_holdout.accuracy.control import columns_swapped, control_fit, leave_one_out
+from colmap_holdout.accuracy.control.similarity import columns_swapped, control_fit, leave_one_out
 
 
 def survey(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

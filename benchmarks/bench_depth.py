@@ -8,7 +8,7 @@ a grid of straight-down cameras at 50 m over flat ground (15 x 20 cameras for 30
 25 x 40 for 1,000), 15 ground points per image, 0.5 px observation noise. ``full BA`` is
 one pycolmap bundle adjustment of the noisy model with the focal length refined (default
 Ceres options, at most 100 iterations): the delivery's own final adjustment, which gives
-the delivered model. ``profile`` is :func:`colmap_holdout.accuracy.depth.depth_profile`
+the delivered model. ``profile`` is :func:`colmap_holdout.accuracy.points.depth.depth_profile`
 on that delivered model at k = 1 and the default factors 0.9 and 1.1 (three adjustments
 with the focal length fixed, each warm-started from the delivered model, and the
 measurements), with the camera GNSS part: after each refit a similarity fit of every
@@ -33,8 +33,8 @@ import pycolmap
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "accuracy"))
 from nadir_scene import grid_centres, ground_points, true_reconstruction  # noqa: E402
 
-from colmap_holdout.accuracy.depth import adjust_fixed_focal, depth_profile  # noqa: E402
-from colmap_holdout.accuracy.depth_gnss import GnssAnchor  # noqa: E402
+from colmap_holdout.accuracy.points.depth import adjust_fixed_focal, depth_profile  # noqa: E402
+from colmap_holdout.accuracy.points.depth_gnss import GnssAnchor  # noqa: E402
 from colmap_holdout.io.observations import observations_from_objects  # noqa: E402
 
 TARGET_RATIO = 2.5

@@ -29,7 +29,7 @@ import numpy as np
 from pyproj import Transformer
 
 from colmap_holdout.accuracy.gnss import LocalFrame
-from colmap_holdout.accuracy.surface import compare_surface, load_surface
+from colmap_holdout.accuracy.points.surface import compare_surface, load_surface
 
 CRS = "EPSG:32615"
 CENTRE = (46.84266, -91.99400)

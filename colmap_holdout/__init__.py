@@ -25,7 +25,7 @@ from colmap_holdout.meta import CAVEAT, __version__
 if TYPE_CHECKING:
     from colmap_holdout.accuracy.align import AlignParameters, align_workspace
     from colmap_holdout.delivery.check import CheckParameters, CheckResult, check_workspace
-    from colmap_holdout.delivery.report import render_report
+    from colmap_holdout.delivery.report.html import render_report
     from colmap_holdout.experiments.sweep import SweepParameters, sweep_workspace
     from colmap_holdout.experiments.variant_sweep import VariantSettings, resolve_variant_input, sweep_variants
     from colmap_holdout.experiments.variants import Variant, load_variants
@@ -42,7 +42,7 @@ PUBLIC = {
     "CheckParameters": "colmap_holdout.delivery.check",
     "CheckResult": "colmap_holdout.delivery.check",
     "check_workspace": "colmap_holdout.delivery.check",
-    "render_report": "colmap_holdout.delivery.report",
+    "render_report": "colmap_holdout.delivery.report.html",
     "SweepParameters": "colmap_holdout.experiments.sweep",
     "sweep_workspace": "colmap_holdout.experiments.sweep",
     "VariantSettings": "colmap_holdout.experiments.variant_sweep",

@@ -24,13 +24,16 @@ from conftest import synthetic_reconstruction
 from helpers import run_cli
 from test_align import TRUE_SCALE, true_metric, write_gnss_file
 
-from colmap_holdout.accuracy import align, depth, points, sim3
+from colmap_holdout import durable
+from colmap_holdout.accuracy import align, sim3
 from colmap_holdout.accuracy.gnss import frames
+from colmap_holdout.accuracy.points import depth
+from colmap_holdout.accuracy.points import evidence as points
 from colmap_holdout.db import copy as db_copy
 from colmap_holdout.delivery import check
 from colmap_holdout.harness import degrade
 from colmap_holdout.holdout import relocalize, score
-from colmap_holdout.io import output, workspace
+from colmap_holdout.io import workspace
 from colmap_holdout.remap import stability
 
 Fault = Callable[[pytest.MonkeyPatch, Path], None]
@@ -109,11 +112,11 @@ def database_corrupt_midway(_: pytest.MonkeyPatch, root: Path) -> None:
 
 
 def disk_full_on_write(mp: pytest.MonkeyPatch, _: Path) -> None:
-    mp.setattr(output.os, "fsync", raising(OSError(errno.ENOSPC, "No space left on device")))
+    mp.setattr(durable.os, "fsync", raising(OSError(errno.ENOSPC, "No space left on device")))
 
 
 def rename_denied(mp: pytest.MonkeyPatch, _: Path) -> None:
-    mp.setattr(output.os, "replace", raising(PermissionError(errno.EACCES, "Permission denied")))
+    mp.setattr(durable.os, "replace", raising(PermissionError(errno.EACCES, "Permission denied")))
 
 
 def interrupted_midway(mp: pytest.MonkeyPatch, _: Path) -> None:

@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from colmap_holdout.accuracy.gcps import parse_gcp_list
+from colmap_holdout.accuracy.control.gcps import parse_gcp_list
 from colmap_holdout.accuracy.gnss.exif import UnreadableExifError, exif_gps, image_dji_fields, read_exif_tags
 from colmap_holdout.accuracy.gnss.textfile import parse_rows
 from colmap_holdout.accuracy.gnss.xmp import XMP_HEADER, dji_fields, find_packet

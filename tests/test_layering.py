@@ -19,15 +19,17 @@ PACKAGE = Path(__file__).resolve().parent.parent / "colmap_holdout"
 #: (workspace I/O, SQLite, errors) may import freely within itself; above it, a part sees
 #: only itself and lower layers.
 LAYERS: dict[str, int] = {
-    "errors": 0, "meta": 0, "io": 0, "db": 0, "sample": 0,
-    "holdout": 1,
-    "remap": 2, "harness": 2, "accuracy": 2,
-    "delivery": 3, "experiments": 3,
-    "commands": 4, "__main__": 4, "": 4,
+    "errors": 0, "meta": 0, "durable": 0, "sample": 0,
+    "db": 1,
+    "io": 2,
+    "holdout": 3,
+    "remap": 4, "harness": 4, "accuracy": 4,
+    "delivery": 5, "experiments": 5,
+    "commands": 6, "__main__": 6, "": 6,
 }
 
 #: Layers whose parts may not import each other (the bottom and the top may).
-SEALED = {1, 2, 3}
+SEALED = {3, 4, 5}
 
 
 def part_of(module: str, package: str) -> str:
@@ -59,8 +61,8 @@ def imported_modules(path: Path, module: str, package: str) -> list[tuple[int, s
             if target == package:  # ``from pkg import part`` imports the part; any other name, the root
                 found += [(node.lineno, f"{target}.{alias.name}" if alias.name in LAYERS else target)
                           for alias in node.names]
-            else:
-                found.append((node.lineno, target))
+            else:  # each name, as a submodule or an attribute: ``from pkg.part import mod`` imports ``pkg.part.mod``
+                found += [(node.lineno, f"{target}.{alias.name}") for alias in node.names]
     return [(line, name) for line, name in found if name == package or name.startswith(package + ".")]
 
 
@@ -132,3 +134,33 @@ def test_a_sideways_import_fails(toy_package: Path) -> None:
     write(toy_package, "remap/__init__.py")
     write(toy_package, "remap/stability.py", "from toy import accuracy\n")
     assert layering_violations(toy_package, "toy", LAYERS) == ["toy/remap/stability.py:1: remap imports accuracy"]
+
+
+def unit_of(module: str) -> str:
+    """A module's sub-package or top-level module inside its part: ``pkg.accuracy.control.gcps`` -> ``accuracy.control``."""
+    return ".".join(module.split(".")[1:3])
+
+
+def unit_cycles(root: Path, package: str) -> list[list[str]]:
+    """The import cycles between units (sub-packages, or a part's top-level modules), each sorted."""
+    import networkx as nx
+
+    graph = nx.DiGraph()
+    for path in sorted(root.rglob("*.py")):
+        source = unit_of(module_name(path, root, package))
+        for _line, target in imported_modules(path, module_name(path, root, package), package):
+            destination = unit_of(target)
+            if destination != source and destination.split(".")[0] == source.split(".")[0]:
+                graph.add_edge(source, destination)
+    return sorted(sorted(c) for c in nx.strongly_connected_components(graph) if len(c) > 1)
+
+
+def test_no_import_cycle_between_sub_packages() -> None:
+    assert unit_cycles(PACKAGE, "colmap_holdout") == []
+
+
+def test_a_planted_cycle_between_sub_packages_fails(toy_package: Path) -> None:
+    write(toy_package, "accuracy/gnss/__init__.py", "from toy.accuracy import align\n")
+    assert unit_cycles(toy_package, "toy") == []  # one way only
+    write(toy_package, "accuracy/align.py", "from toy.holdout import score\nfrom toy.accuracy.gnss import fix\n")
+    assert unit_cycles(toy_package, "toy") == [["accuracy.align", "accuracy.gnss"]]

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.consensus import (
+from colmap_holdout.accuracy.cameras.consensus import (
     ConsensusOptions,
     choose_sigma,
     consensus_fit,
@@ -24,18 +24,19 @@ from colmap_holdout.accuracy.consensus import (
     consensus_summary,
     outlier_note,
 )
-from colmap_holdout.accuracy.crossval import cross_validate, cv_rows, cv_summary
-from colmap_holdout.accuracy.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
-from colmap_holdout.accuracy.depth_gnss import GnssAnchor
-from colmap_holdout.accuracy.gcp_inputs import gcp_step
-from colmap_holdout.accuracy.gcp_reference import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
+from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv_summary
+from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
+from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
+from colmap_holdout.accuracy.control.inputs import gcp_step
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times, workspace_request
 from colmap_holdout.accuracy.options import ReferenceOptions, ordered
-from colmap_holdout.accuracy.points import DepthRequest, depth_fields
+from colmap_holdout.accuracy.points.depth_gnss import GnssAnchor
+from colmap_holdout.accuracy.points.evidence import DepthRequest, depth_fields
+from colmap_holdout.accuracy.points.surface import SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.reference import PosedImages, compare_to_reference
-from colmap_holdout.accuracy.shapes import consensus_shapes
 from colmap_holdout.accuracy.sim3 import (
     MIN_POINTS,
     ROBUST_DROP_FRACTION,
@@ -47,7 +48,6 @@ from colmap_holdout.accuracy.sim3 import (
     robust_refit,
     stats_fields,
 )
-from colmap_holdout.accuracy.surface import SURFACE_FIGURES, evaluate_surface
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.accuracy.survey_data.fields import SurveyDataRequest, survey_data_fields
 from colmap_holdout.errors import BadInputError

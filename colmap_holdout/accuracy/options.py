@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
-from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.points.surface import DEFAULT_RADIUS_M
 from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 
 #: Options written to the JSON ``parameters`` only when given (older outputs, and the golden ones, lack them).

@@ -10,11 +10,11 @@ from rich.console import Console
 from rich.markup import escape
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
-from colmap_holdout.accuracy.gcp_reference import outlier_line
+from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.cameras.shapes import shape_lines, shape_warnings, smooth_run_parts
+from colmap_holdout.accuracy.control.frame import outlier_line
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.accuracy.shapes import shape_lines, shape_warnings, smooth_run_parts
 from colmap_holdout.accuracy.survey_data.lines import coverage_warnings, orientation_warnings, survey_lines
 from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.commands import common

@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
-from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.points.surface import DEFAULT_RADIUS_M
 from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 from colmap_holdout.commands import common
 from colmap_holdout.commands.options import (
@@ -46,14 +46,12 @@ from colmap_holdout.delivery.batch import (
 from colmap_holdout.delivery.check import (
     DEFAULT_MIN_REGISTRATION,
     DEFAULT_TOLERANCE_M,
-    FAIL,
     GCP_FILE_NAME,
     OUTPUT_NAME,
-    PASS,
-    UNVERIFIED,
     CheckParameters,
     check_workspace,
 )
+from colmap_holdout.delivery.findings.finding import FAIL, PASS, UNVERIFIED
 from colmap_holdout.delivery.tolerance import GsdMultiple
 from colmap_holdout.errors import BadInputError, CheckFailedError, UnverifiedError
 from colmap_holdout.io.output import resolve_output, to_json, write_json_atomic

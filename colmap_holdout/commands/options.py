@@ -9,8 +9,8 @@ from typing import Any
 
 import click
 
-from colmap_holdout.accuracy.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
-from colmap_holdout.accuracy.surface import DEFAULT_RADIUS_M
+from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
+from colmap_holdout.accuracy.points.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.parallel import DASK_CONNECT_TIMEOUT_S
 
@@ -71,7 +71,7 @@ def model_frame_value(context: click.Context, parameter: click.Parameter, text: 
     """``--model-frame``, checked before any work (bad input is one line) and normalised (``ECEF`` is ``ecef``)."""
     if text is None:
         return None
-    from colmap_holdout.accuracy.delivered import parse_model_frame  # pyproj: only when the option is given
+    from colmap_holdout.accuracy.cameras.delivered import parse_model_frame  # pyproj: only when the option is given
 
     return parse_model_frame(text).label
 

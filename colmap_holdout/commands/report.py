@@ -13,7 +13,7 @@ from colmap_holdout.commands.options import PathType, workspace_options
 from colmap_holdout.delivery.batch import Target, reusable_document
 from colmap_holdout.delivery.check import OUTPUT_NAME as CHECK_NAME
 from colmap_holdout.delivery.check import check_workspace
-from colmap_holdout.delivery.report import OUTPUT_NAME, render_report
+from colmap_holdout.delivery.report.html import OUTPUT_NAME, render_report
 from colmap_holdout.delivery.tolerance import GsdMultiple
 from colmap_holdout.io.output import resolve_output, write_text_atomic
 

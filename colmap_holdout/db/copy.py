@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import TypeVar
 
 from colmap_holdout.db.connection import database_error, open_readonly, pending_wal
+from colmap_holdout.durable import current_umask, fsync_folder, fsync_tree
 from colmap_holdout.errors import BadInputError
-from colmap_holdout.io.output import current_umask, fsync_folder, fsync_tree
 
 T = TypeVar("T")
 

@@ -19,18 +19,9 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from colmap_holdout.delivery.check import (
-    ERROR,
-    FAIL,
-    GCP_FILE_NAME,
-    PASS,
-    UNVERIFIED,
-    VERDICT_ORDER,
-    CheckParameters,
-    check_workspace,
-    checkpoint_file,
-    input_hashes,
-)
+from colmap_holdout.delivery.check import GCP_FILE_NAME, CheckParameters, check_workspace, checkpoint_file
+from colmap_holdout.delivery.findings.finding import ERROR, FAIL, PASS, UNVERIFIED, VERDICT_ORDER
+from colmap_holdout.delivery.hashes import input_hashes
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.io.delivered import FORMAT_COLMAP
 from colmap_holdout.io.opensfm import locate_delivery

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from colmap_holdout.durable import write_atomic
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
 from colmap_holdout.experiments.stats.table import Capture, require_columns
-from colmap_holdout.io.output import write_atomic
 
 PLOT_EXTRA = "install colmap-holdout[plot] (matplotlib)"
 DPI = 150

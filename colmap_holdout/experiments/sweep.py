@@ -40,6 +40,7 @@ from colmap_holdout.accuracy.align import AlignParameters, align_workspace
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import ROBUST_DROP_FRACTION, fit_similarity, robust_refit
+from colmap_holdout.durable import fsync_folder, fsync_tree
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.experiments.proxies import model_proxies
 from colmap_holdout.harness.degrade import (
@@ -52,7 +53,7 @@ from colmap_holdout.harness.degrade import (
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
 from colmap_holdout.io.opensfm import reject_without_database
-from colmap_holdout.io.output import fsync_folder, fsync_tree, write_json_atomic, write_text_atomic
+from colmap_holdout.io.output import write_json_atomic, write_text_atomic
 from colmap_holdout.io.parallel import Executor, OnDone, TaskOutcome, make_executor
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace, load_workspace, read_model, registered_names

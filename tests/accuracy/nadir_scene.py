@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.depth import adjust_fixed_focal
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.points.depth import adjust_fixed_focal
 
 FRAME = LocalFrame(50.8225, -0.1372, 20.0)
 FOCAL_PX = 1000.0

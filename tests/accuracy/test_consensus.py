@@ -12,7 +12,7 @@ from helpers import assert_one_line_error, run_cli
 from test_align import FRAME, centres_by_name, true_metric, write_gnss_file
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.consensus import (
+from colmap_holdout.accuracy.cameras.consensus import (
     CLASS_SIGMA_M,
     MAX_ROUNDS,
     ConsensusOptions,
@@ -21,7 +21,8 @@ from colmap_holdout.accuracy.consensus import (
 )
 from colmap_holdout.accuracy.gnss import GnssFix
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.delivery.check import FAIL, external_finding
+from colmap_holdout.delivery.findings.external import external_finding
+from colmap_holdout.delivery.findings.finding import FAIL
 from colmap_holdout.io.workspace import load_workspace
 
 #: Per-axis GNSS noise of the synthetic scenes (metres) and the sigma given to the fit.

@@ -259,7 +259,7 @@ def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Pa
 
 def test_batched_leave_one_out_equals_one_fit_per_point() -> None:
     """The batched closed form gives, fold by fold, the residuals of the tool's own (pycolmap) similarity fit."""
-    from colmap_holdout.accuracy.control import leave_one_out
+    from colmap_holdout.accuracy.control.similarity import leave_one_out
     from colmap_holdout.accuracy.sim3 import fit_similarity
 
     rng = np.random.default_rng(7)

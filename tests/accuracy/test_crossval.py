@@ -13,7 +13,7 @@ from test_consensus import DISPLACEMENT_M, NOISE_M, scene
 from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.crossval import cross_validate, fold_of
+from colmap_holdout.accuracy.cameras.crossval import cross_validate, fold_of
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import fit_similarity

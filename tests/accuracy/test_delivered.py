@@ -16,7 +16,7 @@ from georeferenced import UTM, Sample, make_copies, read_sample
 from helpers import assert_one_line_error, run_cli
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.delivered import parse_model_frame
+from colmap_holdout.accuracy.cameras.delivered import parse_model_frame
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace

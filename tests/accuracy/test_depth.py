@@ -13,10 +13,10 @@ from helpers import run_cli
 from nadir_scene import build_nadir_scene
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.depth import FOCAL_TOLERANCE_CAP, depth_profile
-from colmap_holdout.accuracy.focal import AMBER, GREEN, RED, drift_band
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.options import ReferenceOptions
+from colmap_holdout.accuracy.points.depth import FOCAL_TOLERANCE_CAP, depth_profile
+from colmap_holdout.accuracy.points.focal import AMBER, GREEN, RED, drift_band
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.io.observations import observations_from_objects
 from colmap_holdout.io.workspace import load_workspace

@@ -9,11 +9,12 @@ import pytest
 from nadir_scene import build_nadir_scene
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.depth import FOCAL_TOLERANCE_CAP
-from colmap_holdout.accuracy.depth_gnss import GnssWidth, combined_tolerance
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.delivery.check import FAIL, PASS, UNVERIFIED, points_finding
-from colmap_holdout.delivery.depth_rules import gnss_places_focal_elsewhere, profile_fixes_depth
+from colmap_holdout.accuracy.points.depth import FOCAL_TOLERANCE_CAP
+from colmap_holdout.accuracy.points.depth_gnss import GnssWidth, combined_tolerance
+from colmap_holdout.delivery.findings.depth_rules import gnss_places_focal_elsewhere, profile_fixes_depth
+from colmap_holdout.delivery.findings.finding import FAIL, PASS, UNVERIFIED
+from colmap_holdout.delivery.findings.points import points_finding
 from colmap_holdout.io.workspace import load_workspace
 from colmap_holdout.sample import sample_workspace
 

@@ -13,7 +13,7 @@ from pyproj import Transformer
 from test_align import FRAME, centres_by_name, synthetic_model, true_metric, write_gnss_file
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.accuracy.gcps import parse_gcp_list
+from colmap_holdout.accuracy.control.gcps import parse_gcp_list
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.survey_data.overlap import map_counts
 from colmap_holdout.errors import BadInputError

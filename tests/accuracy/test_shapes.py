@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from test_align import TRUE_ROTATION, TRUE_SCALE, TRUE_TRANSLATION
 
-from colmap_holdout.accuracy.consensus import consensus_fit
-from colmap_holdout.accuracy.shapes import (
+from colmap_holdout.accuracy.cameras.consensus import consensus_fit
+from colmap_holdout.accuracy.cameras.shapes import (
     ORDER_NAME,
     ORDER_TIME,
     ResidualShapes,

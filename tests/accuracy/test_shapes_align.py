@@ -20,7 +20,8 @@ from colmap_holdout.accuracy.gnss.capture_time import SOURCE_FILE_TIME, parse_ex
 from colmap_holdout.accuracy.gnss.exif import read_capture_times
 from colmap_holdout.accuracy.gnss.textfile import parse_rows
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.delivery.check import FAIL, external_finding, outlier_headline
+from colmap_holdout.delivery.findings.external import external_finding, outlier_headline
+from colmap_holdout.delivery.findings.finding import FAIL
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.workspace import load_workspace
 

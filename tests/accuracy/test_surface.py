@@ -30,10 +30,10 @@ from test_align import (
 )
 
 from colmap_holdout.accuracy.gnss import LocalFrame
+from colmap_holdout.accuracy.points.surface import NEIGHBOURS, compare_surface, load_surface, median_within, nmad
 from colmap_holdout.accuracy.sim3 import Similarity
-from colmap_holdout.accuracy.surface import NEIGHBOURS, compare_surface, load_surface, median_within, nmad
-from colmap_holdout.delivery.report import render_report
-from colmap_holdout.delivery.surface_map import surface_section
+from colmap_holdout.delivery.report.html import render_report
+from colmap_holdout.delivery.report.surface_map import surface_section
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.sample import sample_workspace
 

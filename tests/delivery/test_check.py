@@ -16,16 +16,8 @@ from tolerance import assert_same_data
 from colmap_holdout import CAVEAT
 from colmap_holdout.accuracy.gnss import LocalFrame
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.delivery.check import (
-    FAIL,
-    PASS,
-    UNVERIFIED,
-    WARNING,
-    CheckParameters,
-    Finding,
-    check_workspace,
-    overall_verdict,
-)
+from colmap_holdout.delivery.check import CheckParameters, check_workspace
+from colmap_holdout.delivery.findings.finding import FAIL, PASS, UNVERIFIED, WARNING, Finding, overall_verdict
 from colmap_holdout.holdout.geometry import camera_centre
 from colmap_holdout.holdout.split import choose_holdout
 from colmap_holdout.io.workspace import load_workspace, registered_names

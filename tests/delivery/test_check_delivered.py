@@ -11,8 +11,8 @@ from georeferenced import make_copies, read_sample, write_checkpoints
 from helpers import run_cli
 
 from colmap_holdout.accuracy.survey import survey_statistics
-from colmap_holdout.delivery.check import judged_figure
-from colmap_holdout.delivery.report import survey_section
+from colmap_holdout.delivery.findings.external import judged_figure
+from colmap_holdout.delivery.report.html import survey_section
 
 #: One xdist worker runs this module, so its module-scoped fixtures are built once.
 pytestmark = pytest.mark.xdist_group("check_delivered")

@@ -15,7 +15,7 @@ from test_check import copy_sample
 from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
-from colmap_holdout.delivery.report import OUTPUT_NAME as REPORT_NAME
+from colmap_holdout.delivery.report.html import OUTPUT_NAME as REPORT_NAME
 from colmap_holdout.io.workspace import load_workspace
 
 #: Degrees of latitude: 0.09 deg is about 10.0 km north.

@@ -9,7 +9,8 @@ from typing import Any
 import pytest
 from helpers import run_cli
 
-from colmap_holdout.delivery.check import FAIL, PASS, POINTS, UNVERIFIED, WARNING, points_finding
+from colmap_holdout.delivery.findings.finding import FAIL, PASS, POINTS, UNVERIFIED, WARNING
+from colmap_holdout.delivery.findings.points import points_finding
 
 #: The sample's depth profile as align reports it (rounded), with no checkpoint and no surface.
 DEPTH = {"depth_profile_status": "ok", "depth_stiffness": 0.0042, "depth_per_focal": 0.764, "focal_tolerance": 0.155,

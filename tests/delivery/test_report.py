@@ -15,7 +15,7 @@ from helpers import run_cli
 from test_check import copy_sample
 
 from colmap_holdout import CAVEAT
-from colmap_holdout.delivery.report import OUTPUT_NAME
+from colmap_holdout.delivery.report.html import OUTPUT_NAME
 
 BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -9,9 +9,10 @@ from test_shapes import lawnmower, noise
 from test_shapes_align import flown_workspace, write_timed_gnss
 
 from colmap_holdout.accuracy.options import ReferenceOptions
-from colmap_holdout.delivery.check import FAIL, CheckParameters, check_workspace
-from colmap_holdout.delivery.report import render_report
-from colmap_holdout.delivery.shape_plots import shape_section
+from colmap_holdout.delivery.check import CheckParameters, check_workspace
+from colmap_holdout.delivery.findings.finding import FAIL
+from colmap_holdout.delivery.report.html import render_report
+from colmap_holdout.delivery.report.shape_plots import shape_section
 from colmap_holdout.io.workspace import load_workspace
 
 

@@ -12,7 +12,7 @@ from conftest import DATA
 from helpers import assert_one_line_error, run_cli
 from test_check import copy_sample
 
-from colmap_holdout.delivery.report import OUTPUT_NAME
+from colmap_holdout.delivery.report.html import OUTPUT_NAME
 
 BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 needs_images = pytest.mark.skipif(not BRIGHTON_IMAGES.is_dir(), reason="the sample's images "

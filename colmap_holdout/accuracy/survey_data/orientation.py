@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.shapes import capture_order, outlier_spans
+from colmap_holdout.accuracy.cameras.shapes import capture_order, outlier_spans
 from colmap_holdout.accuracy.survey_data.arrays import Array, percentiles
 
 DEFAULT_THRESHOLD_DEG = 10.0

@@ -6,7 +6,7 @@ every camera's focal length at ``k`` times its value (principal points as they a
 refines poses, points and the other intrinsics with pycolmap's bundle adjustment on a
 copy of the model, and measures the reprojection RMS and the scale-free depth ratio. k = 1
 is refit the same way (focal length fixed as delivered), and every part compares with that
-refit. After each refit the camera GNSS part (:mod:`colmap_holdout.accuracy.depth_gnss`)
+refit. After each refit the camera GNSS part (:mod:`colmap_holdout.accuracy.points.depth_gnss`)
 fits the consensus inliers' centres to their GNSS by a similarity. The figures say how far
 the focal length (and so the depth) could move unseen by the images and by the camera GNSS.
 """
@@ -21,7 +21,7 @@ import numpy as np
 import pycolmap
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.depth_gnss import GnssAnchor, GnssWidth, combined_tolerance
+from colmap_holdout.accuracy.points.depth_gnss import GnssAnchor, GnssWidth, combined_tolerance
 from colmap_holdout.io.observations import Observations, points_from_objects
 
 DEFAULT_DEPTH_FACTORS = (0.9, 1.1)

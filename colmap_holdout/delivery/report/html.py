@@ -7,8 +7,8 @@ out-of-sample triangles, consensus outliers as red crosses), the camera residual
 east-north arrows coloured by up, the depth profile (focal factor against the
 reprojection RMS rise and the depth, the focal prior marked), the focal drift and the
 barometric heights, the outliers listed first, the significant shapes of the camera
-residuals (:mod:`colmap_holdout.delivery.shape_plots`), the dz map against a reference
-surface (:mod:`colmap_holdout.delivery.surface_map`), the per-view and per-image tables, and the
+residuals (:mod:`colmap_holdout.delivery.report.shape_plots`), the dz map against a reference
+surface (:mod:`colmap_holdout.delivery.report.surface_map`), the per-view and per-image tables, and the
 survey statistics of every ``survey_*`` block of the alignment (per-axis bias, sigma and
 RMS; RMSE_H/V/3D, NSSDA 95%, CE90/LE90), as a surveyor's quality report lays them out.
 Every string from the data is escaped with
@@ -22,14 +22,14 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
-from colmap_holdout.accuracy.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
-from colmap_holdout.delivery.check import evidence_of_points
-from colmap_holdout.delivery.gcp_report import gcp_markers, gcp_section, gcps_on_camera_map
-from colmap_holdout.delivery.shape_plots import shape_section
-from colmap_holdout.delivery.surface_map import surface_section
-from colmap_holdout.delivery.survey_plots import survey_data_section
-from colmap_holdout.delivery.svg import colour_bar, ramp_colour, scale_bar
+from colmap_holdout.delivery.findings.points import evidence_of_points
+from colmap_holdout.delivery.report.gcp_tables import gcp_markers, gcp_section, gcps_on_camera_map
+from colmap_holdout.delivery.report.shape_plots import shape_section
+from colmap_holdout.delivery.report.surface_map import surface_section
+from colmap_holdout.delivery.report.survey_plots import survey_data_section
+from colmap_holdout.delivery.report.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.depth import PRIOR_DIFFERENCE, focal_values
+from colmap_holdout.accuracy.points.depth import PRIOR_DIFFERENCE, focal_values
 from colmap_holdout.db.cameras import CameraPrior
 
 GREEN = "green"

@@ -13,7 +13,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.survey_data.lines import survey_lines
 from colmap_holdout.accuracy.survey_data.overlap import map_counts
-from colmap_holdout.delivery.svg import scale_bar
+from colmap_holdout.delivery.report.svg import scale_bar
 from colmap_holdout.io.formatting import fmt
 
 SIZE, MARGIN, LEGEND_W = 520, 40, 170

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from html import escape
 from typing import Any
 
-from colmap_holdout.accuracy.shapes import dome_line, run_line, timing_line
+from colmap_holdout.accuracy.cameras.shapes import dome_line, run_line, timing_line
 
 WIDTH, HEIGHT, LEFT, RIGHT, TOP, BOTTOM = 760, 280, 64, 20, 16, 44
 INLIER, OUTLIER, FIT, BAND = "#21918c", "#cf222e", "#9a6700", "#fde2e1"

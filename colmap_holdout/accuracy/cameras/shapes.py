@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.consensus import Consensus
+from colmap_holdout.accuracy.cameras.consensus import Consensus
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 
 Array = NDArray[np.float64]

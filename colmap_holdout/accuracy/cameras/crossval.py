@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.consensus import consensus_fit
+from colmap_holdout.accuracy.cameras.consensus import consensus_fit
 from colmap_holdout.accuracy.sim3 import ResidualStats, residual_fields, residual_vectors, stats_fields
 from colmap_holdout.holdout.split import split_key
 

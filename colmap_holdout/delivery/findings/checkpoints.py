@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from colmap_holdout.accuracy.gcp_reference import CONTROL_REFERENCE as CONTROL
-from colmap_holdout.accuracy.gcp_reference import MODEL_FRAME, OUTLIER_MEANING, outlier_line
+from colmap_holdout.accuracy.control.frame import CONTROL_REFERENCE as CONTROL
+from colmap_holdout.accuracy.control.frame import MODEL_FRAME, OUTLIER_MEANING, outlier_line
 
 PASS = "PASS"
 FAIL = "FAIL"

@@ -14,16 +14,16 @@ from typing import Any
 
 import pycolmap
 
-from colmap_holdout.accuracy.baro import barometric_evidence, empty_baro, relative_altitudes
-from colmap_holdout.accuracy.depth import (
+from colmap_holdout.accuracy.points.baro import barometric_evidence, empty_baro, relative_altitudes
+from colmap_holdout.accuracy.points.depth import (
     DEFAULT_DEPTH_EPSILON,
     DEFAULT_DEPTH_FACTORS,
     EPSILON_NOTE,
     camera_heights,
     depth_profile,
 )
-from colmap_holdout.accuracy.depth_gnss import GnssAnchor
-from colmap_holdout.accuracy.focal import RED, focal_drift
+from colmap_holdout.accuracy.points.depth_gnss import GnssAnchor
+from colmap_holdout.accuracy.points.focal import RED, focal_drift
 from colmap_holdout.accuracy.sim3 import Similarity
 from colmap_holdout.db.cameras import read_camera_priors
 from colmap_holdout.io.observations import load_tables, observations_from_objects

@@ -5,7 +5,7 @@ The first that applies:
 1. ``model_frame``: the delivery is in its own CRS. Checkpoints are compared as delivered,
    with no fit and no camera GNSS needed. An ODM project's own gcp_list.txt is in-sample.
 2. ``control``: checkpoints are named, or there is no camera GNSS. The control similarity
-   (:mod:`colmap_holdout.accuracy.control`) fixes the frame; without named checkpoints the
+   (:mod:`colmap_holdout.accuracy.control.similarity`) fixes the frame; without named checkpoints the
    GCP cross-validation is the out-of-sample figure.
 3. ``camera_gnss``: the camera similarity, as before; every GCP is a checkpoint, and the
    GCP cross-validation goes beside it as evidence.
@@ -20,9 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.control import columns_swapped, control_fit, leave_one_out
-from colmap_holdout.accuracy.delivered import ModelFrame, delivered_gcps, model_to_local, parse_model_frame
-from colmap_holdout.accuracy.gcps import (
+from colmap_holdout.accuracy.cameras.delivered import ModelFrame, delivered_gcps, model_to_local, parse_model_frame
+from colmap_holdout.accuracy.control.gcps import (
     CHECKPOINT,
     CONTROL,
     PlacedGcp,
@@ -31,6 +30,7 @@ from colmap_holdout.accuracy.gcps import (
     evaluate_gcps,
     survey_enu,
 )
+from colmap_holdout.accuracy.control.similarity import columns_swapped, control_fit, leave_one_out
 from colmap_holdout.accuracy.gnss.frames import LocalFrame
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, fit_similarity, rms, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics

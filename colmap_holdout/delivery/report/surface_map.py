@@ -9,7 +9,7 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
-from colmap_holdout.delivery.svg import colour_bar, ramp_colour, scale_bar
+from colmap_holdout.delivery.report.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 
 SIZE, MARGIN, BAR_W = 520, 40, 170

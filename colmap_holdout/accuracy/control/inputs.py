@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.gcp_reference import CameraReference, GcpOutcome, GcpRequest, judge_gcps
-from colmap_holdout.accuracy.gcps import GcpList, gcp_list_for, parse_gcp_list, place_gcps, survey_points
+from colmap_holdout.accuracy.control.frame import CameraReference, GcpOutcome, GcpRequest, judge_gcps
+from colmap_holdout.accuracy.control.gcps import GcpList, gcp_list_for, parse_gcp_list, place_gcps, survey_points
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.delivered import Delivery

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pycolmap
 
-from colmap_holdout.accuracy.gcp_units import survey_to_wgs84
+from colmap_holdout.accuracy.control.units import survey_to_wgs84
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, vector_fields
 from colmap_holdout.accuracy.survey import survey_statistics
