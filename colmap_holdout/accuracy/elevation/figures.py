@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.accuracy.sim3 import rms
-from colmap_holdout.accuracy.surface import nmad
+from colmap_holdout.accuracy.points.surface import nmad
 from colmap_holdout.accuracy.survey import NSSDA_V_FACTOR
 
 Array = NDArray[np.float64]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.surface import NMAD_FACTOR
+from colmap_holdout.accuracy.points.surface import NMAD_FACTOR
 
 Array = NDArray[np.float64]
 

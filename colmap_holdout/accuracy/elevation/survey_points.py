@@ -9,7 +9,7 @@ columns. A first row with a non-numeric value in a coordinate column is a header
 the columns; without one the order is PNEZD (``--point-order`` sets another). Points
 without a name column are ``pt1``, ``pt2``, ... The CRS is a first line as in a
 gcp_list.txt, else ``--checkpoint-crs``. Coordinates are returned as written, in that
-CRS's units: converting them is "Coordinates and units" (:mod:`colmap_holdout.accuracy.gcp_units`).
+CRS's units: converting them is "Coordinates and units" (:mod:`colmap_holdout.accuracy.control.units`).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.gcps import UTM_HEADER, GcpList, header_crs, looks_like_data, parse_gcp_list
+from colmap_holdout.accuracy.control.gcps import UTM_HEADER, GcpList, header_crs, looks_like_data, parse_gcp_list
 from colmap_holdout.accuracy.gnss.frames import known_crs, parse_crs
 from colmap_holdout.errors import BadInputError
 
