@@ -27,8 +27,10 @@ from colmap_holdout.accuracy.cameras.consensus import (
 from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
+from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_inputs, gcp_step
 from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
-from colmap_holdout.accuracy.control.inputs import gcp_step
+from colmap_holdout.accuracy.elevation.options import ElevationOptions
+from colmap_holdout.accuracy.elevation_step import elevation_step
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times, workspace_request
@@ -56,6 +58,8 @@ from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_
 from colmap_holdout.io.result import STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace, read_model
 
+#: Metres: the elevation test's vertical tolerance when none is given (check's default tolerance).
+DEFAULT_VERTICAL_TOLERANCE_M = 1.0
 #: Second over first singular value of the centred camera centres below which they count as nearly collinear.
 COLLINEAR_RATIO = 0.02
 IN_SAMPLE = "in_sample"
@@ -316,6 +320,16 @@ def surface_fields(reconstruction: pycolmap.Reconstruction, metric: Metric | Non
                             frame, compared_as)
 
 
+def vertical_tolerance(options: ElevationOptions, gsd_m: float | None) -> float:
+    """``--vertical-tolerance`` in metres: given, or N x the median GSD, else the default tolerance."""
+    if options.vertical_tolerance_gsd is not None:
+        if gsd_m is None:
+            raise BadInputError(f"--vertical-tolerance {options.vertical_tolerance_gsd:g}gsd needs the GSD in metres "
+                                "(a reference frame: camera GNSS or GCPs)")
+        return options.vertical_tolerance_gsd * gsd_m
+    return options.vertical_tolerance_m if options.vertical_tolerance_m is not None else DEFAULT_VERTICAL_TOLERANCE_M
+
+
 def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     """The ``align`` command's computation on a loaded workspace."""
     reconstruction = workspace.reconstruction
@@ -358,7 +372,9 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     model_frame = params.options.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
     camera = CameraReference(alignment.similarity, alignment.frame, alignment.enu,
                              alignment.summary.get("gnss_sigma_m")) if alignment else None
-    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed)
+    elevation = params.options.elevation
+    checkpoints = checkpoint_inputs(params.options.checkpoints, elevation.checkpoint_crs, elevation.point_order)
+    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed, checkpoints)
     if gcps is not None:
         summary.update(gcps.summary)
         summary["gcp_points"] = gcps.rows
@@ -394,6 +410,12 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     summary.update(survey)
     for name, row in survey_rows.items():
         rows[name].update(row)
+    cameras_enu = alignment.enu if alignment is not None else np.empty((0, 3))
+    tested = elevation_step(workspace, params.options, checkpoints, gcps, metric, cameras_enu,
+                            vertical_tolerance(elevation, summary.get("gsd_median_m")))
+    if tested is not None:
+        summary.update(tested.summary())
+        notes += tested.notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     if gcps is not None:
         summary["sample_of"].update({key: label for key, label in gcps.sample_of.items() if key in summary})

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from colmap_holdout.accuracy.elevation.options import ElevationOptions
 from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.points.surface import DEFAULT_RADIUS_M
 from colmap_holdout.accuracy.survey_data.orientation import DEFAULT_THRESHOLD_DEG
 
 #: Options written to the JSON ``parameters`` only when given (older outputs, and the golden ones, lack them).
-WHEN_GIVEN = ("checkpoints", "gcp_height_unit", "gcps_in_sample")
+WHEN_GIVEN = ("checkpoints", "gcp_height_unit", "gcps_in_sample", "elevation")
 
 
 @dataclass(frozen=True)
@@ -29,8 +30,8 @@ class ReferenceOptions:
     gnss_file: Path | None = None
     crs: str | None = None
     gcps: Path | None = None
-    #: ``--checkpoints``: comma-separated GCP names, or the path of a second gcp_list.txt.
-    checkpoints: str | None = None
+    #: ``--checkpoints`` (repeatable): comma-separated GCP names, a gcp_list.txt, or a survey point file.
+    checkpoints: tuple[str, ...] = ()
     #: ``--gcp-height-unit m|ft|us-ft``: overrides the CRS's vertical unit for GCP heights.
     gcp_height_unit: str | None = None
     #: The GCP file is the delivery's own (an ODM project's gcp_list.txt, found, not given): in-sample.
@@ -47,15 +48,19 @@ class ReferenceOptions:
     depth_profile: bool = True
     #: ``--orientation-threshold``: degrees from the robust bias beyond which an image disagrees with its gimbal record.
     orientation_threshold_deg: float = DEFAULT_THRESHOLD_DEG
+    #: Elevation at surveyed points: how survey point files are read and the surfaces tested.
+    elevation: ElevationOptions = ElevationOptions()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (paths as strings, tuples as lists); the :data:`WHEN_GIVEN` options only when set."""
         data: dict[str, Any] = {}
         for item in dataclasses.fields(self):
             value = getattr(self, item.name)
-            if item.name in WHEN_GIVEN and value in (None, False):
+            if item.name in WHEN_GIVEN and (value in (None, False, ()) or value == ElevationOptions()):
                 continue
-            if isinstance(value, Path):
+            if isinstance(value, ElevationOptions):
+                value = value.to_dict()
+            elif isinstance(value, Path):
                 value = str(value)
             elif isinstance(value, tuple):
                 value = list(value)

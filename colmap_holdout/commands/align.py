@@ -22,6 +22,8 @@ from colmap_holdout.commands.options import (
     PathType,
     consensus_options,
     depth_options,
+    elevation_options,
+    elevation_values,
     gcp_options,
     output_options,
     parse_thresholds,
@@ -30,7 +32,15 @@ from colmap_holdout.commands.options import (
     survey_options,
     workspace_options,
 )
-from colmap_holdout.commands.render import fmt, key_value_table, print_survey_tables, rows_table, verdict_panel
+from colmap_holdout.commands.render import (
+    fmt,
+    key_value_table,
+    print_elevation_tables,
+    print_survey_tables,
+    rows_table,
+    verdict_panel,
+)
+from colmap_holdout.commands.tolerance import Tolerance
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
@@ -318,6 +328,7 @@ def render(console: Console, result: Result) -> None:
         console.print(rows_table(gcp_title(s), s["gcp_points"], gcp_columns))
     print_survey_tables(console, s)
     console.print(key_value_table("3D points: the depth scale", depth_rows(s)))
+    print_elevation_tables(console, s)
     for note in result.notes:
         console.print(f"[bold]note:[/bold] {note}")
     headline, style, lines = reading(s)
@@ -337,6 +348,9 @@ def render(console: Console, result: Result) -> None:
                    "(default: fractions of the reference extent).")
 @click.option("--gcps", type=PathType, help="OpenDroneMap gcp_list.txt of surveyed points with pixel observations.")
 @gcp_options
+@elevation_options
+@click.option("--vertical-tolerance", "vertical_tolerance", type=Tolerance(), metavar="METRES|Ngsd",
+              help="The NVA limit of the elevation test at surveyed check heights [default: 1 m].")
 @click.option("--orientation-threshold", "orientation_threshold", type=click.FloatRange(min=0, min_open=True),
               default=DEFAULT_THRESHOLD_DEG, show_default=True, metavar="DEG",
               help="An image farther than this from its DJI gimbal record after the robust bias is an orientation "
@@ -349,14 +363,14 @@ def render(console: Console, result: Result) -> None:
 @output_options
 def align(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
           sample: bool, gnss_source: str | None, gnss_file: Path | None, crs: str | None, reference: Path | None,
-          ref_thresholds: str | None, gcps: Path | None, checkpoints: str | None, gcp_height_unit: str | None,
+          ref_thresholds: str | None, gcps: Path | None, checkpoints: tuple[str, ...], gcp_height_unit: str | None,
           orientation_threshold: float, model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
           no_depth_profile: bool, fraction: float, seed: int, holdout: tuple[str, ...],
           holdout_list: Path | None, output: Path | None, json_target: str | None, force: bool,
-          quiet: bool) -> None:
+          quiet: bool, **elevation: Any) -> None:
     """Measure absolute accuracy: camera centres against GNSS, a reference model, and GCPs.
 
     Fits a seven-parameter similarity (Umeyama, pycolmap.estimate_sim3d) from the camera
@@ -394,6 +408,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout align temple/ --reference temple/ground_truth --ref-thresholds 0.001,0.005
       colmap-holdout align project/ --reference-surface lidar.laz --surface-radius 1.0
       colmap-holdout align project/ --reference-surface dem.tif --surface-crs EPSG:32615
+      colmap-holdout align project/ --checkpoints rtk_shots.csv --vertical-tolerance 0.1
 
     Exit codes: 0 evaluated, 2 bad input. The GNSS residuals include the GNSS error itself.
     """
@@ -404,7 +419,7 @@ def align(workspace: Path | None, input_path: Path | None, database_path: Path |
                          inlier_threshold_m=inlier_threshold, reference_surface=reference_surface,
                          surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
                          depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile,
-                         orientation_threshold_deg=orientation_threshold),
+                         orientation_threshold_deg=orientation_threshold, elevation=elevation_values(elevation)),
         fraction=fraction, seed=seed, holdout=common.explicit_holdout(holdout, holdout_list), reference=reference,
         ref_thresholds=parse_thresholds(ref_thresholds) if ref_thresholds else (),
     )

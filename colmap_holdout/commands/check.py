@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.elevation.options import ElevationOptions
 from colmap_holdout.accuracy.gnss import SOURCES
 from colmap_holdout.accuracy.options import ReferenceOptions
 from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
@@ -21,13 +22,15 @@ from colmap_holdout.commands.options import (
     consensus_options,
     dask_timeout_option,
     depth_options,
+    elevation_options,
+    elevation_values,
     gcp_options,
     output_options,
     split_options,
     surface_options,
     survey_options,
 )
-from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
+from colmap_holdout.commands.render import fmt, print_elevation_tables, print_survey_tables, verdict_panel
 from colmap_holdout.commands.tolerance import Tolerance
 from colmap_holdout.delivery.batch import (
     BatchRow,
@@ -92,6 +95,10 @@ check_options = compose(
     click.option("--gcps", type=PathType,
                  help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
     gcp_options,
+    elevation_options,
+    click.option("--vertical-tolerance", "vertical_tolerance", type=Tolerance(), metavar="METRES|Ngsd",
+                 help="The NVA limit of the elevation test: the 3D points' and each product's RMSE at surveyed "
+                      "check heights [default: --tolerance]."),
     consensus_options,
     survey_options,
     surface_options,
@@ -108,8 +115,9 @@ def check_parameters(min_registration: float, tolerance: float | GsdMultiple | N
                      surface_crs: str | None = None, surface_radius: float = DEFAULT_RADIUS_M,
                      depth_factors: tuple[float, ...] = DEFAULT_DEPTH_FACTORS,
                      depth_epsilon: float = DEFAULT_DEPTH_EPSILON, no_depth_profile: bool = False,
-                     checkpoints: str | None = None, gcp_height_unit: str | None = None,
-                     orientation_threshold: float = DEFAULT_THRESHOLD_DEG) -> CheckParameters:
+                     checkpoints: tuple[str, ...] = (), gcp_height_unit: str | None = None,
+                     orientation_threshold: float = DEFAULT_THRESHOLD_DEG,
+                     elevation: ElevationOptions | None = None) -> CheckParameters:
     """The parameters the options name."""
     options = ReferenceOptions(gnss_source=gnss_source, gnss_file=gnss_file.absolute() if gnss_file else None,
                                crs=crs, gcps=gcps.absolute() if gcps else None, checkpoints=checkpoints,
@@ -119,7 +127,8 @@ def check_parameters(min_registration: float, tolerance: float | GsdMultiple | N
                                reference_surface=reference_surface.absolute() if reference_surface else None,
                                surface_crs=surface_crs, surface_radius_m=surface_radius, depth_factors=depth_factors,
                                depth_epsilon=depth_epsilon, depth_profile=not no_depth_profile,
-                               orientation_threshold_deg=orientation_threshold)
+                               orientation_threshold_deg=orientation_threshold,
+                               elevation=elevation or ElevationOptions())
     return CheckParameters(min_registration=min_registration,
                            tolerance_m=tolerance if isinstance(tolerance, float) else DEFAULT_TOLERANCE_M,
                            tolerance_given=tolerance is not None,
@@ -149,6 +158,7 @@ def render_document(console: Console, document: dict[str, Any]) -> None:
     from rich.markup import escape
 
     print_survey_tables(console, (document.get("align") or {}).get("summary", {}))
+    print_elevation_tables(console, document["summary"])
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s.get('tolerance_label') or format(s['tolerance_m'], 'g') + ' m'})"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]
@@ -294,14 +304,14 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
           database_path: Path | None, image_path: Path | None, min_registration: float,
           tolerance: float | GsdMultiple | None, orientation_threshold: float,
           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
-          checkpoints: str | None, gcp_height_unit: str | None, model_frame: str | None,
+          checkpoints: tuple[str, ...], gcp_height_unit: str | None, model_frame: str | None,
           checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
           inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
           surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
           no_depth_profile: bool, fraction: float,
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           dask_timeout: float, summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None,
-          force: bool, quiet: bool) -> None:
+          force: bool, quiet: bool, **elevation: Any) -> None:
     """Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.
 
     \b
@@ -342,7 +352,8 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit, orientation_threshold)
+                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit, orientation_threshold,
+                              elevation_values(elevation))
     targets = targets_from_options(workspaces, from_file, sample, input_path, database_path, image_path, output,
                                    json_target, force)
     summary_path = resolve_output(summary, summary, force) if summary is not None else None

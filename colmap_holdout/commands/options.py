@@ -9,6 +9,10 @@ from typing import Any
 
 import click
 
+from colmap_holdout.accuracy.elevation.heights import DEFAULT_MAX_EDGE_M
+from colmap_holdout.accuracy.elevation.options import ElevationOptions
+from colmap_holdout.accuracy.elevation.points3d import DEFAULT_POINT_RADIUS_M
+from colmap_holdout.accuracy.elevation.states import DEFAULT_MAX_SLOPE_PERCENT
 from colmap_holdout.accuracy.points.depth import DEFAULT_DEPTH_EPSILON, DEFAULT_DEPTH_FACTORS
 from colmap_holdout.accuracy.points.surface import DEFAULT_RADIUS_M
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
@@ -188,20 +192,81 @@ output_options = compose(
 )
 
 
-def checkpoints_value(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
-    """``--checkpoints NAMES|FILE``: an existing file is made absolute (a check may run elsewhere); names stay."""
-    if text is None:
-        return None
-    return str(Path(text).absolute()) if Path(text).is_file() else text.strip()
+def checkpoints_value(context: click.Context, parameter: click.Parameter, values: tuple[str, ...]
+                      ) -> tuple[str, ...]:
+    """``--checkpoints NAMES|FILE`` (repeatable): an existing file is made absolute (a check may run elsewhere)."""
+    return tuple(str(Path(text).absolute()) if Path(text).is_file() else text.strip() for text in values)
 
 
 #: The roles and units of the GCPs (``align``, ``check``, ``report``).
 gcp_options = compose(
-    click.option("--checkpoints", "checkpoints", metavar="NAMES|FILE", callback=checkpoints_value,
-                 help="Checkpoints: comma-separated GCP names of --gcps, or a second gcp_list.txt (its own CRS "
-                      "header) whose points are all checkpoints. Every other GCP is a control point: with "
+    click.option("--checkpoints", "checkpoints", metavar="NAMES|FILE", multiple=True, callback=checkpoints_value,
+                 help="Checkpoints (repeatable): comma-separated GCP names of --gcps; a second gcp_list.txt (its own "
+                      "CRS header) whose points are all image-marked checkpoints; or a survey point file (name, "
+                      "easting, northing, height[, code]: RTK check shots without image marks) that tests the "
+                      "heights of the 3D points and products. Every other GCP is a control point: with "
                       "checkpoints named, the control GCPs fix the frame (control similarity)."),
     click.option("--gcp-height-unit", "gcp_height_unit", type=click.Choice(["m", "ft", "us-ft"]),
                  help="Unit of the GCP heights [default: the CRS's vertical unit; a projected CRS without one: its "
                       "horizontal unit; geographic: m]."),
 )
+
+
+def crs_value(option: str) -> Callable[[click.Context, click.Parameter, str | None], str | None]:
+    """A CRS option checked before any work (an unknown CRS is one line); ``model`` passes for --product-crs."""
+    def check(context: click.Context, parameter: click.Parameter, text: str | None) -> str | None:
+        if text is None or (option == "--product-crs" and text.strip().lower() == "model"):
+            return text.strip().lower() if text is not None else None
+        from colmap_holdout.accuracy.gnss.frames import parse_crs  # pyproj: only when the option is given
+
+        parse_crs(text, option)
+        return text.strip()
+    return check
+
+
+def names_value(context: click.Context, parameter: click.Parameter, values: tuple[str, ...]) -> tuple[str, ...]:
+    """Repeatable comma-separated names, flattened."""
+    return tuple(name.strip() for text in values for name in text.split(",") if name.strip())
+
+
+#: Elevation at surveyed points (``align``, ``check``, ``report``, ``elevation``): SPEC "Elevation".
+elevation_options = compose(
+    click.option("--point-order", "point_order", metavar="ORDER",
+                 help="Column order of a headerless survey point file: the letters N, E, Z with P (point) and D "
+                      "(description) optional, e.g. PENZD, NEZ [default: PNEZD, the Civil 3D order]."),
+    click.option("--checkpoint-crs", "checkpoint_crs", metavar="CRS", callback=crs_value("--checkpoint-crs"),
+                 help="CRS of a survey point file without a CRS first line, e.g. EPSG:32617 or EPSG:6347+5703."),
+    click.option("--product", "products", type=PathType, multiple=True, metavar="FILE",
+                 help="A delivered product to test at the checkpoints (repeatable): a dense cloud (PLY, LAS/LAZ, "
+                      "an Entwine ept.json) or a grid (GeoTIFF DSM/DTM), besides the delivery's own."),
+    click.option("--product-crs", "product_crs", metavar="CRS|model", callback=crs_value("--product-crs"),
+                 help="CRS of the --product files that name none; 'model' for a PLY in the delivery's model frame."),
+    click.option("--no-products", "no_products", is_flag=True,
+                 help="Do not test the delivery's own products (dense/fused.ply, ODM's cloud and DEMs)."),
+    click.option("--exclude", "exclude", multiple=True, metavar="NAMES", callback=names_value,
+                 help="Leave these checkpoints out of the elevation figures (a documented blunder; repeatable)."),
+    click.option("--vegetated-codes", "vegetated_codes", multiple=True, metavar="CODES", callback=names_value,
+                 help="Point codes of vegetated checkpoints (VVA) besides 'VVA' itself."),
+    click.option("--point-radius", "point_radius", type=PositiveMetres(), default=DEFAULT_POINT_RADIUS_M,
+                 show_default=True, help="The 3D points' height at a checkpoint: a robust plane through the points "
+                                         "within this many metres."),
+    click.option("--max-edge", "max_edge", type=PositiveMetres(), default=DEFAULT_MAX_EDGE_M, show_default=True,
+                 help="A cloud's triangle with an edge longer than this many metres gives no height."),
+    click.option("--max-slope", "max_slope", type=click.FloatRange(min=0, min_open=True),
+                 default=DEFAULT_MAX_SLOPE_PERCENT, show_default=True, metavar="PERCENT",
+                 help="A checkpoint on a steeper local slope is 'steep': shown, not in the NVA figures."),
+)
+
+
+def elevation_values(flags: dict[str, Any]) -> ElevationOptions:
+    """The elevation options the flags of :data:`elevation_options` name (paths absolute: a check may run
+    elsewhere); ``vertical_tolerance`` is metres, a GSD multiple, or absent."""
+    tolerance = flags.get("vertical_tolerance")
+    multiple = getattr(tolerance, "multiple", None)
+    return ElevationOptions(point_order=flags["point_order"], checkpoint_crs=flags["checkpoint_crs"],
+                            products=tuple(p.absolute() for p in flags["products"]), product_crs=flags["product_crs"],
+                            no_products=flags["no_products"], excluded=flags["exclude"],
+                            vegetated_codes=flags["vegetated_codes"], point_radius_m=flags["point_radius"],
+                            max_edge_m=flags["max_edge"], max_slope_percent=flags["max_slope"],
+                            vertical_tolerance_m=None if multiple is not None else tolerance,
+                            vertical_tolerance_gsd=multiple)

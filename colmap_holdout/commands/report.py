@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 from rich.console import Console
 
 from colmap_holdout.commands import common
 from colmap_holdout.commands.check import check_options, check_parameters
-from colmap_holdout.commands.options import PathType, workspace_options
+from colmap_holdout.commands.options import PathType, elevation_values, workspace_options
 from colmap_holdout.delivery.batch import Target, reusable_document
 from colmap_holdout.delivery.check import OUTPUT_NAME as CHECK_NAME
 from colmap_holdout.delivery.check import check_workspace
@@ -27,14 +28,14 @@ from colmap_holdout.io.output import resolve_output, write_text_atomic
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
 def report(workspace: Path | None, input_path: Path | None, database_path: Path | None, image_path: Path | None,
            sample: bool, min_registration: float, tolerance: float | GsdMultiple | None, orientation_threshold: float,
-           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None, checkpoints: str | None,
-           gcp_height_unit: str | None, model_frame: str | None,
+           gnss_source: str | None, gnss_file: Path | None, crs: str | None, gcps: Path | None,
+           checkpoints: tuple[str, ...], gcp_height_unit: str | None, model_frame: str | None,
            checkpoint_accuracy: tuple[float, float] | None, gnss_accuracy: float | None,
            inlier_threshold: float | None, reference_surface: Path | None, surface_crs: str | None,
            surface_radius: float, depth_factors: tuple[float, ...], depth_epsilon: float,
            no_depth_profile: bool, fraction: float, seed: int,
            holdout: tuple[str, ...], holdout_list: Path | None, output: Path | None, force: bool,
-           quiet: bool) -> None:
+           quiet: bool, **elevation: Any) -> None:
     """Write the check of a workspace as one self-contained HTML page.
 
     The page needs no network and runs no script: CSS and SVG plots are inline. It shows
@@ -54,7 +55,8 @@ def report(workspace: Path | None, input_path: Path | None, database_path: Path 
     params = check_parameters(min_registration, tolerance, gnss_source, gnss_file, crs, gcps, model_frame,
                               checkpoint_accuracy, fraction, seed, holdout, holdout_list, gnss_accuracy,
                               inlier_threshold, reference_surface, surface_crs, surface_radius, depth_factors,
-                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit, orientation_threshold)
+                              depth_epsilon, no_depth_profile, checkpoints, gcp_height_unit, orientation_threshold,
+                              elevation_values(elevation))
     loaded = common.load_from_options(workspace, input_path, database_path, image_path, sample)
     folder = common.output_folder(loaded, sample)
     destination = resolve_output(folder / OUTPUT_NAME, output, force)

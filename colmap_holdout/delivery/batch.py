@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from colmap_holdout.delivery.check import GCP_FILE_NAME, CheckParameters, check_workspace, checkpoint_file
+from colmap_holdout.delivery.check import GCP_FILE_NAME, CheckParameters, check_workspace, checkpoint_files
 from colmap_holdout.delivery.findings.finding import ERROR, FAIL, PASS, UNVERIFIED, VERDICT_ORDER
 from colmap_holdout.delivery.hashes import input_hashes
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
@@ -146,14 +146,15 @@ def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     layout = locate_delivery(target.workspace, target.input_path)
     if layout is not None:
         gcps = params.options.gcps if params.options.gcps is not None else layout.root / GCP_FILE_NAME
-        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps, checkpoint_file(params)])
+        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps, *checkpoint_files(params),
+                             *params.options.elevation.products])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
         database = target.workspace / "database.db"
     gcps = params.options.gcps if params.options.gcps is not None else root / GCP_FILE_NAME
     return input_hashes([folder for _, folder in folders], database,
-                        [params.options.gnss_file, gcps, checkpoint_file(params)])
+                        [params.options.gnss_file, gcps, *checkpoint_files(params), *params.options.elevation.products])
 
 
 def reusable_document(target: Target, params: CheckParameters) -> dict[str, Any] | None:

@@ -20,7 +20,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from colmap_holdout.accuracy.align import AlignParameters, align_workspace
+import numpy as np
+
+from colmap_holdout.accuracy.align import AlignParameters, align_workspace, vertical_tolerance
+from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_inputs
+from colmap_holdout.accuracy.elevation.options import ElevationOptions
+from colmap_holdout.accuracy.elevation.survey_points import GCP_LIST, checkpoint_file_kind, checkpoint_value_kind
+from colmap_holdout.accuracy.elevation_step import elevation_step
 from colmap_holdout.accuracy.gnss import collect_gnss
 from colmap_holdout.accuracy.gnss.sources import available_sources, workspace_request
 from colmap_holdout.accuracy.options import ReferenceOptions, ordered
@@ -39,6 +45,7 @@ from colmap_holdout.delivery.findings.finding import (
     COMPLETENESS,
     EXTERNAL,
     FAIL,
+    PRODUCTS,
     UNVERIFIED,
     WARNING,
     Finding,
@@ -49,6 +56,7 @@ from colmap_holdout.delivery.findings.points import (
     no_points_finding,
     points_finding,
 )
+from colmap_holdout.delivery.findings.products import has_products, products_finding
 from colmap_holdout.delivery.findings.survey_data import add_survey_data
 from colmap_holdout.delivery.hashes import input_hashes
 from colmap_holdout.delivery.tolerance import no_reference_error, resolve_tolerance, with_label
@@ -59,25 +67,17 @@ from colmap_holdout.io.result import STATUS_OK, Result
 from colmap_holdout.io.workspace import Workspace
 
 DEFAULT_MIN_REGISTRATION = 0.95
-
-
 #: Metres. A placeholder for the delivery's own specification, stated beside every verdict.
 DEFAULT_TOLERANCE_M = 1.0
-
-
 #: The GCP file looked for in a workspace when ``--gcps`` is not given (OpenDroneMap's name).
 GCP_FILE_NAME = "gcp_list.txt"
-
-
 OUTPUT_NAME = "holdout_check.json"
-
-
 #: Align summary fields the check summary carries (batch rows read them).
+#: The elevation test's summary fields a check carries (SPEC "Where they appear").
+ELEVATION_FIELDS = ("elevation", "elevation_points", "products_untested")
 CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
                       "focal_drift_band", "baro_ratio", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
                       "n_orientation_outliers")
-
-
 #: The JSON ``parameters`` keys in their stable order.
 PARAMETER_ORDER = ("min_registration", "tolerance_m", "tolerance_given", "gnss_source", "gnss_file", "crs", "gcps",
                    "fraction", "seed", "holdout", "model_frame", "checkpoint_accuracy", "gnss_accuracy_m",
@@ -109,10 +109,20 @@ class CheckParameters:
         """The hold-out score's parameters (its defaults, this split)."""
         return ScoreParameters(fraction=self.fraction, seed=self.seed, holdout=self.holdout)
 
+    def elevation_options(self) -> ElevationOptions:
+        """The elevation options, ``--vertical-tolerance`` defaulting to ``--tolerance`` (metres or Ngsd)."""
+        elevation = self.options.elevation
+        if elevation.vertical_tolerance_m is not None or elevation.vertical_tolerance_gsd is not None:
+            return elevation
+        if self.tolerance_gsd is not None:
+            return dataclasses.replace(elevation, vertical_tolerance_gsd=self.tolerance_gsd)
+        return dataclasses.replace(elevation, vertical_tolerance_m=self.tolerance_m)
+
     def align_parameters(self, gcps: Path | None, in_sample: bool = False) -> AlignParameters:
         """The alignment's parameters: the same options (``gcps`` as found, in-sample when ODM's own) and split."""
-        return AlignParameters(dataclasses.replace(self.options, gcps=gcps, gcps_in_sample=in_sample),
-                               fraction=self.fraction, seed=self.seed, holdout=self.holdout)
+        options = dataclasses.replace(self.options, gcps=gcps, gcps_in_sample=in_sample,
+                                      elevation=self.elevation_options())
+        return AlignParameters(options, fraction=self.fraction, seed=self.seed, holdout=self.holdout)
 
 
 @dataclass
@@ -150,9 +160,12 @@ def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
 
 
 def has_gcps(workspace: Workspace, params: CheckParameters, gcps: Path | None) -> bool:
-    """GCPs to check against: a GCP file (given or found), a checkpoint file, or the delivery's own points."""
-    return gcps is not None or params.options.checkpoints is not None or bool(
-        workspace.delivery is not None and workspace.delivery.gcps)
+    """GCPs to check against: a GCP file (given or found), an image-marked checkpoint file, or the delivery's own.
+
+    A survey point file is no GCP: it never fixes the frame (SPEC "Survey point files").
+    """
+    marked = any(checkpoint_file_kind(path) == GCP_LIST for path in checkpoint_files(params))
+    return gcps is not None or marked or bool(workspace.delivery is not None and workspace.delivery.gcps)
 
 
 def own_gcps(workspace: Workspace, params: CheckParameters) -> bool:
@@ -175,19 +188,39 @@ def missing_gnss_reason(workspace: Workspace, params: CheckParameters) -> str | 
     return None
 
 
-def checkpoint_file(params: CheckParameters) -> Path | None:
-    """``--checkpoints FILE`` (None for names)."""
-    text = params.options.checkpoints
-    return Path(text) if text is not None and Path(text).is_file() else None
+def checkpoint_files(params: CheckParameters) -> list[Path]:
+    """The files among the ``--checkpoints`` values (the others are GCP names)."""
+    return [Path(text) for text in params.options.checkpoints if checkpoint_value_kind(text) == "file"
+            and Path(text).is_file()]
 
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
     extra = [params.options.gnss_file, gcp_file(workspace, params.options.gcps), params.options.reference_surface,
-             checkpoint_file(params)]
+             *checkpoint_files(params), *params.options.elevation.products]
     if workspace.delivery is not None:
         return input_hashes([], None, [*workspace.delivery.files, *extra])
     return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)
+
+
+def vertical_tolerance_of(summary: dict[str, Any], params: CheckParameters) -> tuple[float, str | None]:
+    """The vertical tolerance the elevation test used, in metres, and its label for a GSD multiple."""
+    elevation = params.elevation_options()
+    if elevation.vertical_tolerance_gsd is not None:
+        metres = vertical_tolerance(elevation, summary.get("gsd_median_m"))
+        return metres, f"{elevation.vertical_tolerance_gsd:g} GSD = {metres:.3f} m"
+    return vertical_tolerance(elevation, None), None
+
+
+def unreferenced_elevation(workspace: Workspace, params: CheckParameters) -> dict[str, Any]:
+    """The products' elevation test without any reference frame (no camera GNSS, no GCPs): products with a CRS."""
+    options = dataclasses.replace(params.options, elevation=params.elevation_options())
+    inputs = checkpoint_inputs(options.checkpoints, options.elevation.checkpoint_crs, options.elevation.point_order)
+    if params.tolerance_gsd is not None or options.elevation.vertical_tolerance_gsd is not None:
+        return {}
+    outcome = elevation_step(workspace, options, inputs, None, None, np.empty((0, 3)),
+                             vertical_tolerance(options.elevation, None))
+    return outcome.summary() if outcome is not None else {}
 
 
 def check_workspace(workspace: Workspace, params: CheckParameters, progress: Progress | None = None) -> CheckResult:
@@ -200,6 +233,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
     score = score_workspace(workspace, params.score_parameters(), progress)
     counted = "images of the project" if workspace.delivery is not None else "database images"  # OpenSfM/ODM
     findings = [completeness_finding(score.summary, params.min_registration, counted), internal_finding(score)]
+    elevated: dict[str, Any] = {}
     notes: list[str] = []
     align: Result | None = None
     tolerance_m, tolerance_label = params.tolerance_m, None
@@ -211,6 +245,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         findings.append(points_finding(align.summary, tolerance_m))
         if tolerance_label is not None:
             findings[2:] = [with_label(f, tolerance_m, tolerance_label) for f in findings[2:]]
+        elevated = align.summary
+        if has_products(align.summary):
+            findings.append(products_finding(align.summary, *vertical_tolerance_of(align.summary, params)))
         add_survey_data(findings, align.summary, COMPLETENESS, EXTERNAL)
     else:  # no camera GNSS and no GCPs
         why = reason or "no external reference"
@@ -219,6 +256,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
                     "camera-based GNSS similarity")
         findings.append(no_reference_finding(why, params.tolerance_m))
         findings.append(no_points_finding(why))
+        unreferenced = elevated = unreferenced_elevation(workspace, params)
+        if has_products(unreferenced):
+            findings.append(products_finding(unreferenced, params.tolerance_m))
         model_units, _ = survey_data_fields(workspace.reconstruction, workspace.scored.path, None, SurveyDataRequest())
         add_survey_data(findings, model_units, COMPLETENESS, EXTERNAL)  # GSD in model units, and why no grid
     verdict = overall_verdict(findings)
@@ -245,6 +285,9 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }
+    if "elevation" in elevated or elevated.get("products_untested"):
+        summary.update({key: elevated.get(key, []) for key in ELEVATION_FIELDS})
+        summary["products_verdict"] = next((f.verdict for f in findings if f.name == PRODUCTS), None)
     if align is not None and "gcp_reference" in align.summary:
         summary.update({key: align.summary.get(key) for key in GCP_CHECK_FIELDS})
         if reason is not None:

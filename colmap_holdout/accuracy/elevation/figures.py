@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.points.surface import nmad
+from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import NSSDA_V_FACTOR
 
 Array = NDArray[np.float64]

@@ -9,43 +9,22 @@ from typing import Any
 from colmap_holdout.meta import CAVEAT
 
 PASS = "PASS"
-
-
 FAIL = "FAIL"
-
-
 UNVERIFIED = "UNVERIFIED"
-
-
 WARNING = "WARNING"
-
-
 #: A workspace that could not be checked at all (batch rows only).
 ERROR = "ERROR"
-
-
 #: Worst first: the order of batch summaries and the rule for a batch's exit code.
 VERDICT_ORDER = (ERROR, FAIL, UNVERIFIED, WARNING, PASS)
-
-
 #: Fewer out-of-sample images than this is flagged as a small sample.
 FEW_OOS = 5
-
-
 COMPLETENESS = "completeness"
-
-
 INTERNAL = "internal_consistency"
-
-
 EXTERNAL = "external_accuracy"
-
-
 POINTS = "points_3d"
-
-
+PRODUCTS = "products"
 FINDING_TITLES = {COMPLETENESS: "Completeness", INTERNAL: "Internal consistency", EXTERNAL: "External accuracy",
-                  POINTS: "3D points"}
+                  POINTS: "3D points", PRODUCTS: "Products"}
 
 
 @dataclass

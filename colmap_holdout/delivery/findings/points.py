@@ -24,8 +24,8 @@ from colmap_holdout.delivery.findings.depth_rules import (
 from colmap_holdout.delivery.findings.finding import FAIL, PASS, POINTS, UNVERIFIED, Finding
 
 #: What would settle an unverified depth scale.
-SETTLE_DEPTH = ("to settle it: GCP checkpoints (--gcps), a reference surface, oblique images or a second "
-                "flight altitude")
+SETTLE_DEPTH = ("to settle it: GCP checkpoints (--gcps), surveyed check heights (--checkpoints FILE), a reference "
+                "surface, oblique images or a second flight altitude")
 
 
 def judged_gcp_figure(s: dict[str, Any]) -> tuple[str, float] | None:
@@ -47,6 +47,23 @@ def surface_figures(s: dict[str, Any]) -> list[tuple[str, float]]:
     where = f"the reference surface ({s['surface_n']} points)"
     return [(f"|median dz| against {where}", abs(s["surface_dz_median_m"])),
             (f"NMAD of dz against {where}", s["surface_dz_nmad_m"])]
+
+
+def points3d_entry(s: dict[str, Any]) -> dict[str, Any] | None:
+    """The 3D points' row of the elevation test (``summary.elevation``), when surveyed heights tested them."""
+    return next((e for e in s.get("elevation") or [] if e["kind"] == "points3D"), None)
+
+
+def elevation_measure(s: dict[str, Any]) -> list[tuple[str, float, bool]]:
+    """The 3D points' NVA RMSE at surveyed check heights, when it PASSes or FAILs (a direct measurement), and
+    whether it fails; the bias named."""
+    entry = points3d_entry(s)
+    if entry is None or entry["verdict"] not in (PASS, FAIL):
+        return []
+    nva = entry["nva"]
+    rmse = nva["product_rmse_m"] if nva.get("product_rmse_m") is not None else nva["rmse_m"]
+    return [(f"NVA RMSE at {nva['n']} surveyed check heights (bias {nva['mean_m']:+.3f} m)", rmse,
+             entry["verdict"] == FAIL)]
 
 
 def evidence_of_points(s: dict[str, Any]) -> list[str]:
@@ -74,31 +91,35 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
     within the tolerance, and is otherwise UNVERIFIED; a failed or skipped profile never passes.
     """
     gcp = judged_gcp_figure(s)
-    measured = ([gcp] if gcp is not None else []) + surface_figures(s)
+    measured = [(label, value, value > tolerance_m) for label, value in ([gcp] if gcp is not None else [])
+                + surface_figures(s)] + elevation_measure(s)
     evidence: dict[str, Any] = {
         "tolerance_m": tolerance_m, "gcp_rmse_m": s.get("gcp_rmse_m"),
         "gcp_delivered_rmse_m": s.get("gcp_delivered_rmse_m"),
         **{key: s.get(key) for key in ("surface_n", "surface_dz_median_m", "surface_dz_rmse_m", "surface_dz_nmad_m",
                                        "surface_dz_p5_m", "surface_dz_p95_m", "surface_n_uncovered")},
-        **depth_evidence(s)}
-    lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value in measured]
+        "elevation_verdict": (points3d_entry(s) or {}).get("verdict"), **depth_evidence(s)}
+    lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value, _ in measured]
+    entry = points3d_entry(s)
+    if entry is not None and entry["verdict"] == UNVERIFIED:
+        lines.append(f"surveyed check heights: {entry['verdict_reason']} (not decisive)")
     if gcp is None and s.get("gcp_in_sample"):  # an ODM project's own GCPs: say why they do not decide
         lines.append(f"GCP checkpoints: none, {missing_reason(s)}")
     line = depth_line(s)
     lines += ([line] if line else []) + evidence_of_points(s)
-    warnings = depth_warnings(s)
+    warnings = depth_warnings(s) + [f"surveyed check heights: {w}" for w in (entry or {}).get("warnings", [])]
     elsewhere = gnss_places_focal_elsewhere(s, tolerance_m)
     if measured and elsewhere:
         warnings.append(f"{gnss_elsewhere_line(s)}; the direct measurements decide")
-    beyond = [(label, value) for label, value in measured if value > tolerance_m]
+    beyond = [(label, value) for label, value, fails in measured if fails]
     if beyond:
         worst = max(value for _, value in beyond)
         return Finding(POINTS, FAIL, f"3D points beyond tolerance: {worst:.3f} m > {tolerance_m:g} m "
                        f"({'; '.join(label for label, _ in beyond)})", lines, evidence, warnings)
     if measured:
-        worst = max(value for _, value in measured)
+        worst = max(value for _, value, _ in measured)
         return Finding(POINTS, PASS, f"3D points verified within tolerance: {worst:.3f} m <= {tolerance_m:g} m "
-                       f"({'; '.join(label for label, _ in measured)})", lines, evidence, warnings)
+                       f"({'; '.join(label for label, _, _ in measured)})", lines, evidence, warnings)
     if elsewhere:
         return Finding(POINTS, FAIL, f"{gnss_elsewhere_line(s)}, beyond the tolerance {tolerance_m:g} m",
                        lines, evidence, warnings)
