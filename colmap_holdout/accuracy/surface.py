@@ -4,15 +4,15 @@ The delivery's points arrive as WGS84 geodetic positions (lat, lon, ellipsoidal 
 are transformed with pyproj (3D) into the surface's CRS, so their heights follow that
 CRS's vertical datum where PROJ knows it. Below each point the reference height is the
 median of the cloud's points within ``radius`` horizontally (scipy cKDTree), or the
-DEM's bilinear height (scipy ``map_coordinates``; a nodata cell leaves the point
-uncovered). ``dz`` is the delivery's height minus the reference's, in metres; points
-with no reference under them are counted and left out. laspy (with lazrs for LAZ) and
-rasterio are the ``surface`` extra, imported only here.
+DEM's bilinear height between the four cell centres around it (a nodata cell leaves the
+point uncovered). ``dz`` is the delivery's height minus the reference's, in metres; points
+with no reference under them are counted and left out. The files are read by
+:mod:`colmap_holdout.io.products` (the ``surface`` extra): a cloud in chunks keeping the
+points within the radius of a delivery point, a DEM in windows around them.
 """
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +25,17 @@ from colmap_holdout.accuracy.gnss.frames import WGS84_3D, LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError, describe
+from colmap_holdout.io.products import (
+    GridWindows,
+    cloud_header,
+    grid_has_data,
+    grid_header,
+    product_crs,
+    read_cloud_near,
+    read_grid_near,
+)
+from colmap_holdout.io.products.find import GRID_SUFFIXES as DEM_SUFFIXES
+from colmap_holdout.io.products.find import LAS_SUFFIXES as CLOUD_SUFFIXES
 
 if TYPE_CHECKING:
     from pyproj import CRS
@@ -33,12 +44,7 @@ Array = NDArray[np.float64]
 
 DEFAULT_RADIUS_M = 0.5
 NMAD_FACTOR = 1.4826
-CLOUD_SUFFIXES = (".las", ".laz")
-DEM_SUFFIXES = (".tif", ".tiff")
-#: A LAS header's fields up to the VLR count (header size at 94, point offset at 96, VLR count at 100).
-LAS_HEADER_FIELDS = 104
-VLR_HEADER_BYTES = 54
-EXTRA_HINT = "pip install 'colmap-holdout[surface]'"
+OPTION = "--reference-surface"
 #: At most this many (E, N, dz) points go into the summary for the report's map.
 MAP_POINTS = 3000
 #: A cloud's median height is taken over at most this many nearest points at once (exact beyond, one by one).
@@ -82,50 +88,8 @@ def height_factors(crs: CRS) -> tuple[float, float]:
 
 def surface_crs(path: Path, from_file: CRS | None, given: str | None) -> tuple[CRS, str]:
     """``--surface-crs`` when given, else the file's own CRS; neither is bad input."""
-    if given is not None:
-        return parse_crs(given, "--surface-crs"), "--surface-crs"
-    if from_file is None:
-        raise BadInputError(f"--reference-surface {path}: the file names no CRS; give it with --surface-crs")
-    return from_file, "file"
-
-
-def import_extra(module: str) -> Any:
-    """laspy or rasterio, or bad input naming the extra."""
-    import importlib
-
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise BadInputError(f"--reference-surface needs {module} (the 'surface' extra): {EXTRA_HINT}") from None
-
-
-def check_las_header(path: Path) -> None:
-    """Bad input when the header's VLR count or point-data offset cannot fit the file.
-
-    laspy reads the VLRs one by one up to the count the header gives, so a corrupt count
-    (up to 2^32) makes it spin instead of failing: these two fields are checked first.
-    """
-    with path.open("rb") as stream:
-        head = stream.read(LAS_HEADER_FIELDS)
-    if len(head) < LAS_HEADER_FIELDS or head[:4] != b"LASF":
-        return  # laspy names what is wrong
-    header_size, offset, n_vlrs = struct.unpack_from("<HII", head, 94)
-    if offset > path.stat().st_size or n_vlrs * VLR_HEADER_BYTES > max(offset - header_size, 0):
-        raise BadInputError(f"--reference-surface {path}: not a readable LAS/LAZ file (corrupt header: {n_vlrs} "
-                            f"VLRs and point data at byte {offset} in a {path.stat().st_size}-byte file)")
-
-
-def read_cloud(path: Path) -> tuple[Array, CRS | None]:
-    """(n, 3) x, y, z of a LAS/LAZ file and its CRS (None when it names none)."""
-    laspy = import_extra("laspy")
-    check_las_header(path)
-    try:
-        las = laspy.read(str(path))
-        points = np.column_stack([np.asarray(las.x), np.asarray(las.y), np.asarray(las.z)]).astype(np.float64)
-        crs = las.header.parse_crs()
-    except (laspy.errors.LaspyException, OSError, ValueError, EOFError) as exc:
-        raise BadInputError(f"--reference-surface {path}: not a readable LAS/LAZ file ({describe(exc)})") from None
-    return points, crs
+    parsed = parse_crs(given, "--surface-crs") if given is not None else None
+    return product_crs(path, from_file, parsed, "--surface-crs", OPTION)
 
 
 def median_within(tree: Any, heights: Array, queries: Array, radius: float) -> Array:
@@ -152,13 +116,12 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
     """A point cloud: the median height of its points within ``radius_m`` horizontally."""
     from scipy.spatial import cKDTree
 
-    points, file_crs = read_cloud(path)
-    crs, crs_from = surface_crs(path, file_crs, given_crs)
+    header = cloud_header(path, what=OPTION)
+    crs, crs_from = surface_crs(path, header.crs, given_crs)
     if not crs.is_projected:
         raise BadInputError(f"--reference-surface {path}: a point cloud needs a projected CRS (easting, northing) "
                             f"for its horizontal radius, not {crs.name}; reproject it")
-    points = points[np.all(np.isfinite(points), axis=1)]
-    if not len(points):
+    if not header.n_total:
         raise BadInputError(f"--reference-surface {path}: the cloud holds no point")
     radius = radius_m / unit_factor(crs, 0)
     z_factor = height_factors(crs)[0]
@@ -169,51 +132,51 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
         result = np.full(len(queries), np.nan)
         if not finite.any():
             return result
-        low, high = queries[finite].min(axis=0) - radius, queries[finite].max(axis=0) + radius
-        near = points[np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]  # the tree holds only these
+        near = read_cloud_near(path, queries[finite], radius, what=OPTION).xyz  # only the points within the radius
         if len(near):
             result[finite] = median_within(cKDTree(near[:, :2]), near[:, 2], queries[finite], radius) * z_factor
         return result
 
     return ReferenceSurface(path, "cloud", crs, crs_from, heights,
-                            f"LAS/LAZ point cloud of {len(points)} points, median height within {radius_m:g} m")
+                            f"LAS/LAZ point cloud of {header.n_total} points, median height within {radius_m:g} m")
 
 
-def read_dem(path: Path) -> tuple[Array, Any, CRS | None]:
-    """Band 1 of a GeoTIFF as float heights (NaN at nodata), its affine transform and CRS."""
-    rasterio = import_extra("rasterio")
-    from pyproj import CRS
+def bilinear(grid: GridWindows, x: Array, y: Array) -> Array:
+    """The bilinear height between the four cell centres around each position (NaN: outside, or a nodata cell).
 
-    try:
-        with rasterio.open(path) as source:
-            band = source.read(1, masked=True).astype(np.float64)
-            transform = source.transform
-            crs = CRS.from_wkt(source.crs.to_wkt()) if source.crs else None
-    except (rasterio.errors.RasterioError, OSError, ValueError) as exc:
-        raise BadInputError(f"--reference-surface {path}: not a readable GeoTIFF ({describe(exc)})") from None
-    return np.ma.filled(band, np.nan), transform, crs
+    ``grid`` holds one window per position, read with radius 0: the 2 x 2 cells from the
+    cell centre at or below-left of it (fewer at the grid's edge, which gives NaN).
+    """
+    a, b, c, d, e, f = tuple((~grid.transform)[:6])  # world x, y to pixel col, row
+    col = a * np.asarray(x, float) + b * np.asarray(y, float) + c - 0.5  # cell centres sit at (i + 0.5, j + 0.5)
+    row = d * np.asarray(x, float) + e * np.asarray(y, float) + f - 0.5
+    result = np.full(len(col), np.nan)
+    full = [(i, w) for i, w in enumerate(grid.windows) if w is not None and w.values.shape == (2, 2)]
+    if not full:
+        return result
+    index = np.array([i for i, _ in full])
+    cells = np.stack([window.values for _, window in full])
+    origin = np.array([(window.row0, window.col0) for _, window in full])
+    fr, fc = row[index] - origin[:, 0], col[index] - origin[:, 1]
+    result[index] = ((1 - fr) * ((1 - fc) * cells[:, 0, 0] + fc * cells[:, 0, 1])
+                     + fr * ((1 - fc) * cells[:, 1, 0] + fc * cells[:, 1, 1]))
+    return result
 
 
 def load_dem(path: Path, given_crs: str | None) -> ReferenceSurface:
     """A DEM: the bilinear height between the four cell centres around a position; nodata leaves it uncovered."""
-    from scipy.ndimage import map_coordinates
-
-    grid, transform, file_crs = read_dem(path)
-    crs, crs_from = surface_crs(path, file_crs, given_crs)
-    if not np.isfinite(grid).any():
-        raise BadInputError(f"--reference-surface {path}: the DEM holds only nodata")
-    a, b, c, d, e, f = tuple((~transform)[:6])  # world x, y to pixel col, row
+    header = grid_header(path, what=OPTION)
+    crs, crs_from = surface_crs(path, header.crs, given_crs)
     z_factor = height_factors(crs)[0]
 
     def heights(x: Array, y: Array) -> Array:
-        col = a * np.asarray(x, float) + b * np.asarray(y, float) + c
-        row = d * np.asarray(x, float) + e * np.asarray(y, float) + f
-        # cell centres sit at (i + 0.5, j + 0.5) in pixel coordinates
-        coordinates = np.vstack([row - 0.5, col - 0.5])
-        return np.asarray(map_coordinates(grid, coordinates, order=1, mode="constant", cval=np.nan),
-                          dtype=np.float64) * z_factor
+        queries = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
+        result = bilinear(read_grid_near(path, queries, 0.0, what=OPTION), queries[:, 0], queries[:, 1])
+        if not np.isfinite(result).any() and not grid_has_data(path, what=OPTION):
+            raise BadInputError(f"--reference-surface {path}: the DEM holds only nodata")
+        return result * z_factor
 
-    rows, cols = grid.shape
+    rows, cols = header.shape
     return ReferenceSurface(path, "dem", crs, crs_from, heights,
                             f"GeoTIFF DEM of {cols} x {rows} cells, bilinear height")
 

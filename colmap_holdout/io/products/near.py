@@ -1,0 +1,197 @@
+"""Which points of a chunk lie within a horizontal radius of some query, vectorised per chunk.
+
+A grid of cells (half the radius wide, coarser when the queries spread far) records for
+each cell the queries whose disks touch it: none, one, or several (listed in a table
+beside the grid). A chunk's points are binned into the grid with a few array operations;
+a point in a touched cell is then tested exactly, ``dx^2 + dy^2 <= radius^2``, against
+each query of its cell. The float32 binning of a PLY is exact enough: the cells are
+marked with a margin of :data:`MARGIN` cells.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+Index = NDArray[np.intp]
+
+#: The grid holds at most about this many cells (int32 each); beyond it the cells grow.
+MAX_CELLS = 1 << 22
+#: Cells per radius when the grid is fine enough.
+CELLS_PER_RADIUS = 2
+#: Cells are marked this many cells beyond the radius, so a float32 binning never misses a point.
+MARGIN = 0.05
+NONE = -1
+#: A cell touched by several queries holds ``SEVERAL - k``: row k of the table of shared cells.
+SEVERAL = -2
+
+
+@dataclass(frozen=True)
+class Rounding:
+    """How a chunk's stored coordinates become positions: ``value * scale + offset`` (LAS), or as stored (PLY)."""
+
+    scale: float = 1.0
+    offset: float = 0.0
+
+    @property
+    def identity(self) -> bool:
+        return self.scale == 1.0 and self.offset == 0.0
+
+
+AS_STORED = Rounding()
+
+
+@dataclass(frozen=True)
+class NearQueries:
+    """The queries (n, 2), the radius, and the cell grid of the queries' owners."""
+
+    queries: Array
+    radius: float
+    origin: tuple[float, float]
+    cell: float
+    shape: tuple[int, int]  # rows (y), columns (x)
+    owner: NDArray[np.int32] = field(repr=False)
+    #: The shared cells' queries: row k's are ``members[first[k]:first[k] + count[k]]``.
+    first: NDArray[np.int64] = field(repr=False)
+    count: NDArray[np.int64] = field(repr=False)
+    members: NDArray[np.int64] = field(repr=False)
+
+    @property
+    def empty(self) -> bool:
+        return not len(self.queries)
+
+    def box_is_near(self, xmin: float, ymin: float, xmax: float, ymax: float) -> bool:
+        """Whether some query lies within the radius of the rectangle (an EPT tile's bounds)."""
+        if self.empty:
+            return False
+        dx = np.maximum(np.maximum(xmin - self.queries[:, 0], self.queries[:, 0] - xmax), 0.0)
+        dy = np.maximum(np.maximum(ymin - self.queries[:, 1], self.queries[:, 1] - ymax), 0.0)
+        return bool((dx * dx + dy * dy <= self.radius * self.radius).any())
+
+    def inside(self, x: Array, y: Array, query: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Whether each float64 position lies within the radius of its query."""
+        dx, dy = x - self.queries[query, 0], y - self.queries[query, 1]
+        return dx * dx + dy * dy <= self.radius * self.radius
+
+    def within(self, x: Array, y: Array, owners: NDArray[np.int32]) -> NDArray[np.bool_]:
+        """The exact test of candidates at float64 x, y whose cells have ``owners`` (a query, or SEVERAL - k)."""
+        ok = np.zeros(len(x), dtype=bool)
+        single = owners >= 0
+        if single.all():
+            return self.inside(x, y, owners.astype(np.int64))
+        ok[single] = self.inside(x[single], y[single], owners[single].astype(np.int64))
+        shared = np.flatnonzero(~single)
+        row = SEVERAL - owners[shared].astype(np.int64)
+        count = self.count[row]
+        point = np.repeat(shared, count)
+        ends = np.cumsum(count)
+        rank = np.arange(ends[-1]) - np.repeat(ends - count, count)
+        hits = self.inside(x[point], y[point], self.members[np.repeat(self.first[row], count) + rank])
+        ok[shared] = np.logical_or.reduceat(hits, ends - count)
+        return ok
+
+
+def near_queries(queries_xy: Array, radius: float) -> NearQueries:
+    """The cell grid of ``queries_xy`` (non-finite rows are dropped) for ``radius``."""
+    queries = np.asarray(queries_xy, dtype=np.float64).reshape(-1, 2)
+    queries = queries[np.isfinite(queries).all(axis=1)]
+    radius = float(radius)
+    if not math.isfinite(radius) or radius < 0:
+        raise ValueError(f"radius must be a finite number >= 0, not {radius}")
+    nothing = np.empty(0, dtype=np.int64)
+    if not len(queries):
+        return NearQueries(queries, radius, (0.0, 0.0), 1.0, (1, 1), np.full(1, NONE, dtype=np.int32), nothing,
+                           nothing, nothing)
+    low, high = queries.min(axis=0), queries.max(axis=0)
+    width, height = float(high[0] - low[0]) + 2 * radius, float(high[1] - low[1]) + 2 * radius
+    magnitude = float(np.abs(queries).max())
+    cell = max(radius / CELLS_PER_RADIUS, math.sqrt(width * height / MAX_CELLS), max(width, height) / 65536,
+               1e-9 * (1.0 + magnitude))
+    margin = MARGIN * cell
+    # the origin is a float32 number, so float32 coordinates minus it are exact to the result's rounding
+    origin = (float(np.float32(low[0] - radius - 2 * cell)), float(np.float32(low[1] - radius - 2 * cell)))
+    columns = int((high[0] + radius - origin[0]) / cell) + 4
+    rows = int((high[1] + radius - origin[1]) / cell) + 4
+    reach = radius + margin
+    first_x = np.floor((queries[:, 0] - reach - origin[0]) / cell).astype(np.int64)
+    first_y = np.floor((queries[:, 1] - reach - origin[1]) / cell).astype(np.int64)
+    last_x = np.floor((queries[:, 0] + reach - origin[0]) / cell).astype(np.int64)
+    last_y = np.floor((queries[:, 1] + reach - origin[1]) / cell).astype(np.int64)
+    span = int(max((last_x - first_x).max(), (last_y - first_y).max())) + 1
+    cells, owners = [], []
+    index = np.arange(len(queries), dtype=np.int64)
+    for di in range(span):
+        for dj in range(span):
+            cx, cy = first_x + di, first_y + dj
+            left, bottom = origin[0] + cx * cell, origin[1] + cy * cell
+            dx = np.maximum(np.maximum(left - queries[:, 0], queries[:, 0] - (left + cell)), 0.0)
+            dy = np.maximum(np.maximum(bottom - queries[:, 1], queries[:, 1] - (bottom + cell)), 0.0)
+            touched = (cx <= last_x) & (cy <= last_y) & (dx * dx + dy * dy <= reach * reach)
+            cells.append((cy * columns + cx)[touched])
+            owners.append(index[touched])
+    flat, who = np.concatenate(cells), np.concatenate(owners)
+    order = np.lexsort((who, flat))
+    flat, who = flat[order], who[order]
+    starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
+    count = np.diff(np.r_[starts, len(flat)])
+    shared = count > 1
+    code = who[starts].copy()
+    code[shared] = SEVERAL - np.arange(int(shared.sum()))
+    owner = np.full(rows * columns, NONE, dtype=np.int32)
+    owner[flat[starts]] = code
+    return NearQueries(queries, radius, origin, cell, (rows, columns), owner, starts[shared], count[shared], who)
+
+
+class ChunkBinner:
+    """Reusable buffers that bin a chunk's points into a :class:`NearQueries` grid and keep those within the radius."""
+
+    def __init__(self, near: NearQueries, size: int, dtype: type[np.floating[Any]] = np.float64) -> None:
+        self.near = near
+        self.dtype = np.dtype(dtype)
+        self.tx, self.ty = np.empty(size, self.dtype), np.empty(size, self.dtype)
+        self.ix, self.iy = np.empty(size, np.int32), np.empty(size, np.int32)
+
+    def _bin(self, values: NDArray[Any], rounding: Rounding, axis: int, target: NDArray[Any],
+             cells: NDArray[np.int32]) -> None:
+        origin, inverse = self.near.origin[axis], 1.0 / self.near.cell
+        limit = self.near.shape[1 - axis] - 1
+        if rounding.identity:
+            np.subtract(values, self.dtype.type(origin), out=target)
+            np.multiply(target, self.dtype.type(inverse), out=target)
+        else:
+            np.multiply(values, rounding.scale * inverse, out=target)
+            np.add(target, (rounding.offset - origin) * inverse, out=target)
+        np.clip(target, 0, limit, out=target)  # NaN stays NaN, and becomes a border cell below
+        with np.errstate(invalid="ignore"):
+            cells[:] = target
+        np.clip(cells, 0, limit, out=cells)
+
+    def candidates(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
+                   ry: Rounding = AS_STORED) -> tuple[Index, NDArray[np.int32]]:
+        """The points of the chunk in a touched cell, and their cells' owners."""
+        n = len(x)
+        ix, iy = self.ix[:n], self.iy[:n]
+        self._bin(x, rx, 0, self.tx[:n], ix)
+        self._bin(y, ry, 1, self.ty[:n], iy)
+        iy *= self.near.shape[1]
+        iy += ix
+        owners = self.near.owner.take(iy)
+        index = np.flatnonzero(owners != NONE)
+        return index, owners[index]
+
+    def keep(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
+             ry: Rounding = AS_STORED) -> Index:
+        """The indices of the chunk's points within the radius of some query (exact, on float64 positions)."""
+        if self.near.empty:
+            return np.empty(0, dtype=np.intp)
+        index, owners = self.candidates(x, y, rx, ry)
+        if not len(index):
+            return index
+        cx = np.asarray(x[index], dtype=np.float64) * rx.scale + rx.offset
+        cy = np.asarray(y[index], dtype=np.float64) * ry.scale + ry.offset
+        return index[self.near.within(cx, cy, owners)]
