@@ -137,7 +137,7 @@ def test_a_sideways_import_fails(toy_package: Path) -> None:
 
 
 def unit_of(module: str) -> str:
-    """A module's sub-package or top-level module inside its part: ``pkg.accuracy.control.gcps`` -> ``accuracy.control``."""
+    """A module's sub-package or top-level module in its part: ``pkg.accuracy.control.gcps`` -> ``accuracy.control``."""
     return ".".join(module.split(".")[1:3])
 
 
