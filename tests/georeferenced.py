@@ -171,3 +171,44 @@ def utm_delivery(destination: Path, sample: Sample) -> Path:
     copy = georeferenced_copy(destination, sample.centres, np.column_stack([east, north, sample.h]))
     (copy / "database.db").unlink()  # no database, no images: no camera GNSS at all
     return copy
+
+
+def open_ground_points(sample: Sample, count: int, radius_m: float = 3.0, max_spread_m: float = 0.15,
+                       min_neighbours: int = 20) -> np.ndarray:
+    """``count`` of the sample's 3D points on open ground, in ENU metres (align's similarity), spread over the model.
+
+    Open ground: at least ``min_neighbours`` points within ``radius_m`` horizontally whose
+    heights spread (std) less than ``max_spread_m``: flat beach, not a wall, a car or a roof edge.
+    """
+    from scipy.spatial import cKDTree
+
+    reconstruction = pycolmap.Reconstruction(str(sample_workspace() / "sparse" / "0"))
+    ids = sorted(reconstruction.point3D_ids())
+    enu = sample.similarity.apply(np.array([reconstruction.point3D(i).xyz for i in ids], dtype=np.float64))
+    tree = cKDTree(enu[:, :2])
+    flat = []
+    for index, neighbours in enumerate(tree.query_ball_point(enu[:, :2], radius_m)):
+        if len(neighbours) >= min_neighbours and float(np.std(enu[neighbours, 2])) < max_spread_m:
+            flat.append(index)
+    chosen = np.array(flat)[np.linspace(0, len(flat) - 1, count).round().astype(int)]
+    assert len(set(chosen.tolist())) == count, "too few points on open ground"
+    return enu[chosen]
+
+
+def write_survey_points(path: Path, sample: Sample, count: int = 30, raise_m: float = 0.0, header: bool = True,
+                        crs: str = UTM) -> np.ndarray:
+    """A survey point file of coordinate-only checkpoints on the sample's open ground (UTM 15N, ellipsoidal
+    heights ``raise_m`` above the points' own), and their ENU positions (before the raise).
+
+    With ``header`` the file opens with its CRS line and a header row ``name,easting,northing,elevation,code``;
+    without, it is headerless PNEZD (point, northing, easting, elevation, description) with no CRS line.
+    """
+    enu = open_ground_points(sample, count)
+    lat, lon, h = sample.frame.geodetic(enu)
+    east, north, up = Transformer.from_crs("EPSG:4979", crs, always_xy=True).transform(lon, lat, h + raise_m)
+    lines = [crs, "name,easting,northing,elevation,code"] if header else []
+    for k in range(count):
+        e, n, z = (float(v[k]) for v in (east, north, up))
+        lines.append(f"rtk{k:02d},{e!r},{n!r},{z!r},NVA" if header else f"rtk{k:02d},{n!r},{e!r},{z!r},NVA")
+    path.write_text("\n".join(lines) + "\n")
+    return enu

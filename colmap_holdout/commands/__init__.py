@@ -52,6 +52,7 @@ COMMANDS = {
     "graph": "Profile the match graph: density, Fiedler value, articulation points, bridges.",
     "check": "Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.",
     "report": "Write the check of a workspace as one self-contained HTML page.",
+    "elevation": "Test delivered products (dense clouds, DSMs) alone at surveyed check heights.",
     "sweep": "Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.",
 }
 
