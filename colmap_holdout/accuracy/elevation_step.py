@@ -105,13 +105,20 @@ def checkpoint_sets(options: ReferenceOptions, workspace: Workspace, inputs: Che
     return sets
 
 
+def model_points(workspace: Workspace) -> np.ndarray:
+    """The model's 3D points (n, 3): pycolmap's, or an OpenSfM/ODM delivery's point table."""
+    if workspace.delivery is not None and workspace.delivery.tables is not None:
+        return np.asarray(workspace.delivery.tables[1].xyz, dtype=np.float64).reshape(-1, 3)
+    return np.array([p.xyz for p in workspace.reconstruction.points3D.values()], dtype=np.float64).reshape(-1, 3)
+
+
 def model_frame_of(workspace: Workspace, metric: tuple[Similarity, LocalFrame, str] | None,
                    options: ReferenceOptions, cameras_enu: np.ndarray) -> ModelFrame | None:
     """The 3D points and their transform into ENU: as delivered with ``--model-frame``, else the similarity."""
     if metric is None:
         return None
     similarity, frame, label = metric
-    points = np.array([p.xyz for p in workspace.reconstruction.points3D.values()], dtype=np.float64).reshape(-1, 3)
+    points = model_points(workspace)
     if options.model_frame is not None:
         declared = parse_model_frame(options.model_frame)
         return ModelFrame(points, lambda xyz: model_to_local(declared, xyz, frame), frame,

@@ -34,7 +34,7 @@ STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow"}
 
 
 @click.command()
-@click.argument("products", nargs=-1, type=PathType)
+@click.argument("product_files", nargs=-1, type=PathType)
 @click.option("--checkpoints", "checkpoints", metavar="FILE", multiple=True, callback=checkpoints_value,
               help="Surveyed check heights (repeatable): a survey point file (name, easting, northing, height[, "
                    "code]) or a gcp_list.txt, whose coordinates alone are used.")
@@ -46,7 +46,7 @@ STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow"}
               help="Survey RMSE (m) of the checkpoints themselves: adds product_rmse_m = sqrt(rmse^2 + V^2).")
 @elevation_options
 @output_options
-def elevation(products: tuple[Path, ...], checkpoints: tuple[str, ...], vertical_tolerance: float | GsdMultiple | None,
+def elevation(product_files: tuple[Path, ...], checkpoints: tuple[str, ...], vertical_tolerance: float | GsdMultiple | None,
               gcp_height_unit: str | None, checkpoint_accuracy: tuple[float, float] | None, output: Path | None,
               json_target: str | None, force: bool, quiet: bool, **flags: Any) -> None:
     """Test delivered products (dense clouds, DSMs) alone at surveyed check heights.
@@ -75,7 +75,7 @@ def elevation(products: tuple[Path, ...], checkpoints: tuple[str, ...], vertical
     if isinstance(vertical_tolerance, GsdMultiple):
         raise BadInputError(f"--vertical-tolerance {vertical_tolerance.multiple:g}gsd: elevation has no model, so no "
                             "GSD; give metres")
-    options = elevation_values({**flags, "products": products, "vertical_tolerance": None})
+    options = elevation_values({**flags, "products": (*product_files, *flags["products"]), "vertical_tolerance": None})
     params = ElevationParameters(checkpoints, options.products, vertical_tolerance, options, gcp_height_unit,
                                  checkpoint_accuracy)
     destination = common.planned_output(Path.cwd() / OUTPUT_NAME, output, json_target, force)

@@ -114,6 +114,21 @@ def product_height_unit(crs: CRS) -> float:
     return float(axes[0].unit_conversion_factor) if crs.is_projected and axes else 1.0
 
 
+def require_pair_grids(source: CRS, target: CRS, what: str) -> None:
+    """Bad input when the best transformation between two vertical datums needs a grid pyproj lacks (named)."""
+    from pyproj.transformer import TransformerGroup
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        group = TransformerGroup(source, target, always_xy=True)
+    if group.best_available:
+        return
+    missing = sorted({grid.short_name for operation in group.unavailable_operations[:1]
+                      for grid in operation.grids if not grid.available})
+    raise BadInputError(f"{what}: heights from {source.name} to {target.name} need the grid "
+                        f"{', '.join(missing) or '(unnamed)'}, which pyproj does not have (install it with projsync)")
+
+
 def in_crs(shots: CheckShots, target: CRS) -> tuple[Array, str | None]:
     """(m, 3) x, y in ``target``'s units and z in its height unit, and the note when heights are as given.
 
@@ -131,6 +146,7 @@ def in_crs(shots: CheckShots, target: CRS) -> tuple[Array, str | None]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             if both:
+                require_pair_grids(shots.crs, target, what)
                 vertical = vertical_axis(shots.crs)
                 z = shots.z * factor / (vertical[0] if vertical else 1.0)
                 transformer = Transformer.from_crs(shots.crs, target, always_xy=True)
