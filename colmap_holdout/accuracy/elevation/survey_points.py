@@ -224,6 +224,9 @@ def read_survey_points(path: Path, checkpoint_crs: str | None = None,
                        point_order: str | None = None) -> SurveyPointFile:
     """Read a survey point file; every problem is bad input in one line naming the file and its line."""
     lines = content_lines(path)
+    if lines and all(looks_like_data(text.split("#", 1)[0].split()) for _, text in lines):
+        raise BadInputError(f"{OPTION} {path.name}: a gcp_list.txt (X Y Z px py image) with no CRS header: its first "
+                            "line must name the CRS, e.g. WGS84 UTM 15N or EPSG:32615")
     crs, crs_from, skip = file_crs(lines, path, checkpoint_crs)
     rows = lines[skip:]
     if not rows:

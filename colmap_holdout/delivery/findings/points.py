@@ -98,9 +98,11 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
         "gcp_delivered_rmse_m": s.get("gcp_delivered_rmse_m"),
         **{key: s.get(key) for key in ("surface_n", "surface_dz_median_m", "surface_dz_rmse_m", "surface_dz_nmad_m",
                                        "surface_dz_p5_m", "surface_dz_p95_m", "surface_n_uncovered")},
-        "elevation_verdict": (points3d_entry(s) or {}).get("verdict"), **depth_evidence(s)}
+        **depth_evidence(s)}
     lines = [f"tolerance: {tolerance_m:g} m"] + [f"{label}: {value:.3f} m" for label, value, _ in measured]
     entry = points3d_entry(s)
+    if entry is not None:
+        evidence["elevation_verdict"] = entry["verdict"]
     if entry is not None and entry["verdict"] == UNVERIFIED:
         lines.append(f"surveyed check heights: {entry['verdict_reason']} (not decisive)")
     if gcp is None and s.get("gcp_in_sample"):  # an ODM project's own GCPs: say why they do not decide
