@@ -137,12 +137,16 @@ def split_row(text: str, delimiter: str | None, n_columns: int, rest_of_line: bo
 
 
 def detect_delimiter(rows: list[str]) -> str | None:
-    """Tab, semicolon or comma (in that order) when every row holds it and it splits the first into 3 or more
-    fields; else whitespace (None)."""
-    for delimiter in DELIMITERS:
-        if all(delimiter in row for row in rows) and len(split_row(rows[0], delimiter, 0, False)) >= MIN_COLUMNS:
+    """Tab, semicolon or comma (in that order) when every row holds it; else whitespace (None).
+
+    A delimiter that splits the first row into fewer than 3 fields yields to whitespace
+    when whitespace gives 3 or more (a comma in every description of a whitespace file).
+    """
+    held = [delimiter for delimiter in DELIMITERS if all(delimiter in row for row in rows)]
+    for delimiter in held:
+        if len(split_row(rows[0], delimiter, 0, False)) >= MIN_COLUMNS:
             return delimiter
-    return None
+    return held[0] if held and len(rows[0].split()) < MIN_COLUMNS else None
 
 
 def is_number(text: str) -> bool:
