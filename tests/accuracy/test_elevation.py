@@ -92,6 +92,10 @@ def test_tin_and_bilinear_heights_on_a_plane_equal_the_analytic_ones(plane_cloud
     assert np.abs(cells.z - truth).max() < 1e-6
     assert cells.n_used.tolist() == [4] * 40
     np.testing.assert_allclose(cells.slope, math.hypot(*scenes.GRADIENT), atol=1e-9)
+    coarse = scenes.grid(PLANE, cell=2.0)  # no cell centre within 1 m of most checkpoints: the four give the slope
+    sparse = grid_heights(coarse.transform, coarse.windows(xy, 2.0), xy)
+    assert np.abs(sparse.z - truth).max() < 1e-6
+    np.testing.assert_allclose(sparse.slope, math.hypot(*scenes.GRADIENT), atol=1e-9)
 
 
 def test_the_local_triangle_is_the_full_triangulations_on_curved_terrain(small_terrain: np.ndarray) -> None:

@@ -75,7 +75,8 @@ def circumcircle(corners: Array) -> tuple[float, float]:
 
 def longest_edge(corners: Array) -> float:
     """The longest edge of a triangle."""
-    return float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1)))
+    (ax, ay), (bx, by), (cx, cy) = corners.tolist()
+    return max(math.hypot(bx - ax, by - ay), math.hypot(cx - bx, cy - by), math.hypot(ax - cx, ay - cy))
 
 
 def barycentric_height(corners: Array, z: Array) -> float:
@@ -88,12 +89,13 @@ def barycentric_height(corners: Array, z: Array) -> float:
     return za + wb * (zb - za) + wc * (zc - za)
 
 
-def triangle_at_origin(offsets: Array) -> NDArray[np.int64] | None:
+def triangle_at_origin(offsets: Array, reach: float) -> NDArray[np.int64] | None:
     """The corners (indices into ``offsets``) of the Delaunay triangle holding the origin, or None.
 
-    The origin is tested against every triangle's edges here rather than with
-    ``Delaunay.find_simplex``, whose barycentric transforms wake BLAS threads (a hundred
-    times slower than the triangulation on a busy machine).
+    ``reach`` is the largest distance of the offsets from the origin (it scales the
+    tolerance of an origin on an edge). The origin is tested against every triangle's
+    edges here rather than with ``Delaunay.find_simplex``, whose barycentric transforms
+    wake BLAS threads (a hundred times slower than the triangulation on a busy machine).
     """
     from scipy.spatial import Delaunay, QhullError
 
@@ -101,12 +103,13 @@ def triangle_at_origin(offsets: Array) -> NDArray[np.int64] | None:
         simplices = Delaunay(offsets).simplices
     except (QhullError, ValueError):  # fewer than 3 points, or all on a line: no triangle
         return None
-    corners = offsets[simplices]
-    x, y = corners[..., 0], corners[..., 1]
-    nx, ny = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
-    sides = x * ny - y * nx  # twice the signed area of (corner, next corner, origin), per edge
-    slack = EDGE_SLACK * float(np.max(np.abs(offsets))) ** 2
-    holding = np.flatnonzero(np.all(sides >= -slack, axis=1) | np.all(sides <= slack, axis=1))
+    x, y = offsets[:, 0][simplices], offsets[:, 1][simplices]
+    x0, x1, x2, y0, y1, y2 = x[:, 0], x[:, 1], x[:, 2], y[:, 0], y[:, 1], y[:, 2]
+    # twice the signed area of (corner, next corner, origin), for each edge
+    s0, s1, s2 = x0 * y1 - y0 * x1, x1 * y2 - y1 * x2, x2 * y0 - y2 * x0
+    slack = EDGE_SLACK * reach * reach
+    holding = np.flatnonzero((np.minimum(np.minimum(s0, s1), s2) >= -slack)
+                             | (np.maximum(np.maximum(s0, s1), s2) <= slack))
     return np.asarray(simplices[holding[0]], dtype=np.int64) if len(holding) else None
 
 
@@ -121,7 +124,7 @@ def holding_triangle(tree: Any, xy: Array, query: Array, distances: Array, indic
         count = len(indices)
         offsets = xy[indices] - query
         known = limits.read_radius if count >= total else min(float(distances[-1]), limits.read_radius)
-        local = triangle_at_origin(offsets)
+        local = triangle_at_origin(offsets, float(distances[-1]))
         long_edge = False
         if local is not None:
             corners = offsets[local]
