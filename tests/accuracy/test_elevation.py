@@ -17,7 +17,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 from colmap_holdout.accuracy.elevation import tin
-from colmap_holdout.accuracy.elevation.grid import grid_heights
+from colmap_holdout.accuracy.elevation.grid import grid_heights, grid_read_radius
 from colmap_holdout.accuracy.elevation.heights import SurfaceUnits
 from colmap_holdout.accuracy.elevation.points3d import plane_heights
 from colmap_holdout.accuracy.elevation.result import CLOUD, DEM, POINTS3D, SurfaceInfo, evaluate_surface
@@ -28,7 +28,7 @@ from colmap_holdout.accuracy.elevation.states import (
     ElevationSettings,
     SurfaceCheckpoints,
 )
-from colmap_holdout.accuracy.elevation.tin import GROUND_NOTE, tin_heights
+from colmap_holdout.accuracy.elevation.tin import GROUND_NOTE, cloud_read_radius_m, tin_heights
 
 PLANE = scenes.plane()
 SETTINGS = ElevationSettings(vertical_tolerance_m=0.1)
@@ -93,7 +93,7 @@ def test_tin_and_bilinear_heights_on_a_plane_equal_the_analytic_ones(plane_cloud
     assert cells.n_used.tolist() == [4] * 40
     np.testing.assert_allclose(cells.slope, math.hypot(*scenes.GRADIENT), atol=1e-9)
     coarse = scenes.grid(PLANE, cell=2.0)  # no cell centre within 1 m of most checkpoints: the four give the slope
-    sparse = grid_heights(coarse.transform, coarse.windows(xy, 2.0), xy)
+    sparse = grid_heights(coarse.transform, coarse.windows(xy, grid_read_radius(1.0, 2.0)), xy)
     assert np.abs(sparse.z - truth).max() < 1e-6
     np.testing.assert_allclose(sparse.slope, math.hypot(*scenes.GRADIENT), atol=1e-9)
 
@@ -175,6 +175,25 @@ def test_vegetation_above_classified_ground_is_ignored(plane_cloud: np.ndarray) 
     assert set(unclassified.notes) == {None}
     never_ground = tin_heights(points, xy, classification=np.ones(len(points), dtype=np.uint8))
     np.testing.assert_array_equal(never_ground.z, unclassified.z)  # a cloud without class 2: every point
+
+
+def test_the_points_read_around_the_checkpoints_give_the_whole_clouds_heights(terrain_cloud: np.ndarray) -> None:
+    """What the reader keeps (the points within cloud_read_radius_m of some checkpoint) is enough."""
+    rng = np.random.default_rng(10)
+    classes = np.where(rng.uniform(size=len(terrain_cloud)) < 0.6, 2, 4).astype(np.uint8)
+    lifted = terrain_cloud.copy()
+    lifted[classes == 4, 2] += 2.0
+    xy, _, _ = scenes.checkpoints(scenes.terrain)
+    radius = cloud_read_radius_m()
+    near = np.zeros(len(lifted), dtype=bool)
+    for x, y in xy:
+        near |= np.hypot(lifted[:, 0] - x, lifted[:, 1] - y) <= radius
+    assert radius == 3.0 and near.mean() < 0.9
+    whole = tin_heights(lifted, xy, classification=classes)
+    read = tin_heights(lifted[near], xy, classification=classes[near], read_radius=radius)
+    assert set(read.reasons) == {None}
+    np.testing.assert_array_equal(read.z, whole.z)
+    np.testing.assert_allclose(read.slope, whole.slope, rtol=0, atol=1e-12)
 
 
 def test_a_checkpoint_outside_is_no_surface_with_its_reason(plane_cloud: np.ndarray) -> None:

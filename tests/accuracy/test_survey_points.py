@@ -105,6 +105,8 @@ def test_comments_a_bom_and_quoted_fields_are_accepted(tmp_path: Path) -> None:
                      '"cp01",512301.125,4512004.5,101.234,"ROAD, paved"\n'.encode())
     read = read_survey_points(path)
     assert read.names == ("cp01",) and read.codes == ("ROAD, paved",) and read.z.tolist() == [101.234]
+    padded = write(tmp_path, "padded.csv", "EPSG:32633,,,\ncp01,4512004.5,512301.125,101.234\n")
+    assert read_survey_points(padded).crs.to_epsg() == 32633  # a spreadsheet's empty cells after the CRS
 
 
 @pytest.mark.parametrize(("text", "kwargs", "words"), [

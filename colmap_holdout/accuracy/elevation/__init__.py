@@ -14,7 +14,7 @@ surface's frame, and passes both here.
 
 from colmap_holdout.accuracy.elevation.elevation_warnings import WARNING_CODES, CoordinatePrecision, float32_step
 from colmap_holdout.accuracy.elevation.figures import DzFigures, dz_figures
-from colmap_holdout.accuracy.elevation.grid import grid_heights
+from colmap_holdout.accuracy.elevation.grid import grid_heights, grid_read_radius
 from colmap_holdout.accuracy.elevation.heights import METRES, SurfaceHeights, SurfaceUnits
 from colmap_holdout.accuracy.elevation.points3d import plane_heights
 from colmap_holdout.accuracy.elevation.result import SurfaceInfo, SurfaceResult, evaluate_surface
@@ -26,13 +26,13 @@ from colmap_holdout.accuracy.elevation.survey_points import (
     read_checkpoint_file,
     read_survey_points,
 )
-from colmap_holdout.accuracy.elevation.tin import tin_heights
+from colmap_holdout.accuracy.elevation.tin import cloud_read_radius_m, tin_heights
 from colmap_holdout.accuracy.elevation.verdicts import FAIL, PASS, UNVERIFIED, products_verdict, surface_verdict
 
 __all__ = [
     "FAIL", "METRES", "PASS", "STATES", "UNVERIFIED", "WARNING_CODES", "CoordinatePrecision", "DzFigures",
     "ElevationRow", "ElevationSettings", "SurfaceCheckpoints", "SurfaceHeights", "SurfaceInfo", "SurfaceResult",
-    "SurfaceUnits", "SurveyPointFile", "checkpoint_file_kind", "checkpoint_value_kind", "dz_figures",
-    "evaluate_surface", "float32_step", "grid_heights", "plane_heights", "products_verdict", "read_checkpoint_file",
-    "read_survey_points", "surface_verdict", "tin_heights",
+    "SurfaceUnits", "SurveyPointFile", "checkpoint_file_kind", "checkpoint_value_kind", "cloud_read_radius_m",
+    "dz_figures", "evaluate_surface", "float32_step", "grid_heights", "grid_read_radius", "plane_heights",
+    "products_verdict", "read_checkpoint_file", "read_survey_points", "surface_verdict", "tin_heights",
 ]

@@ -73,6 +73,11 @@ def window_slope(transform: Any, window: Window, query: Array, r: int, c: int, r
     return units.slope(plane) if plane is not None else math.nan
 
 
+def grid_read_radius(max_edge_m: float, cell_size: float, units: SurfaceUnits = METRES) -> float:
+    """The radius (the grid's unit) its windows need around each checkpoint: the slope's disk and one cell more."""
+    return units.length(max(SLOPE_RADIUS_M, max_edge_m)) + math.sqrt(2.0) * cell_size
+
+
 def grid_heights(transform: Any, windows: Sequence[Window | None], queries_xy: Array | Sequence[Sequence[float]],
                  max_edge_m: float = DEFAULT_MAX_EDGE_M, units: SurfaceUnits = METRES) -> SurfaceHeights:
     """The bilinear height at each checkpoint (x, y in the grid's CRS units) from its window (rasterio Affine)."""

@@ -191,9 +191,13 @@ def header_columns(fields: list[str], path: Path, number: int) -> str:
 
 
 def file_crs(lines: list[tuple[int, str]], path: Path, checkpoint_crs: str | None) -> tuple[CRS, str, int]:
-    """The CRS (from a first line, else ``--checkpoint-crs``), where it came from, and the lines it took."""
-    if lines and is_crs_line(lines[0][1]):
-        return header_crs(lines[0][1], path, OPTION), "file", 1
+    """The CRS (from a first line, else ``--checkpoint-crs``), where it came from, and the lines it took.
+
+    A spreadsheet pads the CRS line with empty cells (``EPSG:32633,,,``): those are dropped.
+    """
+    first = lines[0][1].rstrip(",;\t ") if lines else ""
+    if first and is_crs_line(first):
+        return header_crs(first, path, OPTION), "file", 1
     if checkpoint_crs is not None:
         return parse_crs(checkpoint_crs, "--checkpoint-crs"), "--checkpoint-crs", 0
     raise BadInputError(f"{OPTION} {path.name}: no CRS (a first line such as EPSG:32615 or WGS84 UTM 15N); "

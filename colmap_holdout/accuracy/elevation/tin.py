@@ -193,13 +193,19 @@ def ground_split(points: Array, classification: NDArray[np.uint8] | None, querie
     return ground, tree.query_ball_point(queries, reach, return_length=True) > 0, tree
 
 
+def cloud_read_radius_m(max_edge_m: float = DEFAULT_MAX_EDGE_M) -> float:
+    """The radius (metres) to read a cloud within around each checkpoint: the ground search and the slope's disk."""
+    return max(GROUND_REACH * max_edge_m, SLOPE_RADIUS_M)
+
+
 def tin_heights(xyz: Array, queries_xy: Array | Sequence[Sequence[float]], max_edge_m: float = DEFAULT_MAX_EDGE_M,
                 classification: NDArray[np.uint8] | None = None, read_radius: float | None = None,
                 units: SurfaceUnits = METRES) -> SurfaceHeights:
     """The cloud's TIN height at each checkpoint (x, y in the cloud's CRS units, as ``xyz``).
 
     ``read_radius`` is the radius, in the cloud's horizontal unit, within which the reader
-    kept the points around each checkpoint (None: ``xyz`` is the whole cloud).
+    kept the points around each checkpoint (None: ``xyz`` is the whole cloud); read with
+    at least :func:`cloud_read_radius_m` (converted to the cloud's unit).
     """
     from scipy.spatial import cKDTree
 
