@@ -136,7 +136,8 @@ def holding_triangle(tree: Any, xy: Array, query: Array, distances: Array, indic
             return None, (f"no triangle with edges within --max-edge {limits.max_edge_m:g} m holds it"
                           if long_edge else "outside every triangle of the cloud")
         if count >= total or float(distances[-1]) >= limits.read_radius:
-            return None, "too sparse: the holding triangle's circumcircle reaches beyond the points read around it"
+            return None, ("too sparse: the points read around it do not settle the triangle that holds it (its "
+                          "circumcircle reaches beyond them)")
         distances, indices = tree.query(query, k=min(2 * count, total))
 
 
