@@ -137,12 +137,16 @@ def split_row(text: str, delimiter: str | None, n_columns: int, rest_of_line: bo
 
 
 def detect_delimiter(rows: list[str]) -> str | None:
-    """Tab, semicolon or comma (in that order) when every row holds it and it splits the first into 3 or more
-    fields; else whitespace (None)."""
-    for delimiter in DELIMITERS:
-        if all(delimiter in row for row in rows) and len(split_row(rows[0], delimiter, 0, False)) >= MIN_COLUMNS:
+    """Tab, semicolon or comma (in that order) when every row holds it; else whitespace (None).
+
+    A delimiter that splits the first row into fewer than 3 fields yields to whitespace
+    when whitespace gives 3 or more (a comma in every description of a whitespace file).
+    """
+    held = [delimiter for delimiter in DELIMITERS if all(delimiter in row for row in rows)]
+    for delimiter in held:
+        if len(split_row(rows[0], delimiter, 0, False)) >= MIN_COLUMNS:
             return delimiter
-    return None
+    return held[0] if held and len(rows[0].split()) < MIN_COLUMNS else None
 
 
 def is_number(text: str) -> bool:
@@ -187,9 +191,13 @@ def header_columns(fields: list[str], path: Path, number: int) -> str:
 
 
 def file_crs(lines: list[tuple[int, str]], path: Path, checkpoint_crs: str | None) -> tuple[CRS, str, int]:
-    """The CRS (from a first line, else ``--checkpoint-crs``), where it came from, and the lines it took."""
-    if lines and is_crs_line(lines[0][1]):
-        return header_crs(lines[0][1], path, OPTION), "file", 1
+    """The CRS (from a first line, else ``--checkpoint-crs``), where it came from, and the lines it took.
+
+    A spreadsheet pads the CRS line with empty cells (``EPSG:32633,,,``): those are dropped.
+    """
+    first = lines[0][1].rstrip(",;\t ") if lines else ""
+    if first and is_crs_line(first):
+        return header_crs(first, path, OPTION), "file", 1
     if checkpoint_crs is not None:
         return parse_crs(checkpoint_crs, "--checkpoint-crs"), "--checkpoint-crs", 0
     raise BadInputError(f"{OPTION} {path.name}: no CRS (a first line such as EPSG:32615 or WGS84 UTM 15N); "
