@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from colmap_holdout.accuracy.control.gcps import GcpList
 from colmap_holdout.accuracy.elevation.survey_points import (
     GCP_LIST,
     SURVEY_POINTS,
@@ -18,7 +19,6 @@ from colmap_holdout.accuracy.elevation.survey_points import (
     read_checkpoint_file,
     read_survey_points,
 )
-from colmap_holdout.accuracy.gcps import GcpList
 from colmap_holdout.errors import BadInputError
 
 #: (name, easting, northing, height, code) of four RTK shots in UTM 33N.

@@ -28,14 +28,14 @@ from colmap_holdout.accuracy.elevation.checkpoints import (
     require_near,
 )
 from colmap_holdout.accuracy.elevation.elevation_warnings import CoordinatePrecision
-from colmap_holdout.accuracy.elevation.grid import grid_heights
+from colmap_holdout.accuracy.elevation.grid import grid_heights, grid_read_radius
 from colmap_holdout.accuracy.elevation.heights import SurfaceHeights, SurfaceUnits
 from colmap_holdout.accuracy.elevation.options import MODEL_FRAME, ElevationOptions
 from colmap_holdout.accuracy.elevation.points3d import plane_heights
 from colmap_holdout.accuracy.elevation.result import CLOUD, POINTS3D, SurfaceInfo, SurfaceResult, evaluate_surface
 from colmap_holdout.accuracy.elevation.states import ElevationSettings, SurfaceCheckpoints
 from colmap_holdout.accuracy.elevation.survey_points import GCP_LIST
-from colmap_holdout.accuracy.elevation.tin import tin_heights
+from colmap_holdout.accuracy.elevation.tin import cloud_read_radius_m, tin_heights
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs
 from colmap_holdout.errors import BadInputError
 
@@ -45,9 +45,6 @@ if TYPE_CHECKING:
 Array = NDArray[np.float64]
 #: Model coordinates (n, 3) to ENU metres: the 3D points' transform.
 ToEnu = Callable[[Array], Array]
-#: The points a reader keeps around each checkpoint: this many max edges (and at least 4 m).
-READ_EDGES = 4.0
-MIN_READ_RADIUS_M = 4.0
 PRODUCT_OPTION = "--product"
 
 
@@ -108,11 +105,6 @@ def combined(sets: Sequence[CheckShots], coordinates: Sequence[Array]) -> Surfac
     xyz = np.vstack(coordinates) if coordinates else np.empty((0, 3))
     return SurfaceCheckpoints(tuple(names), xyz[:, 0], xyz[:, 1], xyz[:, 2],
                               tuple(code for s in sets for code in s.codes), control_names(sets))
-
-
-def read_radius(settings: ElevationSettings, units: SurfaceUnits) -> float:
-    """How far around each checkpoint a reader keeps the points, in the product's horizontal unit."""
-    return units.length(max(READ_EDGES * settings.max_edge_m, MIN_READ_RADIUS_M, settings.point_radius_m))
 
 
 def product_units(crs: CRS) -> SurfaceUnits:
@@ -193,14 +185,15 @@ def georeferenced_product(request: ProductRequest, sets: Sequence[CheckShots], s
     transformed = [in_crs(s, crs) for s in sets]
     notes = {note for _, note in transformed if note}
     checkpoints = combined(sets, [xyz for xyz, _ in transformed])
-    radius = read_radius(settings, units)
     heights: SurfaceHeights
     if kind == CLOUD:
+        radius = units.length(cloud_read_radius_m(settings.max_edge_m))
         cloud = read_cloud_near(request.path, checkpoints.xy, radius, what=PRODUCT_OPTION)
         heights = tin_heights(cloud.xyz, checkpoints.xy, settings.max_edge_m, cloud.classification, radius, units)
         precision = precision_of(request.path, cloud.resolution, cloud.stored_dtype, cloud.bounds, units)
     else:
-        grid = read_grid_near(request.path, checkpoints.xy, radius)
+        radius = grid_read_radius(settings.max_edge_m, float(max(np.abs(header.resolution))), units)
+        grid = read_grid_near(request.path, checkpoints.xy, radius, what=PRODUCT_OPTION)
         heights = grid_heights(grid.transform, grid.windows, checkpoints.xy, settings.max_edge_m, units)
         precision = None
     frame = f"{crs.name} ({'its own CRS' if crs_from == 'file' else crs_from})"
