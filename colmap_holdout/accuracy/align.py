@@ -28,7 +28,7 @@ from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv
 from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
 from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
-from colmap_holdout.accuracy.control.inputs import gcp_step
+from colmap_holdout.accuracy.control.inputs import checkpoint_source, gcp_step
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
 from colmap_holdout.accuracy.gnss.sources import available_sources, capture_times, workspace_request
@@ -358,7 +358,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     model_frame = params.options.model_frame or (workspace.delivery.model_frame if workspace.delivery else None)
     camera = CameraReference(alignment.similarity, alignment.frame, alignment.enu,
                              alignment.summary.get("gnss_sigma_m")) if alignment else None
-    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed)
+    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed, known)
     if gcps is not None:
         summary.update(gcps.summary)
         summary["gcp_points"] = gcps.rows
@@ -410,6 +410,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         "reference": str(params.reference) if params.reference else None,
         "gcps": str(params.options.gcps) if params.options.gcps else None,
         "reference_surface": str(params.options.reference_surface) if params.options.reference_surface else None,
+        **({"checkpoints": str(path)} if (path := checkpoint_source(params.options.checkpoints)[1]) else {}),
     }
     for row in rows.values():
         row.setdefault("held_out", False)

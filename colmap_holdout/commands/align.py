@@ -30,7 +30,14 @@ from colmap_holdout.commands.options import (
     survey_options,
     workspace_options,
 )
-from colmap_holdout.commands.render import fmt, key_value_table, print_survey_tables, rows_table, verdict_panel
+from colmap_holdout.commands.render import (
+    fmt,
+    key_value_table,
+    print_inputs,
+    print_survey_tables,
+    rows_table,
+    verdict_panel,
+)
 from colmap_holdout.io.result import Result
 
 OUTPUT_NAME = "holdout_align.json"
@@ -155,8 +162,11 @@ def control_lines(s: dict[str, Any]) -> list[str]:
         lines.append(f"checkpoint RMSE {fmt(s['checkpoint_rmse_m'])} m (horizontal {fmt(s['checkpoint_rmse_h_m'])} m, "
                      f"vertical {fmt(s['checkpoint_rmse_v_m'])} m)")
     if s.get("gcp_cv_rmse_m") is not None:
+        every = (f"; control outliers left out of every fit; all {s['n_gcp_cv_all']}: {fmt(s['gcp_cv_rmse_all_m'])} m"
+                 if (s.get("n_gcp_cv_all") or 0) > s["n_gcp_cv"] else "")
         lines.append(f"GCP cross-validation RMSE {fmt(s['gcp_cv_rmse_m'])} m over {s['n_gcp_cv']} GCPs (horizontal "
-                     f"{fmt(s['gcp_cv_rmse_h_m'])} m, vertical {fmt(s['gcp_cv_rmse_v_m'])} m; each out of sample)")
+                     f"{fmt(s['gcp_cv_rmse_h_m'])} m, vertical {fmt(s['gcp_cv_rmse_v_m'])} m; each out of sample"
+                     f"{every})")
     return lines + [outlier_line(name, error) for name, error in
                     zip(s.get("control_outliers") or [], s.get("control_outlier_errors_m") or [], strict=False)]
 
@@ -320,6 +330,7 @@ def render(console: Console, result: Result) -> None:
     console.print(key_value_table("3D points: the depth scale", depth_rows(s)))
     for note in result.notes:
         console.print(f"[bold]note:[/bold] {note}")
+    print_inputs(console, result.inputs, result.parameters, s)
     headline, style, lines = reading(s)
     verdict_panel(console, headline, style, lines)
 

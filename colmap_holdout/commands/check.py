@@ -27,7 +27,7 @@ from colmap_holdout.commands.options import (
     surface_options,
     survey_options,
 )
-from colmap_holdout.commands.render import fmt, print_survey_tables, verdict_panel
+from colmap_holdout.commands.render import fmt, print_inputs, print_survey_tables, verdict_panel
 from colmap_holdout.commands.tolerance import Tolerance
 from colmap_holdout.delivery.batch import (
     BatchRow,
@@ -90,7 +90,8 @@ check_options = compose(
     click.option("--gnss", "gnss_file", type=PathType, help="Text file of positions, as for `align`."),
     click.option("--crs", help="CRS of the --gnss file's x y z, e.g. EPSG:32615."),
     click.option("--gcps", type=PathType,
-                 help=f"OpenDroneMap gcp_list.txt (default: WORKSPACE/{GCP_FILE_NAME} when present)."),
+                 help=f"OpenDroneMap gcp_list.txt (default: an ODM project's or OpenSfM dataset's own "
+                      f"{GCP_FILE_NAME}; a COLMAP workspace uses only the files given)."),
     gcp_options,
     consensus_options,
     survey_options,
@@ -148,7 +149,9 @@ def render_document(console: Console, document: dict[str, Any]) -> None:
     """The survey tables of the external evidence, then the verdict panel: the verdict, the findings, the caveat."""
     from rich.markup import escape
 
-    print_survey_tables(console, (document.get("align") or {}).get("summary", {}))
+    align_summary = (document.get("align") or {}).get("summary", {})
+    print_survey_tables(console, align_summary)
+    print_inputs(console, document["inputs"], document["parameters"], align_summary)
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s.get('tolerance_label') or format(s['tolerance_m'], 'g') + ' m'})"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]

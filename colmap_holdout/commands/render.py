@@ -17,7 +17,8 @@ if TYPE_CHECKING:
     from rich.console import Console
     from rich.table import Table
 
-__all__ = ["fmt", "key_value_table", "print_survey_tables", "rows_table", "verdict_panel"]
+__all__ = ["fmt", "input_lines", "key_value_table", "print_inputs", "print_survey_tables", "rows_table",
+           "verdict_panel"]
 
 
 def key_value_table(title: str, rows: Sequence[tuple[str, Any]]) -> Table:
@@ -78,3 +79,36 @@ def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
         console.print(key_value_table("", survey_figure_rows(block, key)))
         for warning in block.get("warnings", []):
             console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
+
+
+#: The ``inputs`` keys that name a file or folder, with their role (SPEC "Survey control": found, not given).
+INPUT_ROLES = (("model", "model"), ("database", "database"), ("image_path", "images folder"),
+               ("gnss_file", "GNSS file"), ("gcps", "GCPs"), ("checkpoints", "checkpoints"),
+               ("reference_surface", "reference surface"), ("reference", "reference model"))
+DELIVERED_GCPS = "ground_control_points.json"
+
+
+def input_lines(inputs: dict[str, Any], parameters: dict[str, Any], summary: dict[str, Any]) -> list[str]:
+    """Every file the result used, one line each with its role; a GCP file found, not given, says so."""
+    lines = []
+    project = {"odm": "the ODM project's own (in-sample: ODM fitted the model to it)",
+               "opensfm": "the OpenSfM dataset's own"}.get(str(inputs.get("format")), "")
+    for key, role in INPUT_ROLES:
+        if inputs.get(key):
+            found = f" (found, not given: {project})" if key == "gcps" and not parameters.get("gcps") else ""
+            lines.append(f"{role}: {inputs[key]}{found}")
+    delivered = [name for name in inputs.get("files") or [] if name.endswith(DELIVERED_GCPS)]
+    if not inputs.get("gcps") and delivered and summary.get("gcp_reference"):
+        owner = project or "the delivery's own"
+        lines.append(f"GCPs: {delivered[0]} ({owner})")
+    return lines
+
+
+def print_inputs(console: Console, inputs: dict[str, Any], parameters: dict[str, Any],
+                 summary: dict[str, Any]) -> None:
+    """The ``inputs:`` block: one line per file used, with its role."""
+    from rich.markup import escape
+
+    console.print("[bold]inputs:[/bold]")
+    for line in input_lines(inputs, parameters, summary):
+        console.print(f"  {escape(line)}")

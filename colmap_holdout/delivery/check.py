@@ -65,7 +65,7 @@ DEFAULT_MIN_REGISTRATION = 0.95
 DEFAULT_TOLERANCE_M = 1.0
 
 
-#: The GCP file looked for in a workspace when ``--gcps`` is not given (OpenDroneMap's name).
+#: The GCP file looked for in an ODM project or OpenSfM dataset when ``--gcps`` is not given (their name).
 GCP_FILE_NAME = "gcp_list.txt"
 
 
@@ -142,9 +142,15 @@ def overall_headline(verdict: str, findings: Sequence[Finding]) -> str:
 
 
 def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
-    """``--gcps`` when given, else ``WORKSPACE/gcp_list.txt`` when present."""
+    """``--gcps`` when given, else an ODM project's or OpenSfM dataset's own ``gcp_list.txt`` when present.
+
+    A COLMAP workspace or a bare model uses the GCP files given and no other: a gcp_list.txt
+    beside it may belong to anything.
+    """
     if explicit is not None:
         return explicit
+    if workspace.delivery is None:
+        return None
     candidate = workspace.root / GCP_FILE_NAME
     return candidate if candidate.is_file() else None
 
@@ -179,6 +185,12 @@ def checkpoint_file(params: CheckParameters) -> Path | None:
     """``--checkpoints FILE`` (None for names)."""
     text = params.options.checkpoints
     return Path(text) if text is not None and Path(text).is_file() else None
+
+
+def given_files(params: CheckParameters) -> dict[str, str]:
+    """The JSON ``inputs`` entries of ``--checkpoints FILE`` and ``--reference-surface``, when given."""
+    files = {"checkpoints": checkpoint_file(params), "reference_surface": params.options.reference_surface}
+    return {key: str(path) for key, path in files.items() if path is not None}
 
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
@@ -253,7 +265,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         notes.append(f"external accuracy UNVERIFIED: {reason}")
     inputs = {**score.inputs, "image_path": str(workspace.image_path) if workspace.image_path else None,
               "gnss_file": str(params.options.gnss_file) if params.options.gnss_file else None,
-              "gcps": str(gcps) if gcps else None}
+              "gcps": str(gcps) if gcps else None, **given_files(params)}
     parts = {"score": part_document(score), "align": part_document(align) if align else None}
     status = STATUS_OK
     return CheckResult("check", inputs, params.to_dict(), status, summary, "findings",

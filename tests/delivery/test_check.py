@@ -231,8 +231,9 @@ def test_bad_input_is_exit_2(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     assert run.code == 2 and "workspace not found" in run.stderr
 
 
-def test_gcp_file_in_the_workspace_is_an_external_reference(tmp_path: Path) -> None:
-    """WORKSPACE/gcp_list.txt is found; its RMSE (0.0630 m of injected survey error) meets the tolerance."""
+def test_gcp_file_given_is_an_external_reference_and_one_beside_is_not_used(tmp_path: Path) -> None:
+    """--gcps is used (its RMSE, 0.0630 m of injected survey error, meets the tolerance); WORKSPACE/gcp_list.txt
+    of a COLMAP workspace is not, unasked (SPEC "Survey control": found, not given)."""
     from test_align import centres_by_name, synthetic_model, true_metric
     from test_align import write_gnss_file as write_true_gnss
     from test_gcps import INJECTED, gcp_points, write_gcp_list
@@ -240,22 +241,27 @@ def test_gcp_file_in_the_workspace_is_an_external_reference(tmp_path: Path) -> N
     root, reconstruction = synthetic_model(tmp_path / "ws")
     gnss = write_true_gnss(tmp_path / "gnss.txt",
                            {n: true_metric(c[None])[0] for n, c in centres_by_name(reconstruction).items()})
-    write_gcp_list(root / "gcp_list.txt", "WGS84 UTM 32N", gcp_points(reconstruction, len(INJECTED)), INJECTED)
+    gcps = root / "gcp_list.txt"
+    write_gcp_list(gcps, "WGS84 UTM 32N", gcp_points(reconstruction, len(INJECTED)), INJECTED)
     expected = float(np.sqrt(np.mean(np.sum(INJECTED ** 2, axis=1))))
     workspace = load_workspace(root)
+    unasked = check_workspace(workspace, CheckParameters(tolerance_m=0.1, tolerance_given=True,
+                                                         options=ReferenceOptions(gnss_file=gnss)))
+    assert unasked.inputs["gcps"] is None and "gcp_reference" not in unasked.parts["align"]["summary"]
+    assert unasked.summary["gcp_rmse_m"] is None and str(gcps.resolve()) not in unasked.summary["input_hashes"]
     loose = check_workspace(workspace, CheckParameters(tolerance_m=0.1, tolerance_given=True,
-                                                       options=ReferenceOptions(gnss_file=gnss)))
-    assert loose.inputs["gcps"] == str(root / "gcp_list.txt")
+                                                       options=ReferenceOptions(gnss_file=gnss, gcps=gcps)))
+    assert loose.inputs["gcps"] == str(gcps)
     assert loose.summary["gcp_rmse_m"] == pytest.approx(expected, abs=1e-6) and expected == pytest.approx(0.0630, 1e-3)
     assert loose.summary["oos_rmse_m"] < 1e-6 and loose.rows[2]["verdict"] == PASS
     assert loose.rows[3]["finding"] == "points_3d" and loose.rows[3]["verdict"] == PASS  # the checkpoints verify them
     assert loose.summary["verdict"] == UNVERIFIED  # no database: completeness cannot be verified
     tight = check_workspace(workspace, CheckParameters(tolerance_m=0.05, tolerance_given=True,
-                                                       options=ReferenceOptions(gnss_file=gnss)))
+                                                       options=ReferenceOptions(gnss_file=gnss, gcps=gcps)))
     assert tight.rows[2]["verdict"] == PASS  # the cameras fit exactly: external accuracy judges them alone
     assert tight.rows[3]["verdict"] == FAIL and "GCP RMSE over 4 points" in tight.rows[3]["headline"]
     assert tight.summary["verdict"] == FAIL
-    blind = check_workspace(workspace, CheckParameters())  # GCPs, but no camera GNSS: the GCPs fix the frame
+    blind = check_workspace(workspace, CheckParameters(options=ReferenceOptions(gcps=gcps)))  # no camera GNSS
     assert blind.summary["gcp_reference"] == "control" and blind.summary["n_checkpoints"] == 0
     assert "judged: 4 checkpoints (control: 3 points)" in blind.rows[2]["lines"]
     assert "GCP cross-validation RMSE over 4 points" in blind.rows[3]["headline"]

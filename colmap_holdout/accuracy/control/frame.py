@@ -14,6 +14,7 @@ The first that applies:
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,21 +122,38 @@ def figure_fields(prefix: str, vectors: Array | None) -> dict[str, float | None]
 
 
 def cross_validation(placed: list[PlacedGcp], frame: LocalFrame, rows: list[dict[str, Any]],
-                     ) -> tuple[dict[str, Any], Array | None]:
-    """The GCP cross-validation: each triangulated GCP under the fit on the others (rows gain ``cv_error_*``)."""
+                     outliers: Collection[str] = ()) -> tuple[dict[str, Any], Array | None]:
+    """The GCP cross-validation: each triangulated GCP under the fit on the others (rows gain ``cv_error_*``).
+
+    Named control outliers stay out of every fit and of ``gcp_cv_*``; each is measured under
+    the fit on all the kept points, and ``gcp_cv_rmse_all_m`` (``n_gcp_cv_all``) counts every
+    point, as the camera cross-validation's ``cv_rmse_all_m`` does.
+    """
     done = [g for g in placed if g.xyz is not None]
+    kept = [g for g in done if g.point.name not in outliers]
+    left_out = [g for g in done if g.point.name in outliers]
     vectors = None
-    if len(done) >= 4:
-        vectors = leave_one_out(np.array([g.xyz for g in done]), survey_enu([g.point for g in done], frame))
+    if len(kept) >= 4:
+        vectors = leave_one_out(np.array([g.xyz for g in kept]), survey_enu([g.point for g in kept], frame))
+    besides = f" besides {len(left_out)} control outlier(s)" if left_out else ""
     reason = None if vectors is not None else (
-        f"the GCP cross-validation needs at least 4 triangulated GCPs, got {len(done)}" if len(done) < 4
+        f"the GCP cross-validation needs at least 4 triangulated GCPs, got {len(kept)}{besides}" if len(kept) < 4
         else "a leave-one-out fit of the GCPs is degenerate (collinear points)")
-    by_name = dict(zip((g.point.name for g in done), vectors if vectors is not None else [], strict=False))
+    by_name = dict(zip((g.point.name for g in kept), vectors if vectors is not None else [], strict=False))
+    if vectors is not None and left_out:
+        fit = fit_similarity(np.array([g.xyz for g in kept]), survey_enu([g.point for g in kept], frame),
+                             "the GCP cross-validation")
+        for gcp in left_out:
+            mapped = fit.apply(np.asarray(gcp.xyz).reshape(1, 3))[0]
+            by_name[gcp.point.name] = mapped - survey_enu([gcp.point], frame)[0]
     for row in rows:
         vector = by_name.get(row["gcp"])
         row["cv_error_m"] = float(np.linalg.norm(vector)) if vector is not None else None
         row["cv_error_enu_m"] = vector.tolist() if vector is not None else None
-    return {**figure_fields("gcp_cv_", vectors), "n_gcp_cv": len(by_name), "gcp_cv_reason": reason}, vectors
+    every = np.array(list(by_name.values())).reshape(-1, 3) if vectors is not None else None
+    return {**figure_fields("gcp_cv_", vectors), "n_gcp_cv": len(vectors) if vectors is not None else 0,
+            "gcp_cv_rmse_all_m": ResidualStats.of(every).rmse if every is not None else None,
+            "n_gcp_cv_all": len(every) if every is not None else 0, "gcp_cv_reason": reason}, vectors
 
 
 def role_counts(placed: list[PlacedGcp]) -> dict[str, int]:
@@ -224,9 +242,10 @@ def control_outcome(placed: list[PlacedGcp], request: GcpRequest) -> GcpOutcome:
         summary["n_gcps_triangulated"] = sum(g.xyz is not None for g in placed)
         summary.update(figure_fields("checkpoint_", np.array(checkpoints).reshape(-1, 3) if checkpoints else None))
         summary["checkpoint_reason"] = None if checkpoints else "no named checkpoint was triangulated"
-        summary.update({"gcp_cv_rmse_m": None, "n_gcp_cv": 0, "gcp_cv_reason": "checkpoints are named"})
+        summary.update({"gcp_cv_rmse_m": None, "n_gcp_cv": 0, "gcp_cv_rmse_all_m": None, "n_gcp_cv_all": 0,
+                        "gcp_cv_reason": "checkpoints are named"})
     else:
-        cv, vectors = cross_validation(placed, frame, rows)
+        cv, vectors = cross_validation(placed, frame, rows, outliers)
         summary.update({"n_gcps": len(placed), **figure_fields("gcp_", None), "gcp_median_m": None,
                         "gcp_max_m": None, **figure_fields("checkpoint_", None),
                         "checkpoint_reason": "no checkpoint named: the GCP cross-validation is the out-of-sample "

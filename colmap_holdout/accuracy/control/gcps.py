@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pycolmap
 
+from colmap_holdout.accuracy.control.names import ImageNames, match_image_names, unmeasured_reason
 from colmap_holdout.accuracy.control.units import survey_to_wgs84
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import ResidualStats, Similarity, vector_fields
@@ -60,6 +61,12 @@ class GcpList:
     crs: CRS
     observations: list[GcpObservation]
     what: str = "--gcps"
+    path: Path | None = None
+
+    @property
+    def label(self) -> str:
+        """The option and the file's name: ``--gcps gcp_list.txt``."""
+        return f"{self.what} {self.path.name}" if self.path is not None else self.what
 
 
 @dataclass(frozen=True)
@@ -132,7 +139,7 @@ def parse_gcp_list(path: Path, what: str = "--gcps", prefix: str = "gcp") -> Gcp
         observations.append(GcpObservation(number, x, y, z, px, py, fields[5], gcp_name))
     if not observations:
         raise BadInputError(f"{what} {path} holds no observation")
-    return GcpList(crs, observations, what)
+    return GcpList(crs, observations, what, path)
 
 
 def delivered_gcp_list(delivery: Delivery | None) -> GcpList | None:
@@ -211,21 +218,24 @@ def survey_points(gcp_lists: list[GcpList], checkpoints: set[str] | None, height
     return points, ",".join(dict.fromkeys(units))
 
 
-def triangulate(reconstruction: pycolmap.Reconstruction, observations: list[GcpObservation],
-                seed: int) -> tuple[np.ndarray | None, int, int]:
-    """The model-frame point of one GCP, its usable observation count and inlier count."""
+def triangulate(reconstruction: pycolmap.Reconstruction, observations: list[GcpObservation], seed: int,
+                images: ImageNames | None = None) -> tuple[np.ndarray | None, int, int]:
+    """The model-frame point of one GCP, its usable observation count and inlier count.
+
+    ``images`` resolves the observations' image names (exact, or by case); without it they are matched exactly.
+    """
     by_name = registered_images(reconstruction)
-    usable = [o for o in observations if o.image_name in by_name]
+    named = [(o, images.image_of(o.image_name) if images is not None else o.image_name) for o in observations]
+    usable = [(o, by_name[name]) for o, name in named if name in by_name]
     if len(usable) < 2:
         return None, len(usable), 0
-    images = [by_name[o.image_name] for o in usable]
     options = pycolmap.EstimateTriangulationOptions()
     options.ransac.random_seed = seed
     try:
         result = pycolmap.estimate_triangulation(
-            np.array([[o.px, o.py] for o in usable], dtype=np.float64),
-            [image.cam_from_world() for image in images],
-            [reconstruction.camera(image.camera_id) for image in images],
+            np.array([[o.px, o.py] for o, _ in usable], dtype=np.float64),
+            [image.cam_from_world() for _, image in usable],
+            [reconstruction.camera(image.camera_id) for _, image in usable],
             options,
         )
     except (ValueError, RuntimeError):  # degenerate views: the GCP is reported as not triangulated
@@ -243,20 +253,30 @@ class PlacedGcp:
     xyz: np.ndarray | None
     n_usable: int
     n_inliers: int
+    not_measured: str | None = None  # why there is no xyz
 
     def base_row(self) -> dict[str, Any]:
         """The row fields every GCP has, before any error."""
         return {"gcp": self.point.name, "role": self.point.role, "n_observations": len(self.point.observations),
                 "n_usable": self.n_usable, "n_inliers": self.n_inliers, "error_m": None, "error_h_m": None,
-                "error_v_m": None, "triangulated": self.xyz is not None}
+                "error_v_m": None, "triangulated": self.xyz is not None, "not_measured": self.not_measured}
 
 
-def place_gcps(reconstruction: pycolmap.Reconstruction, points: list[SurveyPoint], seed: int) -> list[PlacedGcp]:
-    """Each surveyed point triangulated from its observations in the registered images."""
+def place_gcps(reconstruction: pycolmap.Reconstruction, points: list[SurveyPoint], seed: int,
+               images: ImageNames | None = None) -> list[PlacedGcp]:
+    """Each surveyed point triangulated from its observations in the registered images, or why it is not.
+
+    ``images`` resolves the image names (:func:`match_image_names`); without it, against the registered names.
+    """
+    registered = set(registered_images(reconstruction))
+    if images is None:
+        images = match_image_names((o.image_name for p in points for o in p.observations), registered)
     placed = []
     for point in points:
-        xyz, n_usable, n_inliers = triangulate(reconstruction, list(point.observations), seed)
-        placed.append(PlacedGcp(point, xyz, n_usable, n_inliers))
+        xyz, n_usable, n_inliers = triangulate(reconstruction, list(point.observations), seed, images)
+        reason = None if xyz is not None else unmeasured_reason([o.image_name for o in point.observations], images,
+                                                                 registered, n_usable)
+        placed.append(PlacedGcp(point, xyz, n_usable, n_inliers, reason))
     return placed
 
 

@@ -4,7 +4,9 @@ The fit is the least-squares similarity (Umeyama, :func:`fit_similarity`) from t
 triangulated control points to their survey in ENU metres. Each control point's
 leave-one-out residual is its error under the fit on the others: a point is an outlier
 when that residual exceeds both ``3 * median`` of the leave-one-out residuals and
-``3 * H`` (H the checkpoint accuracy, else 0.05 m). The worst outlier is dropped and
+``4.5 * H`` (H the per-axis checkpoint accuracy, else 0.05 m): a 3D error of per-axis
+sigma H passes 4.03 H once in a thousand, and the leave-one-out fit adds its own error
+(3 H, the rule before, was passed by 3% of good points). The worst outlier is dropped and
 the test repeated while one remains and at least 4 points would stay.
 """
 
@@ -22,8 +24,10 @@ Array = NDArray[np.float64]
 
 #: H of the outlier rule when no ``--checkpoint-accuracy`` is given (metres).
 DEFAULT_H_M = 0.05
-#: The outlier rule's multiples of the median leave-one-out residual and of H.
+#: The outlier rule's multiple of the median leave-one-out residual.
 OUTLIER_FACTOR = 3.0
+#: The outlier rule's multiple of the per-axis accuracy H: above the 99.9th percentile of a 3D error (4.03 H).
+OUTLIER_H_FACTOR = 4.5
 #: Points that must stay after dropping an outlier; also what the leave-one-out needs.
 MIN_LOO = 4
 #: The leave-one-out RMSE over that with X and Y swapped beyond which the columns are swapped.
@@ -92,7 +96,7 @@ def find_outliers(source: Array, target: Array, h_m: float) -> tuple[list[int], 
         if vectors is None:
             break
         norms = np.linalg.norm(vectors, axis=1)
-        limit = max(OUTLIER_FACTOR * float(np.median(norms)), OUTLIER_FACTOR * h_m)
+        limit = max(OUTLIER_FACTOR * float(np.median(norms)), OUTLIER_H_FACTOR * h_m)
         worst = int(np.argmax(norms))
         if not norms[worst] > limit:
             break

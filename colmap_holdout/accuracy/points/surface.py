@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from colmap_holdout.accuracy.gnss.datum import inspect_transform
 from colmap_holdout.accuracy.gnss.frames import WGS84_3D, LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import survey_statistics
@@ -318,8 +319,15 @@ def surface_summary(surface: ReferenceSurface, comparison: SurfaceComparison, co
 
 def evaluate_surface(path: Path, given_crs: str | None, radius_m: float, enu: Array, frame: LocalFrame,
                      compared_as: str) -> tuple[dict[str, Any], list[str]]:
-    """The surface summary and notes for 3D points at (n, 3) ENU metres of ``frame``."""
+    """The surface summary and notes for 3D points at (n, 3) ENU metres of ``frame``.
+
+    ``surface_transform`` is the datum transformation between the surface's CRS and WGS84
+    near the points (:func:`~colmap_holdout.accuracy.gnss.datum.inspect_transform`).
+    """
     surface = load_surface(path, given_crs, radius_m)
     lat, lon, h = frame.geodetic(enu)
     comparison = compare_surface(surface, lat, lon, h, enu)
-    return surface_summary(surface, comparison, compared_as), comparison.notes
+    summary = surface_summary(surface, comparison, compared_as)
+    summary["surface_transform"] = inspect_transform(surface.crs, f"--reference-surface {path.name}",
+                                                     float(np.median(lon)), float(np.median(lat))).to_dict()
+    return summary, comparison.notes

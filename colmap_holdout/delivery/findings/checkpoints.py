@@ -14,6 +14,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.control.frame import CONTROL_REFERENCE as CONTROL
 from colmap_holdout.accuracy.control.frame import MODEL_FRAME, OUTLIER_MEANING, outlier_line
+from colmap_holdout.accuracy.gnss.datum import DatumTransform, coarse_warning
 
 PASS = "PASS"
 FAIL = "FAIL"
@@ -29,6 +30,21 @@ def gcps_judge_external(s: dict[str, Any]) -> bool:
     """The checkpoints judge external accuracy: the GCPs fixed the frame, and camera GNSS is not judged as before."""
     return s.get("gcp_reference") in (MODEL_FRAME, CONTROL) and bool(s.get("checkpoints_named")
                                                                      or not s.get("n_common"))
+
+
+def datum_warnings(s: dict[str, Any], tolerance_m: float) -> list[str]:
+    """The GCP files' datum transformations too coarse for the tolerance, where no fit absorbs their shift.
+
+    The control similarity absorbs a constant shift common to every GCP (one transformation
+    for all); against the camera GNSS, or as delivered, nothing does.
+    """
+    transforms = [DatumTransform.from_dict(data) for data in s.get("gcp_transforms") or []]
+    reference = s.get("gcp_reference")
+    if reference == CONTROL and len({t.transformation for t in transforms}) <= 1:
+        return []
+    where = {CONTROL: "between the control points and the checkpoints",
+             MODEL_FRAME: "as delivered (no fit)"}.get(str(reference), "against the camera GNSS")
+    return [warning for t in transforms if (warning := coarse_warning(t, tolerance_m, where)) is not None]
 
 
 def checkpoint_figure(s: dict[str, Any]) -> tuple[str, str, float, int, int] | None:
@@ -96,7 +112,11 @@ def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_g
         n_fitted = s.get("n_control_fitted", s.get("n_control"))
         lines.append(f"control RMSE over {n_fitted} points: {s['control_rmse_m']:.3f} m (in-sample: the fit saw "
                      "these points)")
-    warnings = list(s.get("gcp_warnings") or [])
+    if figure is not None and figure[0] == "gcp_cv_rmse_m" and (s.get("n_gcp_cv_all") or 0) > figure[3]:
+        lines.append(f"GCP cross-validation RMSE over all {s['n_gcp_cv_all']} points, the control outliers included: "
+                     f"{s['gcp_cv_rmse_all_m']:.3f} m")
+    warnings = [*(s.get("gcp_warnings") or []), *(s.get("gcp_input_warnings") or []),
+                *datum_warnings(s, tolerance_m)]
     if s.get("control_outliers"):
         return FAIL, outlier_headline(s), lines, evidence, warnings
     if figure is None:

@@ -10,6 +10,7 @@ from typing import Any
 from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.cameras.shapes import shape_warnings, smooth_run_parts
 from colmap_holdout.delivery.findings.checkpoints import (
+    datum_warnings,
     external_from_checkpoints,
     gcps_judge_external,
 )
@@ -119,6 +120,7 @@ def external_finding(align: Result, tolerance_m: float, tolerance_given: bool = 
                         "RTK to centimetres")
     warnings += shape_warnings(s.get("shapes"))
     warnings += s.get("gcp_warnings") or []  # consumer-grade camera GNSS with GCPs: name checkpoints
+    warnings += datum_warnings(s, tolerance_m)  # a coarse datum transformation of the GCPs: no fit absorbs it
     if s.get("outliers"):
         lines.append("the tolerance is not judged while an image is an outlier (the cross-validation and "
                      "consensus figures above leave the outliers out)")

@@ -7,8 +7,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from colmap_holdout.accuracy.gnss.datum import DatumTransform, coarse_warning
 from colmap_holdout.accuracy.points.evidence import depth_warnings
 from colmap_holdout.delivery.findings.checkpoints import (
+    gcps_judge_external,
     missing_reason,
     points_figure,
 )
@@ -65,6 +67,16 @@ def evidence_of_points(s: dict[str, Any]) -> list[str]:
     return lines
 
 
+def input_warnings(s: dict[str, Any], tolerance_m: float) -> list[str]:
+    """The GCP inputs' warnings where the GCPs judge the 3D points (not external accuracy), and the surface's datum."""
+    warnings = list(s.get("gcp_input_warnings") or []) if not gcps_judge_external(s) else []
+    if s.get("surface_transform"):
+        warning = coarse_warning(DatumTransform.from_dict(s["surface_transform"]), tolerance_m,
+                                 "between the 3D points and the surface")
+        warnings += [warning] if warning is not None else []
+    return warnings
+
+
 def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
     """The 3D points, by SPEC's rules in order: checkpoints and a surface; the camera GNSS elsewhere; the profile.
 
@@ -86,7 +98,7 @@ def points_finding(s: dict[str, Any], tolerance_m: float) -> Finding:
         lines.append(f"GCP checkpoints: none, {missing_reason(s)}")
     line = depth_line(s)
     lines += ([line] if line else []) + evidence_of_points(s)
-    warnings = depth_warnings(s)
+    warnings = depth_warnings(s) + input_warnings(s, tolerance_m)
     elsewhere = gnss_places_focal_elsewhere(s, tolerance_m)
     if measured and elsewhere:
         warnings.append(f"{gnss_elsewhere_line(s)}; the direct measurements decide")
