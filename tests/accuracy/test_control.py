@@ -272,3 +272,126 @@ def test_batched_leave_one_out_equals_one_fit_per_point() -> None:
     assert leave_one_out(model[:3], survey[:3]) is None
     line = np.outer(np.arange(6.0), [1.0, 2.0, 3.0])
     assert leave_one_out(line, line) is None  # collinear folds: no figure
+
+
+def loo_errors(model: np.ndarray, survey: np.ndarray) -> np.ndarray:
+    """Each point's error under the test's own Umeyama fit on the others."""
+    return np.array([mapped(umeyama(np.delete(model, i, 0), np.delete(survey, i, 0)), model[i:i + 1])[0] - survey[i]
+                     for i in range(len(model))])
+
+
+def test_outlier_rule_flags_no_good_point_and_every_shift_over_50_seeds(sample: Sample) -> None:
+    """SPEC: an outlier exceeds both 3 x the median leave-one-out residual and 4.5 H (H 0.05 m by default).
+
+    The sample's own 12 points at their exact model positions, surveyed through its GNSS
+    similarity with 5 cm of per-axis noise (write_checkpoints' draws, seeds 0-49). No good
+    point is flagged; one shifted 3 m east is flagged, alone, in every seed. The old bound,
+    3 H, flags good points here: seed 1's cp08 (0.208 m, issue 32).
+    """
+    from georeferenced import checkpoints
+
+    from colmap_holdout.accuracy.control.similarity import control_fit
+
+    model = np.array([xyz for xyz, _ in checkpoints(COUNT)])
+    truth = sample.similarity.apply(model)
+    flagged_by_3h = []
+    for seed in range(50):
+        survey = truth + np.random.default_rng(seed).normal(0.0, NOISE_M, size=(COUNT, 3))
+        norms = np.linalg.norm(loo_errors(model, survey), axis=1)
+        assert not np.any((norms > 3 * np.median(norms)) & (norms > 4.5 * NOISE_M)), seed  # the rule, written here
+        flagged_by_3h += [(seed, int(i)) for i in np.flatnonzero((norms > 3 * np.median(norms)) & (norms > 3 * NOISE_M))]
+        assert control_fit(model, survey, None).outliers == [], seed
+        k = seed % COUNT
+        shifted = survey.copy()
+        shifted[k, 0] += 3.0
+        fit = control_fit(model, shifted, None)
+        assert fit.outliers == [k], seed
+        assert np.linalg.norm(fit.outlier_residuals[k]) == pytest.approx(3.0, abs=0.3)
+    assert (1, 8) in flagged_by_3h
+    seed_one = truth + np.random.default_rng(1).normal(0.0, NOISE_M, size=(COUNT, 3))
+    assert np.linalg.norm(loo_errors(model, seed_one)[8]) == pytest.approx(0.208, abs=0.005)
+
+
+def test_gcp_cross_validation_leaves_the_control_outlier_out(bare: Path, sample: Sample, tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    """SPEC: named control outliers stay out of every fit and of gcp_cv_rmse_m; gcp_cv_rmse_all_m counts every point,
+    the outlier measured under the fit on the kept ones."""
+    shifted = tmp_path / "gcp_list.txt"
+    write_checkpoints(shifted, sample, COUNT, SEED, NOISE_M, shift_enu={4: np.array([3.0, 0.0, 0.0])})
+    _, document = summary_of(capsys, "align", bare, "--gcps", shifted)
+    s = document["summary"]
+    assert s["control_outliers"] == ["cp04"]
+    names, model, survey = arrays(s["gcp_points"])
+    out = names.index("cp04")
+    kept = [i for i in range(len(names)) if i != out]
+    errors = loo_errors(model[kept], survey[kept])
+    outlier = mapped(umeyama(model[kept], survey[kept]), model[out:out + 1])[0] - survey[out]
+    assert (s["n_gcp_cv"], s["n_gcp_cv_all"]) == (COUNT - 1, COUNT)
+    assert s["gcp_cv_rmse_m"] == pytest.approx(rms3(errors), abs=1e-6) and s["gcp_cv_rmse_m"] < 0.2
+    assert s["gcp_cv_rmse_all_m"] == pytest.approx(rms3(np.vstack([errors, outlier])), abs=1e-6)
+    assert s["gcp_cv_rmse_all_m"] > 0.8 and s["survey_gcp_cv"]["n"] == COUNT - 1
+    rows = {row["gcp"]: row for row in s["gcp_points"]}
+    assert np.allclose(rows["cp04"]["cv_error_enu_m"], outlier, atol=1e-6)
+    assert rows["cp04"]["cv_error_m"] == pytest.approx(3.0, abs=0.3)
+    run = run_cli(capsys, "align", bare, "--gcps", shifted, "--no-depth-profile", "--output", tmp_path / "a.json")
+    words = " ".join(run.stdout.replace("│", " ").split())
+    assert (f"GCP cross-validation RMSE {s['gcp_cv_rmse_m']:.4f} m over 11 GCPs" in words
+            and f"control outliers left out of every fit; all 12: {s['gcp_cv_rmse_all_m']:.4f} m" in words), words
+    _, checked = summary_of(capsys, "check", bare, "--gcps", shifted, "--tolerance", "0.5")
+    lines = checked["findings"][2]["lines"]
+    assert f"GCP cross-validation RMSE over all 12 points, the control outliers included: " \
+           f"{s['gcp_cv_rmse_all_m']:.3f} m" in lines
+    assert "judged: 11 checkpoints (control: 10 points)" in lines
+
+
+def state_plane_copy(utm: Path, destination: Path) -> Path:
+    """A UTM 15N gcp_list.txt (metres) converted with pyproj to EPSG:2251, NAD83 Michigan North (international feet)."""
+    from pyproj import Transformer
+
+    to_feet = Transformer.from_crs("EPSG:32615", "EPSG:2251", always_xy=True)
+    lines = ["EPSG:2251"]
+    for line in utm.read_text().splitlines()[1:]:
+        fields = line.split()
+        x, y = to_feet.transform(float(fields[0]), float(fields[1]))
+        lines.append(" ".join([repr(x), repr(y), repr(float(fields[2]) / 0.3048), *fields[3:]]))
+    destination.write_text("\n".join(lines) + "\n")
+    return destination
+
+
+def test_state_plane_gcps_against_the_camera_gnss_warn_of_the_coarse_datum(sample: Sample, tmp_path: Path,
+                                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    """SPEC "Coarse datum transforms": pyproj takes NAD83 to WGS84 by "NAD83 to WGS 84 (1)", good to 4 m.
+
+    Against the camera GNSS nothing absorbs that shift: a warning on the external finding
+    names it (and the missing grid, when pyproj says a better one exists). Under the
+    control similarity, with every GCP on the same transformation, the fit absorbs it.
+    """
+    from pyproj.transformer import TransformerGroup
+
+    utm = tmp_path / "gcp_list.txt"
+    write_checkpoints(utm, sample, 25, 3)  # scripts/sample_checkpoints.py's file (its defaults)
+    feet = state_plane_copy(utm, tmp_path / "gcp_list_ft.txt")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        best = TransformerGroup("EPSG:2251", "EPSG:4979", always_xy=True).best_available
+    _, document = summary_of(capsys, "check", sample_workspace(), "--gcps", feet, "--tolerance", "0.5")
+    external = document["findings"][2]
+    coarse = [w for w in external["warnings"] if "NAD83 to WGS 84 (1)" in w]
+    assert len(coarse) == 1, external["warnings"]
+    assert "NAD83 / Michigan North (ft) goes to WGS84 through NAD83 to WGS 84 (1), stated accuracy 4 m" in coarse[0]
+    assert "against the camera GNSS (tolerance 0.5 m)" in coarse[0]
+    assert ("us_noaa_mihpgn.tif" in coarse[0]) == (not best)
+    assert f"External accuracy: {coarse[0]}" in document["summary"]["warnings"]
+    transform = document["align"]["summary"]["gcp_transforms"][0]
+    assert transform["accuracy_m"] == 4.0 and transform["transformation"] == "NAD83 to WGS 84 (1)"
+    _, metres = summary_of(capsys, "check", sample_workspace(), "--gcps", utm, "--tolerance", "0.5")
+    assert not any("goes to WGS84 through" in w for w in metres["summary"]["warnings"])  # WGS84 UTM: exact
+    assert metres["align"]["summary"]["gcp_transforms"][0]["accuracy_m"] == 0.0
+    for a, b in zip(metres["align"]["summary"]["gcp_points"], document["align"]["summary"]["gcp_points"], strict=True):
+        assert np.allclose(a["error_enu_m"], b["error_enu_m"], atol=1e-3)  # a zero shift: the same errors
+    _, named = summary_of(capsys, "check", sample_workspace(), "--gcps", feet, "--checkpoints", "cp00,cp05,cp10,cp15",
+                          "--tolerance", "0.5")
+    assert named["align"]["summary"]["gcp_reference"] == "control"
+    assert not any("goes to WGS84 through" in w for w in named["summary"]["warnings"])
+    assert any("NAD83 to WGS 84 (1)" in note and "the control similarity absorbs a constant shift" in note
+               for note in named["align"]["notes"])

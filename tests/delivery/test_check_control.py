@@ -93,6 +93,11 @@ def test_odm_own_gcps_are_in_sample_and_checkpoints_beside_them_decide(
     assert s["checkpoint_rmse_m"] is None and s["control_rmse_m"] < 0.2 and s["n_control"] == 12
     assert s["gcp_rmse_m"] is None  # never the in-sample control points (SPEC: gcp_rmse_m)
     assert own["findings"][3]["verdict"] != "PASS"
+    assert own["inputs"]["gcps"] == str(project / "gcp_list.txt")  # found: the project's own, used unasked
+    run = run_cli(capsys, "check", project, "--tolerance", "0.5", "--no-depth-profile", "--output", tmp_path / "c.json")
+    named = (f"images folder: {project / 'images'} GCPs: {project / 'gcp_list.txt'} (found, not given: the ODM "
+             "project's own (in-sample: ODM fitted the model to it))")
+    assert "".join(named.split()) in "".join(run.stdout.split())  # one line each (rich folds long paths)
     checkpoints = tmp_path / "checkpoints.txt"
     write_checkpoints(checkpoints, sample, 5, SEED + 1, NOISE_M, prefix=None)
     _, beside = check(capsys, project, "--checkpoints", checkpoints)
