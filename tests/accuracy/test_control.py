@@ -298,8 +298,9 @@ def test_outlier_rule_flags_no_good_point_and_every_shift_over_50_seeds(sample: 
     for seed in range(50):
         survey = truth + np.random.default_rng(seed).normal(0.0, NOISE_M, size=(COUNT, 3))
         norms = np.linalg.norm(loo_errors(model, survey), axis=1)
-        assert not np.any((norms > 3 * np.median(norms)) & (norms > 4.5 * NOISE_M)), seed  # the rule, written here
-        flagged_by_3h += [(seed, int(i)) for i in np.flatnonzero((norms > 3 * np.median(norms)) & (norms > 3 * NOISE_M))]
+        beyond_median = norms > 3 * np.median(norms)
+        assert not np.any(beyond_median & (norms > 4.5 * NOISE_M)), seed  # the rule, written here
+        flagged_by_3h += [(seed, int(i)) for i in np.flatnonzero(beyond_median & (norms > 3 * NOISE_M))]
         assert control_fit(model, survey, None).outliers == [], seed
         k = seed % COUNT
         shifted = survey.copy()
