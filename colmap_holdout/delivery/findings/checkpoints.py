@@ -104,6 +104,9 @@ def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_g
     lines = [f"tolerance: {tolerance_m:g} m{stated}"]
     if figure is not None:
         lines.append(f"{figure[1]}: {figure[2]:.3f} m")
+        if figure[0] == "gcp_cv_rmse_m" and (s.get("n_gcp_cv_all") or 0) > figure[3]:
+            lines.append(f"GCP cross-validation RMSE over all {s['n_gcp_cv_all']} points, the control outliers "
+                         f"included: {s['gcp_cv_rmse_all_m']:.3f} m")
         lines.append(f"judged: {figure[3]} checkpoints (control: {figure[4]} points)")
     if s.get("gcp_reference") == MODEL_FRAME and not s.get("checkpoints_named") and not s.get("gcp_in_sample"):
         lines.append("every GCP of --gcps is judged as a checkpoint: name them with --checkpoints if some were "
@@ -112,9 +115,6 @@ def external_from_checkpoints(s: dict[str, Any], tolerance_m: float, tolerance_g
         n_fitted = s.get("n_control_fitted", s.get("n_control"))
         lines.append(f"control RMSE over {n_fitted} points: {s['control_rmse_m']:.3f} m (in-sample: the fit saw "
                      "these points)")
-    if figure is not None and figure[0] == "gcp_cv_rmse_m" and (s.get("n_gcp_cv_all") or 0) > figure[3]:
-        lines.append(f"GCP cross-validation RMSE over all {s['n_gcp_cv_all']} points, the control outliers included: "
-                     f"{s['gcp_cv_rmse_all_m']:.3f} m")
     warnings = [*(s.get("gcp_warnings") or []), *(s.get("gcp_input_warnings") or []),
                 *datum_warnings(s, tolerance_m)]
     if s.get("control_outliers"):
