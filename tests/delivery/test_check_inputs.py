@@ -135,3 +135,23 @@ def test_a_gcp_list_beside_a_colmap_delivery_is_not_used_unasked(checkpoints: Pa
     assert colmap["inputs"]["gcps"] is None and "gcp_reference" not in colmap["align"]["summary"]
     assert squeezed(f"model: {workspace / 'sparse' / '0'} database: {workspace / 'database.db'} ╭") in squeezed(
         run.stdout)
+
+
+def test_input_lines_name_each_file_with_its_role() -> None:
+    """The inputs block, from a result's ``inputs`` and ``parameters``: given, found in a project, or the delivery's."""
+    from colmap_holdout.commands.render import input_lines
+
+    given = {"model": "ws/sparse/0", "database": "ws/database.db", "image_path": "ws/images",
+             "gnss_file": "rtk.txt", "gcps": "control.txt", "checkpoints": "checkpoints.txt",
+             "reference_surface": "dem.tif", "format": "colmap"}
+    assert input_lines(given, {"gcps": "control.txt"}, {}) == [
+        "model: ws/sparse/0", "database: ws/database.db", "images folder: ws/images", "GNSS file: rtk.txt",
+        "GCPs: control.txt", "checkpoints: checkpoints.txt", "reference surface: dem.tif"]
+    found = {"model": "p/opensfm/reconstruction.json", "gcps": "p/gcp_list.txt", "format": "odm"}
+    assert input_lines(found, {"gcps": None}, {})[-1] == (
+        "GCPs: p/gcp_list.txt (found, not given: the ODM project's own (in-sample: ODM fitted the model to it))")
+    delivered = {"model": "d/reconstruction.json", "gcps": None, "format": "opensfm",
+                 "files": ["reconstruction.json", "ground_control_points.json"]}
+    assert input_lines(delivered, {}, {"gcp_reference": "control"})[-1] == (
+        "GCPs: ground_control_points.json (the OpenSfM dataset's own)")
+    assert input_lines(delivered, {}, {}) == ["model: d/reconstruction.json"]  # not used: not named

@@ -83,15 +83,18 @@ def inspect_transform(crs: CRS, what: str, lon: float, lat: float) -> DatumTrans
     missing grids are those of the ``TransformerGroup``, as for a vertical datum.
     """
     from pyproj import Transformer
-    from pyproj.exceptions import ProjError
+    from pyproj.exceptions import CRSError, ProjError
     from pyproj.transformer import TransformerGroup
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # pyproj warns about a missing grid: the description says it
-        group = TransformerGroup(crs, WGS84_3D, always_xy=True)
-        forward = Transformer.from_crs(crs, WGS84_3D, always_xy=True)
-        x, y, z = Transformer.from_crs(WGS84_3D, crs, always_xy=True).transform(lon, lat, 0.0)
-        forward.transform(x, y, z)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # pyproj warns about a missing grid: the description says it
+            group = TransformerGroup(crs, WGS84_3D, always_xy=True)
+            forward = Transformer.from_crs(crs, WGS84_3D, always_xy=True)
+            x, y, z = Transformer.from_crs(WGS84_3D, crs, always_xy=True).transform(lon, lat, 0.0)
+            forward.transform(x, y, z)
+    except (ProjError, CRSError):  # pyproj cannot say: an unknown accuracy, which warns (fail closed)
+        return DatumTransform(what, crs.name, "a transformation pyproj cannot describe", None, False, True, ())
     try:
         operation: Any = forward.get_last_used_operation()
     except ProjError:  # no operation ran: read the transformer itself
