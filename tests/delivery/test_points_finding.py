@@ -136,3 +136,24 @@ def test_unconstrained_camera_gnss_never_counts_its_offset() -> None:
     free = {**ELSEWHERE, "focal_tolerance_gnss": None, "depth_uncertainty_m": 0.5}
     assert points_finding(free, 1.0).verdict == PASS  # the offset counts only where the GNSS constrains
     assert "the camera GNSS not at all" in points_finding(free, 1.0).headline
+
+
+def test_a_surface_in_a_coarse_datum_is_named_on_the_3d_points() -> None:
+    """SPEC "Coarse datum transforms": a NAD83 surface goes to WGS84 through a 4 m zero shift, which no fit absorbs."""
+    from pyproj import CRS
+
+    from colmap_holdout.accuracy.gnss.datum import inspect_transform
+
+    nad83 = inspect_transform(CRS.from_epsg(26915), "--reference-surface dem.tif", -92.08, 46.84)  # NAD83 / UTM 15N
+    wgs84 = inspect_transform(CRS.from_epsg(32615), "--reference-surface dem.tif", -92.08, 46.84)
+    assert (nad83.transformation, nad83.accuracy_m, nad83.best_available) == ("NAD83 to WGS 84 (1)", 4.0, True)
+    assert wgs84.exact
+    coarse = points_finding({**DEPTH, **SURFACE_GOOD, "surface_transform": nad83.to_dict()}, 1.0)
+    assert [w for w in coarse.warnings if "NAD83" in w] == [
+        "--reference-surface dem.tif: NAD83 / UTM zone 15N goes to WGS84 through NAD83 to WGS 84 (1), stated accuracy "
+        "4 m; nothing absorbs a constant datum shift between the 3D points and the surface (tolerance 1 m)"]
+    assert coarse.verdict == PASS  # a warning, never a verdict
+    loose = points_finding({**DEPTH, **SURFACE_GOOD, "surface_transform": nad83.to_dict()}, 50.0)
+    assert not any("NAD83" in w for w in loose.warnings)  # 4 m is within a tenth of 50 m
+    exact = points_finding({**DEPTH, **SURFACE_GOOD, "surface_transform": wgs84.to_dict()}, 0.01)
+    assert not any("goes to WGS84" in w for w in exact.warnings)
