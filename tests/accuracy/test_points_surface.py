@@ -51,6 +51,7 @@ def test_a_las_of_the_true_ground_gives_the_planted_depth_error(scene_and_ground
     assert s["surface_dz_median_m"] == pytest.approx(planted, rel=0.05)
     assert s["surface_n"] > 300 and s["surface_n_uncovered"] == 0  # every point of the model is over the cloud
     assert s["rmse_m"] < 0.1  # the cameras fit their GNSS: camera GNSS cannot see the 7.5 m
+    assert s["surface_transform"]["accuracy_m"] == 0.0 and s["surface_transform"]["best_available"]  # WGS84 UTM
 
 
 def test_check_fails_the_3d_points_against_the_surface(scene_and_ground: tuple[Path, Path, float],
