@@ -27,7 +27,7 @@ from colmap_holdout.accuracy.cameras.consensus import (
 from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
-from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_inputs, gcp_step
+from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_inputs, checkpoint_paths, gcp_step
 from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
 from colmap_holdout.accuracy.elevation.options import ElevationOptions
 from colmap_holdout.accuracy.elevation_step import elevation_step
@@ -374,7 +374,8 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
                              alignment.summary.get("gnss_sigma_m")) if alignment else None
     elevation = params.options.elevation
     checkpoints = checkpoint_inputs(params.options.checkpoints, elevation.checkpoint_crs, elevation.point_order)
-    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed, checkpoints)
+    gcps = gcp_step(reconstruction, params.options, workspace.delivery, camera, model_frame, params.seed, checkpoints,
+                    known)
     if gcps is not None:
         summary.update(gcps.summary)
         summary["gcp_points"] = gcps.rows
@@ -432,6 +433,8 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
         "reference": str(params.reference) if params.reference else None,
         "gcps": str(params.options.gcps) if params.options.gcps else None,
         "reference_surface": str(params.options.reference_surface) if params.options.reference_surface else None,
+        **({"checkpoints": files} if (files := checkpoint_paths(params.options.checkpoints)) else {}),
+        **({"products": [str(p) for p in products]} if (products := params.options.elevation.products) else {}),
     }
     for row in rows.values():
         row.setdefault("held_out", False)

@@ -8,6 +8,7 @@ from typing import Any
 import click
 
 from colmap_holdout.commands import common
+from colmap_holdout.commands.elevation_tables import print_elevation_tables
 from colmap_holdout.commands.options import (
     PathType,
     checkpoint_accuracy_value,
@@ -16,7 +17,7 @@ from colmap_holdout.commands.options import (
     elevation_values,
     output_options,
 )
-from colmap_holdout.commands.render import print_elevation_tables, verdict_panel
+from colmap_holdout.commands.render import verdict_panel
 from colmap_holdout.commands.tolerance import Tolerance
 from colmap_holdout.delivery.elevation import (
     OUTPUT_NAME,

@@ -69,12 +69,12 @@ from colmap_holdout.io.workspace import Workspace
 DEFAULT_MIN_REGISTRATION = 0.95
 #: Metres. A placeholder for the delivery's own specification, stated beside every verdict.
 DEFAULT_TOLERANCE_M = 1.0
-#: The GCP file looked for in a workspace when ``--gcps`` is not given (OpenDroneMap's name).
+#: The GCP file looked for in an ODM project or OpenSfM dataset when ``--gcps`` is not given (their name).
 GCP_FILE_NAME = "gcp_list.txt"
 OUTPUT_NAME = "holdout_check.json"
-#: Align summary fields the check summary carries (batch rows read them).
 #: The elevation test's summary fields a check carries (SPEC "Where they appear").
 ELEVATION_FIELDS = ("elevation", "elevation_points", "products_untested")
+#: Align summary fields the check summary carries (batch rows read them).
 CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
                       "focal_drift_band", "baro_ratio", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
                       "n_orientation_outliers")
@@ -152,9 +152,15 @@ def overall_headline(verdict: str, findings: Sequence[Finding]) -> str:
 
 
 def gcp_file(workspace: Workspace, explicit: Path | None) -> Path | None:
-    """``--gcps`` when given, else ``WORKSPACE/gcp_list.txt`` when present."""
+    """``--gcps`` when given, else an ODM project's or OpenSfM dataset's own ``gcp_list.txt`` when present.
+
+    A COLMAP workspace or a bare model uses the GCP files given and no other: a gcp_list.txt
+    beside it may belong to anything.
+    """
     if explicit is not None:
         return explicit
+    if workspace.delivery is None:
+        return None
     candidate = workspace.root / GCP_FILE_NAME
     return candidate if candidate.is_file() else None
 
@@ -192,6 +198,15 @@ def checkpoint_files(params: CheckParameters) -> list[Path]:
     """The files among the ``--checkpoints`` values (the others are GCP names)."""
     return [Path(text) for text in params.options.checkpoints if checkpoint_value_kind(text) == "file"
             and Path(text).is_file()]
+
+
+def given_files(params: CheckParameters) -> dict[str, Any]:
+    """The JSON ``inputs`` entries of the ``--checkpoints`` files, ``--reference-surface`` and ``--product``,
+    when given."""
+    files: dict[str, Any] = {"checkpoints": [str(p) for p in checkpoint_files(params)],
+                             "reference_surface": params.options.reference_surface,
+                             "products": [str(p) for p in params.options.elevation.products]}
+    return {key: str(value) if isinstance(value, Path) else value for key, value in files.items() if value}
 
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
@@ -296,7 +311,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         notes.append(f"external accuracy UNVERIFIED: {reason}")
     inputs = {**score.inputs, "image_path": str(workspace.image_path) if workspace.image_path else None,
               "gnss_file": str(params.options.gnss_file) if params.options.gnss_file else None,
-              "gcps": str(gcps) if gcps else None}
+              "gcps": str(gcps) if gcps else None, **given_files(params)}
     parts = {"score": part_document(score), "align": part_document(align) if align else None}
     status = STATUS_OK
     return CheckResult("check", inputs, params.to_dict(), status, summary, "findings",
