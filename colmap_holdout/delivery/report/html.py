@@ -8,7 +8,8 @@ east-north arrows coloured by up, the depth profile (focal factor against the
 reprojection RMS rise and the depth, the focal prior marked), the focal drift and the
 barometric heights, the outliers listed first, the significant shapes of the camera
 residuals (:mod:`colmap_holdout.delivery.report.shape_plots`), the dz map against a reference
-surface (:mod:`colmap_holdout.delivery.report.surface_map`), the per-view and per-image tables, and the
+surface (:mod:`colmap_holdout.delivery.report.surface_map`), the elevation at surveyed points
+(:mod:`colmap_holdout.delivery.report.elevation_section`), the per-view and per-image tables, and the
 survey statistics of every ``survey_*`` block of the alignment (per-axis bias, sigma and
 RMS; RMSE_H/V/3D, NSSDA 95%, CE90/LE90), as a surveyor's quality report lays them out.
 Every string from the data is escaped with
@@ -25,6 +26,8 @@ from typing import Any
 from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
 from colmap_holdout.delivery.findings.points import evidence_of_points
+from colmap_holdout.delivery.report.badges import VERDICT_COLOURS, badge
+from colmap_holdout.delivery.report.elevation_section import elevation_section
 from colmap_holdout.delivery.report.gcp_tables import gcp_markers, gcp_section, gcps_on_camera_map
 from colmap_holdout.delivery.report.shape_plots import shape_section
 from colmap_holdout.delivery.report.surface_map import surface_section
@@ -35,8 +38,6 @@ from colmap_holdout.meta import CAVEAT
 
 OUTPUT_NAME = "holdout_report.html"
 CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'"
-VERDICT_COLOURS = {"PASS": "#1a7f37", "FAIL": "#cf222e", "UNVERIFIED": "#9a6700", "WARNING": "#9a6700",
-                   "ERROR": "#cf222e"}
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px auto;max-width:1100px;
 color:#1f2328;padding:0 16px}
@@ -56,12 +57,6 @@ svg{background:#fff;border:1px solid #d0d7de;border-radius:6px} .meta td:first-c
 def cell(value: Any, digits: int = 4) -> str:
     """A table cell as escaped text (the terminal tables' formatting)."""
     return escape(fmt(value, digits))
-
-
-def badge(verdict: str) -> str:
-    """A coloured verdict label."""
-    colour = VERDICT_COLOURS.get(verdict, "#57606a")
-    return f'<span class="badge" style="background:{colour}">{escape(verdict)}</span>'
 
 
 def table(rows: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str]], numeric: frozenset[str],
@@ -503,6 +498,7 @@ def render_report(document: dict[str, Any]) -> str:
         out.append(gcp_section(a, table, NUMERIC | GCP_NUMERIC))
         out.append(surface_section(a))
         out.append(survey_section(a))
+    out.append(elevation_section(s))  # the check's own summary: also without a frame (products with a CRS)
     models = score.get("summary", {}).get("models", [])
     out.append("<h2>Models in the delivery</h2>" + table(
         models, (("index", "sparse/N"), ("n_registered", "registered images"), ("n_points3D", "3D points")),
