@@ -19,9 +19,10 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from colmap_holdout.accuracy.elevation.states import CONTROL
 from colmap_holdout.delivery.check import GCP_FILE_NAME, CheckParameters, check_workspace, checkpoint_files
 from colmap_holdout.delivery.findings.finding import ERROR, FAIL, PASS, UNVERIFIED, VERDICT_ORDER
-from colmap_holdout.delivery.hashes import input_hashes
+from colmap_holdout.delivery.hashes import delivery_product_files, input_hashes
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
 from colmap_holdout.io.delivered import FORMAT_COLMAP
 from colmap_holdout.io.opensfm import locate_delivery
@@ -38,7 +39,8 @@ CSV_COLUMNS = ("workspace", "format", "verdict", "completeness", "internal_consi
                "registration_rate", "n_models", "confidence", "loc_rate", "oos_rmse_m", "gcp_rmse_m",
                "cv_rmse_m", "n_outliers", "outliers", "depth_uncertainty_m", "focal_drift", "tolerance_m", "reused",
                "error", "output", "gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers",
-               "gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers")
+               "gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers",
+               "elevation_nva_rmse_m", "n_elevation_points", "products_verdict")
 
 
 @dataclass(frozen=True)
@@ -100,6 +102,9 @@ class BatchRow:
     overlap_ge5_share: float | None = None
     n_weakly_tied: int | None = None
     n_orientation_outliers: int | None = None
+    elevation_nva_rmse_m: float | None = None  # the worst surface's NVA RMSE
+    n_elevation_points: int | None = None  # distinct checkpoints on the surfaces (control points left out)
+    products_verdict: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (CSV and JSON rows)."""
@@ -144,17 +149,21 @@ def expand_workspaces(arguments: Sequence[str | Path], from_file: Path | None = 
 def target_hashes(target: Target, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a workspace on disk, found the way :func:`load_workspace` finds its files."""
     layout = locate_delivery(target.workspace, target.input_path)
+    elevation = params.options.elevation
     if layout is not None:
         gcps = params.options.gcps if params.options.gcps is not None else layout.root / GCP_FILE_NAME
-        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps, *checkpoint_files(params),
-                             *params.options.elevation.products])
+        products = delivery_product_files(layout.root, True, elevation.products, elevation.no_products)
+        return input_hashes([], None, [*layout.files(), params.options.gnss_file, gcps,
+                                       params.options.reference_surface, *checkpoint_files(params), *products])
     root, folders = discover_models(target.workspace, target.input_path)
     database = target.database_path
     if database is None and target.workspace is not None and (target.workspace / "database.db").is_file():
         database = target.workspace / "database.db"
     gcps = params.options.gcps if params.options.gcps is not None else root / GCP_FILE_NAME
+    products = delivery_product_files(root, False, elevation.products, elevation.no_products)
     return input_hashes([folder for _, folder in folders], database,
-                        [params.options.gnss_file, gcps, *checkpoint_files(params), *params.options.elevation.products])
+                        [params.options.gnss_file, gcps, params.options.reference_surface, *checkpoint_files(params),
+                         *products])
 
 
 def reusable_document(target: Target, params: CheckParameters) -> dict[str, Any] | None:
@@ -173,6 +182,20 @@ def reusable_document(target: Target, params: CheckParameters) -> dict[str, Any]
     if not recorded or recorded != target_hashes(target, params):
         return None
     return document
+
+
+def elevation_columns(s: dict[str, Any]) -> dict[str, Any]:
+    """The elevation test's columns: the worst surface's NVA RMSE, the distinct checkpoints, the Products verdict.
+
+    Control points (state ``control``) test nothing and are not counted; without an
+    elevation test the count is empty.
+    """
+    rmse = [entry["nva"]["rmse_m"] for entry in s.get("elevation") or [] if entry["nva"]["rmse_m"] is not None]
+    points = s.get("elevation_points")
+    names = {row["name"] for row in points or [] if row["state"] != CONTROL}
+    return {"elevation_nva_rmse_m": max(rmse, default=None),
+            "n_elevation_points": len(names) if points is not None else None,
+            "products_verdict": s.get("products_verdict")}
 
 
 def row_from_document(label: str, document: dict[str, Any], output: Path | None, reused: bool) -> BatchRow:
@@ -194,7 +217,8 @@ def row_from_document(label: str, document: dict[str, Any], output: Path | None,
                     checkpoint_rmse_m=s.get("checkpoint_rmse_m"),
                     control_outliers=tuple(s.get("control_outliers") or ()),
                     **{key: s.get(key) for key in ("gsd_median_m", "overlap_ge5_share", "n_weakly_tied",
-                                                   "n_orientation_outliers")})
+                                                   "n_orientation_outliers")},
+                    **elevation_columns(s))
 
 
 def check_target(target: Target, params: CheckParameters) -> Result:

@@ -58,7 +58,7 @@ from colmap_holdout.delivery.findings.points import (
 )
 from colmap_holdout.delivery.findings.products import has_products, products_finding
 from colmap_holdout.delivery.findings.survey_data import add_survey_data
-from colmap_holdout.delivery.hashes import input_hashes
+from colmap_holdout.delivery.hashes import delivery_product_files, input_hashes
 from colmap_holdout.delivery.tolerance import no_reference_error, resolve_tolerance, with_label
 from colmap_holdout.holdout.score import Progress, ScoreParameters, score_workspace
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED
@@ -196,8 +196,10 @@ def checkpoint_files(params: CheckParameters) -> list[Path]:
 
 def workspace_hashes(workspace: Workspace, params: CheckParameters) -> dict[str, str]:
     """The input hashes of a loaded workspace (an OpenSfM delivery's: every file it read)."""
+    elevation = params.options.elevation
     extra = [params.options.gnss_file, gcp_file(workspace, params.options.gcps), params.options.reference_surface,
-             *checkpoint_files(params), *params.options.elevation.products]
+             *checkpoint_files(params), *delivery_product_files(workspace.root, workspace.delivery is not None,
+                                                                elevation.products, elevation.no_products)]
     if workspace.delivery is not None:
         return input_hashes([], None, [*workspace.delivery.files, *extra])
     return input_hashes([m.path for m in workspace.models], workspace.database_path, extra)

@@ -56,7 +56,9 @@ def test_twenty_workspaces_one_broken(capsys: pytest.CaptureFixture[str], tmp_pa
         assert json.loads(Path(row["output"]).read_text())["summary"]["verdict"] == "UNVERIFIED"
         assert float(row["gsd_median_m"]) == pytest.approx(0.0166, abs=1e-4) and row["n_weakly_tied"] == "0"
         assert 0.3 < float(row["overlap_ge5_share"]) < 0.7 and row["n_orientation_outliers"] == ""  # no images
-    assert list(rows[0])[-4:] == ["gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers"]
+    assert list(rows[0])[-7:-3] == ["gsd_median_m", "overlap_ge5_share", "n_weakly_tied", "n_orientation_outliers"]
+    assert list(rows[0])[-3:] == ["elevation_nva_rmse_m", "n_elevation_points", "products_verdict"]  # no elevation:
+    assert {(r["elevation_nva_rmse_m"], r["n_elevation_points"], r["products_verdict"]) for r in rows} == {("", "", "")}
     assert not (folders[7] / "holdout_check.json").exists()
 
 
