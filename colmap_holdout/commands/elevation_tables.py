@@ -18,15 +18,20 @@ ELEVATION_COLUMNS = (("name", "point"), ("state", "state"), ("z_survey", "z surv
                      ("dz_m", "dz m"), ("slope", "slope %"), ("n_used", "used"), ("reason", "note"))
 
 
+def millimetres(value: float | None) -> str:
+    """A height or dz to the millimetre (empty when absent)."""
+    return "" if value is None else f"{value:.3f}"
+
+
 def elevation_cells(row: dict[str, Any]) -> list[str]:
     """One checkpoint's cells: heights to the mm, the slope in percent, the reason or note."""
     from rich.markup import escape
 
     slope = row.get("slope")
     note = row.get("reason") or row.get("note") or ("vegetated (VVA)" if row.get("vegetated") else "")
-    return [escape(str(row["name"])), row["state"], fmt(row.get("z_survey"), 3), fmt(row.get("z_surface"), 3),
-            fmt(row.get("dz_m"), 3), "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""),
-            escape(note)]
+    return [escape(str(row["name"])), row["state"], millimetres(row.get("z_survey")),
+            millimetres(row.get("z_surface")), millimetres(row.get("dz_m")),
+            "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""), escape(note)]
 
 
 def elevation_figures(entry: dict[str, Any]) -> list[str]:

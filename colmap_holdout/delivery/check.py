@@ -275,7 +275,7 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         findings.append(no_points_finding(why))
         unreferenced = elevated = unreferenced_elevation(workspace, params)
         if has_products(unreferenced):
-            findings.append(products_finding(unreferenced, params.tolerance_m))
+            findings.append(products_finding(unreferenced, *vertical_tolerance_of(unreferenced, params)))
         model_units, _ = survey_data_fields(workspace.reconstruction, workspace.scored.path, None, SurveyDataRequest())
         add_survey_data(findings, model_units, COMPLETENESS, EXTERNAL)  # GSD in model units, and why no grid
     verdict = overall_verdict(findings)

@@ -10,6 +10,7 @@ found ``dense/fused.ply``) goes through the 3D points' transform into ENU. Reade
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,6 +67,8 @@ class ProductRequest:
     path: Path
     crs: str | None
     found: bool = False
+    #: The short name of its surface in the output (the file name; made unique by :func:`unique_names`).
+    name: str = ""
 
 
 @dataclass
@@ -155,8 +158,8 @@ def cloud_in_model_frame(request: ProductRequest, model: ModelFrame | None, chec
     scale = float(np.median(np.linalg.norm(model.to_enu(np.eye(3)) - model.to_enu(np.zeros((1, 3))), axis=1)))
     precision = precision_of(request.path, cloud.resolution, cloud.stored_dtype, cloud.bounds,
                              SurfaceUnits(scale, scale))
-    info = SurfaceInfo(request.path.name, CLOUD, request.path, f"ENU metres, through the {model.label}",
-                       xy_extent(enu), precision=precision)
+    info = SurfaceInfo(request.name or request.path.name, CLOUD, request.path,
+                       f"ENU metres, through the {model.label}", xy_extent(enu), precision=precision)
     return evaluate_surface(info, checkpoints, heights, settings)
 
 
@@ -197,10 +200,17 @@ def georeferenced_product(request: ProductRequest, sets: Sequence[CheckShots], s
         heights = grid_heights(grid.transform, grid.windows, checkpoints.xy, settings.max_edge_m, units)
         precision = None
     frame = f"{crs.name} ({'its own CRS' if crs_from == 'file' else crs_from})"
-    info = SurfaceInfo(request.path.name, kind, request.path, frame, tuple(header.bounds), units, precision,
-                       "; ".join(sorted(notes)) or None)
+    info = SurfaceInfo(request.name or request.path.name, kind, request.path, frame, tuple(header.bounds), units,
+                       precision, "; ".join(sorted(notes)) or None)
     distances = [distance_to_extent(xyz[:, :2], tuple(header.bounds)) * units.horizontal_m for xyz, _ in transformed]
     return evaluate_surface(info, checkpoints, heights, settings), distances
+
+
+def unique_names(products: Sequence[ProductRequest]) -> list[ProductRequest]:
+    """The products with a distinct ``name`` each: a file name, with its folder where two share one."""
+    names = [p.path.name for p in products]
+    return [dataclasses.replace(p, name=f"{p.path.parent.name}/{p.path.name}" if names.count(p.path.name) > 1
+                                else p.path.name) for p in products]
 
 
 def elevation_test(sets: Sequence[CheckShots], model: ModelFrame | None, products: Sequence[ProductRequest],
@@ -217,7 +227,7 @@ def elevation_test(sets: Sequence[CheckShots], model: ModelFrame | None, product
             centre = np.median(model.cameras_enu, axis=0)
             for index, xyz in enumerate(enu):
                 distances[index].append(np.hypot(*(xyz[:, :2] - centre[:2]).T))
-    for request in products:
+    for request in unique_names(products):
         if request.crs == MODEL_FRAME:
             enu_sets = [in_enu(s, model.frame) for s in sets] if model is not None else []
             results.append(cloud_in_model_frame(request, model, combined(sets, enu_sets), settings))
