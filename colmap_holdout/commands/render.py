@@ -85,14 +85,26 @@ ELEVATION_COLUMNS = (("name", "point"), ("state", "state"), ("z_survey", "z surv
                      ("dz_m", "dz m"), ("slope", "slope %"), ("n_used", "used"), ("reason", "note"))
 
 
-def elevation_cells(row: dict[str, Any]) -> list[str]:
-    """One checkpoint's cells: heights to the mm, the slope in percent, the reason or note."""
+def shared_note(rows: Sequence[dict[str, Any]]) -> str | None:
+    """The note every row of a surface carries (e.g. heights compared as given), printed once under its table."""
+    notes = {row.get("note") for row in rows}
+    return notes.pop() if len(notes) == 1 and rows else None
+
+
+def metres(value: Any) -> str:
+    """A height or dz in metres to the mm, a dash when absent."""
+    return "-" if value is None else f"{value:.3f}"
+
+
+def elevation_cells(row: dict[str, Any], shared: str | None = None) -> list[str]:
+    """One checkpoint's cells: heights to the mm, the slope in percent, the reason or its own note."""
     from rich.markup import escape
 
     slope = row.get("slope")
-    note = row.get("reason") or row.get("note") or ("vegetated (VVA)" if row.get("vegetated") else "")
-    return [escape(str(row["name"])), row["state"], fmt(row.get("z_survey"), 3), fmt(row.get("z_surface"), 3),
-            fmt(row.get("dz_m"), 3), "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""),
+    own_note = row.get("note") if row.get("note") != shared else None
+    note = row.get("reason") or own_note or ("vegetated (VVA)" if row.get("vegetated") else "")
+    return [escape(str(row["name"])), row["state"], metres(row.get("z_survey")), metres(row.get("z_surface")),
+            metres(row.get("dz_m")), "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""),
             escape(note)]
 
 
@@ -130,10 +142,14 @@ def print_elevation_tables(console: Console, summary: dict[str, Any]) -> None:
         for key, header in ELEVATION_COLUMNS:
             table.add_column(header, justify="left" if key in ("name", "state", "reason") else "right",
                              overflow="fold", no_wrap=key not in ("name", "reason"))
-        for row in (r for r in points if r["surface"] == entry["surface"]):
-            table.add_row(*elevation_cells(row))
+        rows = [r for r in points if r["surface"] == entry["surface"]]
+        shared = shared_note(rows)
+        for row in rows:
+            table.add_row(*elevation_cells(row, shared))
         console.print(table)
         console.print(f"frame: {escape(entry['frame'])}")
+        if shared:
+            console.print(f"every point: {escape(shared)}")
         for line in elevation_figures(entry):
             console.print(escape(line))
         for code, warning in zip(entry["warning_codes"], entry["warnings"], strict=True):
