@@ -23,6 +23,9 @@ markdown_extensions:
   - attr_list
   - pymdownx.highlight
   - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: docs
+      check_paths: true
 nav:
   - Home: index.md
   - Walkthroughs:
@@ -33,6 +36,7 @@ nav:
       - score: score.md
       - align: align.md
       - check: check.md
+      - elevation: elevation.md
       - points: points.md
       - survey data: survey_data.md
       - report: report.md

@@ -58,11 +58,11 @@ def main() -> None:
         parser.error(f"{args.products} exists")
     sample = read_sample()
     write_survey_points(args.output, sample, args.count, args.raise_m, header=not args.headerless)
-    layout = ("PNEZD lines, no CRS line (give --checkpoint-crs EPSG:32615)" if args.headerless
-              else f"{UTM} line and a header row")
+    layout = (f"headerless PNEZD lines, no CRS line: give --checkpoint-crs {UTM}" if args.headerless
+              else f"a CRS line ({UTM}) and a header row")
     raised = f", raised {args.raise_m:g} m" if args.raise_m else ""
     print(f"wrote {args.output}: {args.count} coordinate-only checkpoints on open ground in UTM 15N, ellipsoidal "
-          f"heights{raised} ({layout})")
+          f"heights{raised}; {layout}")
     if args.products is not None:
         points = sample_points_utm(sample)
         write_laz(args.products / LAZ, points)

@@ -30,9 +30,9 @@ def test_the_group_lists_every_command() -> None:
     assert set(cli.list_commands(click.Context(cli))) == set(WRITERS)
 
 
-def test_check_help_names_all_four_findings_once() -> None:
+def test_check_help_names_all_five_findings_once() -> None:
     text = command("check").get_help(click.Context(command("check"), info_name="check"))
     table = text[text.index("Completeness"):text.index("Overall")]
-    for finding in ("Completeness", "Internal", "External accuracy", "3D points"):
+    for finding in ("Completeness", "Internal", "External accuracy", "3D points", "Products"):
         assert len(re.findall(rf"^\s*{finding}\s", table, flags=re.MULTILINE)) == 1, finding
     assert table.count("With --model-frame") == 1  # said once, not twice

@@ -50,7 +50,7 @@ COMMANDS = {
     "stats": "Statistics over sweep tables: does a signal track the true error?",
     "plot": "Draw the paper's figures from sweep tables: signal against true error.",
     "graph": "Profile the match graph: density, Fiedler value, articulation points, bridges.",
-    "check": "Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.",
+    "check": "Five findings per delivery: completeness, internal consistency, external accuracy, 3D points, products.",
     "report": "Write the check of a workspace as one self-contained HTML page.",
     "elevation": "Test delivered products (dense clouds, DSMs) alone at surveyed check heights.",
     "sweep": "Sweep one degradation knob: degrade (or re-score), map, score, align; one row per level.",

@@ -312,7 +312,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
           seed: int, holdout: tuple[str, ...], holdout_list: Path | None, workers: int, dask_scheduler: str | None,
           dask_timeout: float, summary: Path | None, skip_done: bool, output: Path | None, json_target: str | None,
           force: bool, quiet: bool, **elevation: Any) -> None:
-    """Four findings per delivery: completeness, internal consistency, external accuracy, 3D points.
+    """Five findings per delivery: completeness, internal consistency, external accuracy, 3D points, products.
 
     \b
     Completeness        FAIL below --min-registration or when sparse/ holds several models.
@@ -326,10 +326,15 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
                         (no fit) instead. Where the GCPs fix the frame (--model-frame,
                         named --checkpoints, or no camera GNSS): the checkpoints, else the
                         GCP cross-validation; a control outlier FAILs, named.
-    3D points           GCP checkpoints or --reference-surface decide (FAIL beyond the
-                        tolerance, else PASS); without them PASS only when the depth
-                        profile fixes the depth within --tolerance, else UNVERIFIED
-                        (not assessed with --no-depth-profile).
+    3D points           GCP checkpoints, surveyed check heights (--checkpoints FILE) or
+                        --reference-surface decide (FAIL beyond the tolerance, else
+                        PASS); without them PASS only when the depth profile fixes the
+                        depth within --tolerance, else UNVERIFIED (not assessed with
+                        --no-depth-profile).
+    Products            when the delivery holds a dense cloud or a DSM/DTM, or --product
+                        names one: each product's NVA RMSE at the checkpoints against
+                        --vertical-tolerance; a product with no checkpoint to test it
+                        is UNVERIFIED (--no-products leaves them out).
     Overall             FAIL if any finding fails, else UNVERIFIED if any is unverified, else PASS.
 
     Writes WORKSPACE/holdout_check.json. Several workspaces (paths, globs, --from-file)
@@ -343,6 +348,7 @@ def check(workspaces: tuple[Path, ...], from_file: Path | None, sample: bool, in
       colmap-holdout check utm/ --model-frame EPSG:32615 --gcps checkpoints.txt --tolerance 0.05
       colmap-holdout check project/ --gcps gcp_list.txt --checkpoints gcp03,gcp07 --tolerance 0.05
       colmap-holdout check project/ --reference-surface lidar.laz --tolerance 0.5
+      colmap-holdout check odm_project/ --checkpoints rtk_shots.csv --vertical-tolerance 0.1
       colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv --skip-done
       colmap-holdout check --from-file list.txt --dask-scheduler tcp://10.0.0.5:8786
 

@@ -46,9 +46,10 @@ STYLES = {PASS: "green", FAIL: "red", UNVERIFIED: "yellow"}
               help="Survey RMSE (m) of the checkpoints themselves: adds product_rmse_m = sqrt(rmse^2 + V^2).")
 @elevation_options
 @output_options
-def elevation(product_files: tuple[Path, ...], checkpoints: tuple[str, ...], vertical_tolerance: float | GsdMultiple | None,
-              gcp_height_unit: str | None, checkpoint_accuracy: tuple[float, float] | None, output: Path | None,
-              json_target: str | None, force: bool, quiet: bool, **flags: Any) -> None:
+def elevation(product_files: tuple[Path, ...], checkpoints: tuple[str, ...],
+              vertical_tolerance: float | GsdMultiple | None, gcp_height_unit: str | None,
+              checkpoint_accuracy: tuple[float, float] | None, output: Path | None, json_target: str | None,
+              force: bool, quiet: bool, **flags: Any) -> None:
     """Test delivered products (dense clouds, DSMs) alone at surveyed check heights.
 
     For a delivery that is its products (Pix4D, Metashape, DJI Terra, lidar): each PRODUCT
