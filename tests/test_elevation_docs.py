@@ -21,6 +21,8 @@ REPO = Path(__file__).resolve().parents[1]
 OUTPUTS = REPO / "docs" / "outputs"
 #: The folder the outputs were made in (docs/elevation.md's comment).
 MADE_IN = "/tmp/survey"
+#: One align run of the sample for both tests (the script calls read_sample).
+READ_SAMPLE = functools.cache(georeferenced.read_sample)
 
 
 def shown(name: str) -> str:
@@ -33,7 +35,7 @@ def fields(path: Path) -> list[list[str]]:
 
 @pytest.fixture
 def survey(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    monkeypatch.setattr(georeferenced, "read_sample", functools.cache(georeferenced.read_sample))  # one align run
+    monkeypatch.setattr(georeferenced, "read_sample", READ_SAMPLE)
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -66,7 +68,7 @@ def test_the_survey_point_script_writes_the_files_the_page_shows(survey: Path, m
     assert "".join((survey / "shots.txt").read_text().splitlines(keepends=True)[:2]) == \
         shown("elevation_headerless_head.txt")
 
-    points = sample_points_utm(georeferenced.read_sample())
+    points = sample_points_utm(READ_SAMPLE())
     cloud = laspy.read(str(survey / "products" / "cloud.laz"))
     assert len(cloud.points) == len(points) == 2068 and cloud.header.parse_crs().to_epsg() == 32615
     np.testing.assert_allclose(np.column_stack([cloud.x, cloud.y, cloud.z]), points, rtol=0, atol=0.0005)
