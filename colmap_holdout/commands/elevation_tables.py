@@ -5,6 +5,7 @@ No computation happens here; rich is imported by the function that draws.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from colmap_holdout.io.formatting import fmt
@@ -18,20 +19,27 @@ ELEVATION_COLUMNS = (("name", "point"), ("state", "state"), ("z_survey", "z surv
                      ("dz_m", "dz m"), ("slope", "slope %"), ("n_used", "used"), ("reason", "note"))
 
 
-def millimetres(value: float | None) -> str:
-    """A height or dz to the millimetre (empty when absent)."""
-    return "" if value is None else f"{value:.3f}"
+def shared_note(rows: Sequence[dict[str, Any]]) -> str | None:
+    """The note every row of a surface carries (e.g. heights compared as given), printed once under its table."""
+    notes = {row.get("note") for row in rows}
+    return notes.pop() if len(notes) == 1 and rows else None
 
 
-def elevation_cells(row: dict[str, Any]) -> list[str]:
-    """One checkpoint's cells: heights to the mm, the slope in percent, the reason or note."""
+def metres(value: Any) -> str:
+    """A height or dz in metres to the mm, a dash when absent."""
+    return "-" if value is None else f"{value:.3f}"
+
+
+def elevation_cells(row: dict[str, Any], shared: str | None = None) -> list[str]:
+    """One checkpoint's cells: heights to the mm, the slope in percent, the reason or its own note."""
     from rich.markup import escape
 
     slope = row.get("slope")
-    note = row.get("reason") or row.get("note") or ("vegetated (VVA)" if row.get("vegetated") else "")
-    return [escape(str(row["name"])), row["state"], millimetres(row.get("z_survey")),
-            millimetres(row.get("z_surface")), millimetres(row.get("dz_m")),
-            "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""), escape(note)]
+    own_note = row.get("note") if row.get("note") != shared else None
+    note = row.get("reason") or own_note or ("vegetated (VVA)" if row.get("vegetated") else "")
+    return [escape(str(row["name"])), row["state"], metres(row.get("z_survey")), metres(row.get("z_surface")),
+            metres(row.get("dz_m")), "" if slope is None else f"{100 * slope:.1f}", str(row.get("n_used") or ""),
+            escape(note)]
 
 
 def elevation_figures(entry: dict[str, Any]) -> list[str]:
@@ -68,10 +76,14 @@ def print_elevation_tables(console: Console, summary: dict[str, Any]) -> None:
         for key, header in ELEVATION_COLUMNS:
             table.add_column(header, justify="left" if key in ("name", "state", "reason") else "right",
                              overflow="fold", no_wrap=key not in ("name", "reason"))
-        for row in (r for r in points if r["surface"] == entry["surface"]):
-            table.add_row(*elevation_cells(row))
+        rows = [r for r in points if r["surface"] == entry["surface"]]
+        shared = shared_note(rows)
+        for row in rows:
+            table.add_row(*elevation_cells(row, shared))
         console.print(table)
         console.print(f"frame: {escape(entry['frame'])}")
+        if shared:
+            console.print(f"every point: {escape(shared)}")
         for line in elevation_figures(entry):
             console.print(escape(line))
         for code, warning in zip(entry["warning_codes"], entry["warnings"], strict=True):
