@@ -1,11 +1,12 @@
 """Which points of a chunk lie within a horizontal radius of some query, vectorised per chunk.
 
-A grid of cells (half the radius wide, coarser when the queries spread far) records for
-each cell the queries whose disks touch it: none, one, or several (listed in a table
-beside the grid). A chunk's points are binned into the grid with a few array operations;
-a point in a touched cell is then tested exactly, ``dx^2 + dy^2 <= radius^2``, against
-each query of its cell. The float32 binning of a PLY is exact enough: the cells are
-marked with a margin of :data:`MARGIN` cells.
+A grid of cells (a quarter of the radius wide, coarser when the queries are many or
+spread far) records for each cell: no query near, inside a query's disk (every point in
+it is kept), near one query, or near several (listed in a table beside the grid). A
+chunk's points are binned into the grid with a few array operations; a point in a cell
+near one or several queries is then tested exactly, ``dx^2 + dy^2 <= radius^2`` in
+float64, against each of them. Cells are marked with a margin of :data:`MARGIN` cells,
+so a float32 binning (a PLY's) never puts a point in the wrong one.
 """
 
 from __future__ import annotations
@@ -22,13 +23,15 @@ Index = NDArray[np.intp]
 
 #: The grid holds at most about this many cells (int32 each); beyond it the cells grow.
 MAX_CELLS = 1 << 22
-#: Cells per radius when the grid is fine enough.
-CELLS_PER_RADIUS = 2
-#: Cells are marked this many cells beyond the radius, so a float32 binning never misses a point.
+#: Cells per radius, at most; fewer when the queries are so many that the (query, cell) pairs would pass PAIRS.
+CELLS_PER_RADIUS = 4.0
+PAIRS = 4_000_000
+#: Cells are marked this many cells beyond the radius (and inside cells this much within it).
 MARGIN = 0.05
 NONE = -1
-#: A cell touched by several queries holds ``SEVERAL - k``: row k of the table of shared cells.
-SEVERAL = -2
+INSIDE = -2
+#: A cell near several queries holds ``SHARED - k``: row k of the table of shared cells.
+SHARED = -3
 
 
 @dataclass(frozen=True)
@@ -48,14 +51,14 @@ AS_STORED = Rounding()
 
 @dataclass(frozen=True)
 class NearQueries:
-    """The queries (n, 2), the radius, and the cell grid of the queries' owners."""
+    """The queries (n, 2), the radius, and the cell grid of what each cell holds (NONE, INSIDE, a query, SHARED - k)."""
 
     queries: Array
     radius: float
     origin: tuple[float, float]
     cell: float
     shape: tuple[int, int]  # rows (y), columns (x)
-    owner: NDArray[np.int32] = field(repr=False)
+    code: NDArray[np.int32] = field(repr=False)
     #: The shared cells' queries: row k's are ``members[first[k]:first[k] + count[k]]``.
     first: NDArray[np.int64] = field(repr=False)
     count: NDArray[np.int64] = field(repr=False)
@@ -78,15 +81,15 @@ class NearQueries:
         dx, dy = x - self.queries[query, 0], y - self.queries[query, 1]
         return dx * dx + dy * dy <= self.radius * self.radius
 
-    def within(self, x: Array, y: Array, owners: NDArray[np.int32]) -> NDArray[np.bool_]:
-        """The exact test of candidates at float64 x, y whose cells have ``owners`` (a query, or SEVERAL - k)."""
-        ok = np.zeros(len(x), dtype=bool)
-        single = owners >= 0
+    def within(self, x: Array, y: Array, codes: NDArray[np.int32]) -> NDArray[np.bool_]:
+        """The exact test of positions whose cells are near one query (its index) or several (SHARED - k)."""
+        single = codes >= 0
         if single.all():
-            return self.inside(x, y, owners.astype(np.int64))
-        ok[single] = self.inside(x[single], y[single], owners[single].astype(np.int64))
+            return self.inside(x, y, codes.astype(np.int64))
+        ok = np.zeros(len(x), dtype=bool)
+        ok[single] = self.inside(x[single], y[single], codes[single].astype(np.int64))
         shared = np.flatnonzero(~single)
-        row = SEVERAL - owners[shared].astype(np.int64)
+        row = SHARED - codes[shared].astype(np.int64)
         count = self.count[row]
         point = np.repeat(shared, count)
         ends = np.cumsum(count)
@@ -94,6 +97,24 @@ class NearQueries:
         hits = self.inside(x[point], y[point], self.members[np.repeat(self.first[row], count) + rank])
         ok[shared] = np.logical_or.reduceat(hits, ends - count)
         return ok
+
+
+def cell_size(queries: Array, radius: float) -> float:
+    """A quarter of the radius, coarser for many queries (PAIRS) or a wide spread (MAX_CELLS), never zero."""
+    low, high = queries.min(axis=0), queries.max(axis=0)
+    width, height = float(high[0] - low[0]) + 2 * radius, float(high[1] - low[1]) + 2 * radius
+    per_radius = min(CELLS_PER_RADIUS, max(0.5, (math.sqrt(PAIRS / len(queries)) - 2) / 2))
+    magnitude = float(np.abs(queries).max())
+    return max(radius / per_radius, math.sqrt(width * height / MAX_CELLS), max(width, height) / 65536,
+               1e-9 * (1.0 + magnitude))
+
+
+def float32_below(value: float) -> float:
+    """The largest float32 number at most ``value``: float32 coordinates minus it round only once, in the result."""
+    rounded = np.float32(value)
+    if float(rounded) > value:
+        rounded = np.nextafter(rounded, np.float32(-np.inf))
+    return float(rounded)
 
 
 def near_queries(queries_xy: Array, radius: float) -> NearQueries:
@@ -107,14 +128,10 @@ def near_queries(queries_xy: Array, radius: float) -> NearQueries:
     if not len(queries):
         return NearQueries(queries, radius, (0.0, 0.0), 1.0, (1, 1), np.full(1, NONE, dtype=np.int32), nothing,
                            nothing, nothing)
-    low, high = queries.min(axis=0), queries.max(axis=0)
-    width, height = float(high[0] - low[0]) + 2 * radius, float(high[1] - low[1]) + 2 * radius
-    magnitude = float(np.abs(queries).max())
-    cell = max(radius / CELLS_PER_RADIUS, math.sqrt(width * height / MAX_CELLS), max(width, height) / 65536,
-               1e-9 * (1.0 + magnitude))
+    cell = cell_size(queries, radius)
     margin = MARGIN * cell
-    # the origin is a float32 number, so float32 coordinates minus it are exact to the result's rounding
-    origin = (float(np.float32(low[0] - radius - 2 * cell)), float(np.float32(low[1] - radius - 2 * cell)))
+    low, high = queries.min(axis=0), queries.max(axis=0)
+    origin = (float32_below(low[0] - radius - 2 * cell), float32_below(low[1] - radius - 2 * cell))
     columns = int((high[0] + radius - origin[0]) / cell) + 4
     rows = int((high[1] + radius - origin[1]) / cell) + 4
     reach = radius + margin
@@ -123,7 +140,7 @@ def near_queries(queries_xy: Array, radius: float) -> NearQueries:
     last_x = np.floor((queries[:, 0] + reach - origin[0]) / cell).astype(np.int64)
     last_y = np.floor((queries[:, 1] + reach - origin[1]) / cell).astype(np.int64)
     span = int(max((last_x - first_x).max(), (last_y - first_y).max())) + 1
-    cells, owners = [], []
+    cells, owners, insides = [], [], []
     index = np.arange(len(queries), dtype=np.int64)
     for di in range(span):
         for dj in range(span):
@@ -132,19 +149,26 @@ def near_queries(queries_xy: Array, radius: float) -> NearQueries:
             dx = np.maximum(np.maximum(left - queries[:, 0], queries[:, 0] - (left + cell)), 0.0)
             dy = np.maximum(np.maximum(bottom - queries[:, 1], queries[:, 1] - (bottom + cell)), 0.0)
             touched = (cx <= last_x) & (cy <= last_y) & (dx * dx + dy * dy <= reach * reach)
+            # the farthest point of the cell grown by the margin lies within the radius: no test needed
+            fx = np.maximum(np.abs(queries[:, 0] - (left - margin)), np.abs(queries[:, 0] - (left + cell + margin)))
+            fy = np.maximum(np.abs(queries[:, 1] - (bottom - margin)),
+                            np.abs(queries[:, 1] - (bottom + cell + margin)))
             cells.append((cy * columns + cx)[touched])
             owners.append(index[touched])
-    flat, who = np.concatenate(cells), np.concatenate(owners)
+            insides.append((fx * fx + fy * fy <= radius * radius * (1 - 1e-9))[touched])
+    flat, who, inside = np.concatenate(cells), np.concatenate(owners), np.concatenate(insides)
     order = np.lexsort((who, flat))
-    flat, who = flat[order], who[order]
+    flat, who, inside = flat[order], who[order], inside[order]
     starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
     count = np.diff(np.r_[starts, len(flat)])
-    shared = count > 1
+    contained = np.logical_or.reduceat(inside, starts)
+    shared = (count > 1) & ~contained
     code = who[starts].copy()
-    code[shared] = SEVERAL - np.arange(int(shared.sum()))
-    owner = np.full(rows * columns, NONE, dtype=np.int32)
-    owner[flat[starts]] = code
-    return NearQueries(queries, radius, origin, cell, (rows, columns), owner, starts[shared], count[shared], who)
+    code[shared] = SHARED - np.arange(int(shared.sum()))
+    code[contained] = INSIDE
+    grid = np.full(rows * columns, NONE, dtype=np.int32)
+    grid[flat[starts]] = code
+    return NearQueries(queries, radius, origin, cell, (rows, columns), grid, starts[shared], count[shared], who)
 
 
 class ChunkBinner:
@@ -154,44 +178,50 @@ class ChunkBinner:
         self.near = near
         self.dtype = np.dtype(dtype)
         self.tx, self.ty = np.empty(size, self.dtype), np.empty(size, self.dtype)
-        self.ix, self.iy = np.empty(size, np.int32), np.empty(size, np.int32)
+        self.ix, self.iy = np.empty(size, np.intp), np.empty(size, np.intp)
+        self.codes = np.empty(size, np.int32)
 
-    def _bin(self, values: NDArray[Any], rounding: Rounding, axis: int, target: NDArray[Any],
-             cells: NDArray[np.int32]) -> None:
+    def _bin(self, values: NDArray[Any], rounding: Rounding, axis: int, target: NDArray[Any], cells: Index) -> None:
+        """Each value's cell along ``axis``, clipped to the grid (a NaN becomes an arbitrary cell, caught later)."""
         origin, inverse = self.near.origin[axis], 1.0 / self.near.cell
-        limit = self.near.shape[1 - axis] - 1
         if rounding.identity:
             np.subtract(values, self.dtype.type(origin), out=target)
             np.multiply(target, self.dtype.type(inverse), out=target)
         else:
             np.multiply(values, rounding.scale * inverse, out=target)
             np.add(target, (rounding.offset - origin) * inverse, out=target)
-        np.clip(target, 0, limit, out=target)  # NaN stays NaN, and becomes a border cell below
+        np.clip(target, 0, self.near.shape[1 - axis] - 1, out=target)
         with np.errstate(invalid="ignore"):
             cells[:] = target
-        np.clip(cells, 0, limit, out=cells)
 
     def candidates(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
                    ry: Rounding = AS_STORED) -> tuple[Index, NDArray[np.int32]]:
-        """The points of the chunk in a touched cell, and their cells' owners."""
+        """The points of the chunk in a marked cell, and their cells' codes."""
         n = len(x)
-        ix, iy = self.ix[:n], self.iy[:n]
+        ix, iy, codes = self.ix[:n], self.iy[:n], self.codes[:n]
         self._bin(x, rx, 0, self.tx[:n], ix)
         self._bin(y, ry, 1, self.ty[:n], iy)
         iy *= self.near.shape[1]
         iy += ix
-        owners = self.near.owner.take(iy)
-        index = np.flatnonzero(owners != NONE)
-        return index, owners[index]
+        self.near.code.take(iy, out=codes, mode="clip")
+        index = np.flatnonzero(codes != NONE)
+        return index, codes[index]
 
     def keep(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
              ry: Rounding = AS_STORED) -> Index:
         """The indices of the chunk's points within the radius of some query (exact, on float64 positions)."""
         if self.near.empty:
             return np.empty(0, dtype=np.intp)
-        index, owners = self.candidates(x, y, rx, ry)
+        index, codes = self.candidates(x, y, rx, ry)
         if not len(index):
             return index
-        cx = np.asarray(x[index], dtype=np.float64) * rx.scale + rx.offset
-        cy = np.asarray(y[index], dtype=np.float64) * ry.scale + ry.offset
-        return index[self.near.within(cx, cy, owners)]
+        ok = codes == INSIDE
+        test = np.flatnonzero(~ok)
+        if len(test):
+            cx = np.asarray(x[index[test]], dtype=np.float64) * rx.scale + rx.offset
+            cy = np.asarray(y[index[test]], dtype=np.float64) * ry.scale + ry.offset
+            ok[test] = self.near.within(cx, cy, codes[test])
+        kept = index[ok]
+        if x.dtype.kind == "f":  # a NaN coordinate may have been binned into an inside cell
+            kept = kept[np.isfinite(x[kept]) & np.isfinite(y[kept])]
+        return kept

@@ -7,6 +7,8 @@ bounds and that step need one pass over the points, made together with the selec
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +24,9 @@ Array = NDArray[np.float64]
 
 #: Points per chunk: a COLMAP vertex is 27 bytes, so a chunk (1.8 MB) stays in the cache while it is binned.
 CHUNK_POINTS = 1 << 16
+#: Threads that scan a file of at least THREADED_POINTS points (each over its share of the chunks).
+THREADS = max(1, min(2, os.cpu_count() or 1))
+THREADED_POINTS = 1 << 21
 AXES = ("x", "y", "z")
 
 
@@ -90,18 +95,17 @@ class Extent:
         return CloudHeader(path, None, max(steps) if steps else None, stored_dtype(vertices), len(vertices), bounds)
 
 
-def scan_ply(path: Path, near: NearQueries | None, keep: bool, what: str
-             ) -> tuple[CloudHeader, Array, NDArray[np.uint8] | None]:
-    """One pass over the vertices: the header (bounds, resolution) and the points kept (near, all, or none)."""
-    vertices = open_vertices(path, what)
+def scan_range(vertices: NDArray[Any], start: int, stop: int, near: NearQueries | None, keep: bool
+               ) -> tuple[Extent, list[Array], list[NDArray[np.uint8]]]:
+    """Vertices ``start:stop`` chunk by chunk: their extent, and the points kept with their classification."""
     classified = "classification" in (vertices.dtype.names or ())
-    size = min(CHUNK_POINTS, max(len(vertices), 1))
+    size = max(1, min(CHUNK_POINTS, stop - start))
     buffers = [np.empty(size, vertices.dtype[axis].newbyteorder("=")) for axis in AXES]
     binner = ChunkBinner(near, size, np.float32 if buffers[0].dtype == np.float32 else np.float64) \
         if near is not None and keep else None
     extent, parts, classes = Extent(), [], []
-    for start in range(0, len(vertices), size):
-        chunk = vertices[start:start + size]
+    for first in range(start, stop, size):
+        chunk = vertices[first:min(first + size, stop)]
         columns = [buffer[:len(chunk)] for buffer in buffers]
         for axis, (name, column) in enumerate(zip(AXES, columns, strict=True)):
             column[:] = chunk[name]
@@ -112,7 +116,32 @@ def scan_ply(path: Path, near: NearQueries | None, keep: bool, what: str
         parts.append(np.column_stack([column[index].astype(np.float64) for column in columns]))
         if classified:
             classes.append(np.asarray(chunk["classification"][index], dtype=np.uint8))
-    return extent.header(path, vertices), stack_points(parts), stack_classes(classes) if classified else None
+    return extent, parts, classes
+
+
+def scan_ply(path: Path, near: NearQueries | None, keep: bool, what: str
+             ) -> tuple[CloudHeader, Array, NDArray[np.uint8] | None]:
+    """One pass over the vertices: the header (bounds, resolution) and the points kept (near, all, or none).
+
+    A large file is scanned by :data:`THREADS` threads, each over its share of the chunks
+    (numpy releases the GIL in each array operation); the pieces join in file order.
+    """
+    vertices = open_vertices(path, what)
+    n = len(vertices)
+    threads = THREADS if n >= THREADED_POINTS else 1
+    edges = [n * k // threads // CHUNK_POINTS * CHUNK_POINTS for k in range(threads)] + [n]
+    if threads == 1:
+        scans = [scan_range(vertices, 0, n, near, keep)]
+    else:
+        with ThreadPoolExecutor(threads) as pool:
+            scans = list(pool.map(lambda k: scan_range(vertices, edges[k], edges[k + 1], near, keep), range(threads)))
+    extent = Extent()
+    for part, _, _ in scans:
+        extent.low, extent.high = np.minimum(extent.low, part.low), np.maximum(extent.high, part.high)
+    classified = "classification" in (vertices.dtype.names or ())
+    xyz = stack_points([piece for _, parts, _ in scans for piece in parts])
+    classes = stack_classes([piece for _, _, pieces in scans for piece in pieces]) if classified else None
+    return extent.header(path, vertices), xyz, classes
 
 
 def ply_header(path: Path, *, what: str = "product") -> CloudHeader:
