@@ -30,6 +30,7 @@ HEAVY = (
     "pyproj",        # 0.05 s: GNSS frames and CRSs in align/check/report/sweep
     "laspy",         # --reference-surface only (the surface extra)
     "rasterio",
+    "plyfile",       # PLY products (the surface extra)
 )
 
 #: Heavy modules each command's module may load when imported, and why. None may: every
