@@ -26,13 +26,12 @@ from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError, describe
 from colmap_holdout.io.products import (
-    GridWindows,
     cloud_header,
     grid_has_data,
     grid_header,
     product_crs,
+    read_cells,
     read_cloud_near,
-    read_grid_near,
 )
 from colmap_holdout.io.products.find import GRID_SUFFIXES as DEM_SUFFIXES
 from colmap_holdout.io.products.find import LAS_SUFFIXES as CLOUD_SUFFIXES
@@ -141,26 +140,19 @@ def load_cloud(path: Path, given_crs: str | None, radius_m: float) -> ReferenceS
                             f"LAS/LAZ point cloud of {header.n_total} points, median height within {radius_m:g} m")
 
 
-def bilinear(grid: GridWindows, x: Array, y: Array) -> Array:
-    """The bilinear height between the four cell centres around each position (NaN: outside, or a nodata cell).
-
-    ``grid`` holds one window per position, read with radius 0: the 2 x 2 cells from the
-    cell centre at or below-left of it (fewer at the grid's edge, which gives NaN).
-    """
-    a, b, c, d, e, f = tuple((~grid.transform)[:6])  # world x, y to pixel col, row
+def bilinear(path: Path, transform: Any, x: Array, y: Array) -> Array:
+    """The bilinear height between the four cell centres around each position (NaN: outside, or a nodata cell)."""
+    a, b, c, d, e, f = tuple((~transform)[:6])  # world x, y to pixel col, row
     col = a * np.asarray(x, float) + b * np.asarray(y, float) + c - 0.5  # cell centres sit at (i + 0.5, j + 0.5)
     row = d * np.asarray(x, float) + e * np.asarray(y, float) + f - 0.5
-    result = np.full(len(col), np.nan)
-    full = [(i, w) for i, w in enumerate(grid.windows) if w is not None and w.values.shape == (2, 2)]
-    if not full:
-        return result
-    index = np.array([i for i, _ in full])
-    cells = np.stack([window.values for _, window in full])
-    origin = np.array([(window.row0, window.col0) for _, window in full])
-    fr, fc = row[index] - origin[:, 0], col[index] - origin[:, 1]
-    result[index] = ((1 - fr) * ((1 - fc) * cells[:, 0, 0] + fc * cells[:, 0, 1])
-                     + fr * ((1 - fc) * cells[:, 1, 0] + fc * cells[:, 1, 1]))
-    return result
+    finite = np.isfinite(col) & np.isfinite(row) & (np.abs(col) < 2**31) & (np.abs(row) < 2**31)
+    r0 = np.floor(np.where(finite, row, -2)).astype(np.int64)
+    c0 = np.floor(np.where(finite, col, -2)).astype(np.int64)
+    dr, dc = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+    cells = read_cells(path, (r0[:, None] + dr).ravel(), (c0[:, None] + dc).ravel(), what=OPTION).reshape(-1, 4)
+    fr, fc = row - r0, col - c0
+    return ((1 - fr) * ((1 - fc) * cells[:, 0] + fc * cells[:, 1])
+            + fr * ((1 - fc) * cells[:, 2] + fc * cells[:, 3]))
 
 
 def load_dem(path: Path, given_crs: str | None) -> ReferenceSurface:
@@ -170,8 +162,7 @@ def load_dem(path: Path, given_crs: str | None) -> ReferenceSurface:
     z_factor = height_factors(crs)[0]
 
     def heights(x: Array, y: Array) -> Array:
-        queries = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
-        result = bilinear(read_grid_near(path, queries, 0.0, what=OPTION), queries[:, 0], queries[:, 1])
+        result = bilinear(path, header.transform, x, y)
         if not np.isfinite(result).any() and not grid_has_data(path, what=OPTION):
             raise BadInputError(f"--reference-surface {path}: the DEM holds only nodata")
         return result * z_factor

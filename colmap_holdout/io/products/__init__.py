@@ -16,6 +16,7 @@ from colmap_holdout.io.products.geotiff import (
     GridWindows,
     grid_has_data,
     grid_header,
+    read_cells,
     read_grid_near,
 )
 from colmap_holdout.io.products.las import check_las_header
@@ -36,6 +37,7 @@ __all__ = [
     "import_extra",
     "product_crs",
     "product_kind",
+    "read_cells",
     "read_cloud_near",
     "read_grid_near",
 ]

@@ -10,6 +10,7 @@ read-only view into it.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -139,6 +140,20 @@ def read_window(source: Any, row0: int, row1: int, col0: int, col1: int) -> Arra
     return values
 
 
+def grouped_reads(source: Any, shape: tuple[int, int], first_row: NDArray[np.int64], last_row: NDArray[np.int64],
+                  first_col: NDArray[np.int64], last_col: NDArray[np.int64]
+                  ) -> Iterator[tuple[NDArray[np.intp], Array, int, int]]:
+    """Per group of spans starting in the same block: their indices, the group's window read once, and its corner."""
+    used = np.flatnonzero(first_row <= last_row)
+    if not len(used):
+        return
+    keys = (first_row[used] // BLOCK) * (shape[1] // BLOCK + 1) + first_col[used] // BLOCK
+    order = np.argsort(keys, kind="stable")
+    for group in np.split(used[order], np.flatnonzero(np.diff(keys[order])) + 1):
+        r0, c0 = int(first_row[group].min()), int(first_col[group].min())
+        yield group, read_window(source, r0, int(last_row[group].max()), c0, int(last_col[group].max())), r0, c0
+
+
 def read_grid_near(path: Path, queries_xy: Array, radius: float, *, what: str = "product") -> GridWindows:
     """GeoTIFF (.tif/.tiff) band 1 read in windows around each query: the cells within ``radius`` plus the 2x2."""
     path = Path(path)
@@ -152,14 +167,7 @@ def read_grid_near(path: Path, queries_xy: Array, radius: float, *, what: str = 
             header = header_of(path, source)
             first_row, last_row, first_col, last_col = window_spans(header, queries_xy, radius)
             windows: list[GridWindow | None] = [None] * len(first_row)
-            used = np.flatnonzero(first_row <= last_row)
-            keys = (first_row[used] // BLOCK) * (header.shape[1] // BLOCK + 1) + first_col[used] // BLOCK
-            order = np.argsort(keys, kind="stable")
-            groups = np.split(used[order], np.flatnonzero(np.diff(keys[order])) + 1) if len(used) else []
-            for group in groups:
-                r0, r1 = int(first_row[group].min()), int(last_row[group].max())
-                c0, c1 = int(first_col[group].min()), int(last_col[group].max())
-                block = read_window(source, r0, r1, c0, c1)
+            for group, block, r0, c0 in grouped_reads(source, header.shape, first_row, last_row, first_col, last_col):
                 for i in group.tolist():
                     windows[i] = GridWindow(int(first_row[i]), int(first_col[i]),
                                             block[first_row[i] - r0:last_row[i] - r0 + 1,
@@ -168,6 +176,30 @@ def read_grid_near(path: Path, queries_xy: Array, radius: float, *, what: str = 
         raise unreadable(path, what, exc) from None
     return GridWindows(path, header.crs, header.transform, header.nodata, header.resolution, header.bounds,
                        windows, header.kind, header.shape)
+
+
+def read_cells(path: Path, rows: NDArray[np.integer], cols: NDArray[np.integer], *, what: str = "product") -> Array:
+    """Band 1 at the cells (``rows[i]``, ``cols[i]``): NaN for nodata, masked, or outside the grid.
+
+    For many positions at once (a reference surface's 3D points): the cells are read in
+    groups as the windows are, and gathered without a window object per cell.
+    """
+    rasterio = import_extra("rasterio", what)
+    rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+    values = np.full(len(rows), np.nan)
+    source = open_grid(Path(path), what)
+    try:
+        with source:
+            height, width = int(source.height), int(source.width)
+            inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+            first_row, first_col = np.where(inside, rows, 0), np.where(inside, cols, 0)
+            last_row, last_col = np.where(inside, rows, -1), np.where(inside, cols, -1)
+            for group, block, r0, c0 in grouped_reads(source, (height, width), first_row, last_row, first_col,
+                                                      last_col):
+                values[group] = block[rows[group] - r0, cols[group] - c0]
+    except (rasterio.errors.RasterioError, OSError) as exc:
+        raise unreadable(Path(path), what, exc) from None
+    return values
 
 
 def grid_has_data(path: Path, *, what: str = "product") -> bool:
