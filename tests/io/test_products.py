@@ -114,6 +114,8 @@ def test_a_checkpoint_on_a_point_with_radius_zero_keeps_that_point(tmp_path: Pat
     truth, _ = laspy_points(path)
     got = read_cloud_near(path, truth[[5, 900], :2], 0.0)
     np.testing.assert_array_equal(got.xyz, truth[[5, 900]])
+    with_heights = read_cloud_near(path, truth[[5, 900]], 0.0)  # checkpoints with their heights: x, y are used
+    np.testing.assert_array_equal(with_heights.xyz, truth[[5, 900]])
 
 
 def test_the_cell_grid_marks_inside_single_and_shared_cells() -> None:

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from colmap_holdout.errors import BadInputError, describe
 from colmap_holdout.io.products.extra import import_extra
+from colmap_holdout.io.products.near import query_array
 
 if TYPE_CHECKING:
     import affine
@@ -110,7 +111,7 @@ def grid_header(path: Path, *, what: str = "product") -> GridHeader:
 
 def window_spans(header: GridHeader, queries_xy: Array, radius: float) -> tuple[NDArray[np.int64], ...]:
     """Per query, the first and last row and column of its window, clipped to the grid (first > last: none)."""
-    queries = np.asarray(queries_xy, dtype=np.float64).reshape(-1, 2)
+    queries = query_array(queries_xy)
     ia, ib, ic, id_, ie, if_ = tuple(~header.transform)[:6]
     col = ia * queries[:, 0] + ib * queries[:, 1] + ic - 0.5  # in cell-centre units
     row = id_ * queries[:, 0] + ie * queries[:, 1] + if_ - 0.5

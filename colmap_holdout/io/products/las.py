@@ -56,17 +56,28 @@ def open_las(path: Path, what: str) -> Iterator[Any]:
         raise BadInputError(f"{what} {path}: not a readable LAS/LAZ file ({describe(exc)})") from None
 
 
-def header_of(path: Path, header: Any) -> CloudHeader:
+def file_crs(path: Path, header: Any, what: str) -> Any:
+    """The CRS of the WKT or GeoTIFF keys VLR (None without one); one that pyproj cannot read is bad input."""
+    import laspy
+    from pyproj.exceptions import CRSError
+
+    try:
+        return header.parse_crs()
+    except (CRSError, laspy.errors.LaspyException, ValueError, TypeError, KeyError, UnicodeDecodeError) as exc:
+        raise BadInputError(f"{what} {path}: its CRS cannot be read ({describe(exc)})") from None
+
+
+def header_of(path: Path, header: Any, what: str) -> CloudHeader:
     """The :class:`CloudHeader` of a laspy header (its CRS from the WKT or GeoTIFF keys VLR)."""
     mins, maxs = header.mins, header.maxs
-    return CloudHeader(path, header.parse_crs(), float(np.max(header.scales)), STORED_DTYPE, int(header.point_count),
-                       (float(mins[0]), float(mins[1]), float(maxs[0]), float(maxs[1])))
+    return CloudHeader(path, file_crs(path, header, what), float(np.max(header.scales)), STORED_DTYPE,
+                       int(header.point_count), (float(mins[0]), float(mins[1]), float(maxs[0]), float(maxs[1])))
 
 
 def las_header(path: Path, *, what: str = "product") -> CloudHeader:
     """A LAS/LAZ file's header, without reading its points."""
     with open_las(path, what) as reader:
-        return header_of(path, reader.header)
+        return header_of(path, reader.header, what)
 
 
 def las_chunks_near(reader: Any, near: NearQueries | None) -> Iterator[tuple[Array, NDArray[np.uint8]]]:
@@ -74,8 +85,9 @@ def las_chunks_near(reader: Any, near: NearQueries | None) -> Iterator[tuple[Arr
     header = reader.header
     scales, offsets = np.asarray(header.scales, float), np.asarray(header.offsets, float)
     rx, ry = Rounding(float(scales[0]), float(offsets[0])), Rounding(float(scales[1]), float(offsets[1]))
-    binner = ChunkBinner(near, CHUNK_POINTS) if near is not None else None
-    for chunk in reader.chunk_iterator(CHUNK_POINTS):
+    size = max(1, min(CHUNK_POINTS, int(header.point_count)))
+    binner = ChunkBinner(near, size) if near is not None else None
+    for chunk in reader.chunk_iterator(size):
         raw_x, raw_y = chunk.X, chunk.Y
         keep = binner.keep(raw_x, raw_y, rx, ry) if binner is not None else slice(None)
         xyz = np.column_stack([raw_x[keep] * scales[0] + offsets[0], raw_y[keep] * scales[1] + offsets[1],
@@ -87,7 +99,7 @@ def read_las_points(path: Path, near: NearQueries | None, what: str) -> tuple[Cl
     """A LAS/LAZ file's header, and its points near the queries with their classification."""
     parts, classes = [], []
     with open_las(path, what) as reader:
-        header = header_of(path, reader.header)
+        header = header_of(path, reader.header, what)
         for xyz, classification in las_chunks_near(reader, near):
             parts.append(xyz)
             classes.append(classification)

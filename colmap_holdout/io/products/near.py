@@ -117,9 +117,19 @@ def float32_below(value: float) -> float:
     return float(rounded)
 
 
+def query_array(queries_xy: Array) -> Array:
+    """The queries as an (n, 2) float64 array of x, y (further columns, such as a height, are ignored)."""
+    queries = np.asarray(queries_xy, dtype=np.float64)
+    if queries.ndim == 1 and queries.size in (0, 2):
+        queries = queries.reshape(-1, 2)
+    if queries.ndim != 2 or queries.shape[1] < 2:
+        raise ValueError(f"queries must be an (n, 2) array of x, y, not of shape {queries.shape}")
+    return queries[:, :2]
+
+
 def near_queries(queries_xy: Array, radius: float) -> NearQueries:
     """The cell grid of ``queries_xy`` (non-finite rows are dropped) for ``radius``."""
-    queries = np.asarray(queries_xy, dtype=np.float64).reshape(-1, 2)
+    queries = query_array(queries_xy)
     queries = queries[np.isfinite(queries).all(axis=1)]
     radius = float(radius)
     if not math.isfinite(radius) or radius < 0:
