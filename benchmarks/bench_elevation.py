@@ -159,27 +159,33 @@ def checkpoints(n: int, side: float, seed: int) -> np.ndarray:
     return np.column_stack([EAST + rng.uniform(10.0, side - 10.0, n), NORTH + rng.uniform(10.0, side - 10.0, n)])
 
 
-def rounds(first: Callable[[], Any], second: Callable[[], Any], count: int) -> tuple[list[float], list[float]]:
-    """Wall times (s) of ``first`` and ``second``, alternating, ``count`` times each (after one warm-up each)."""
+def rounds(first: Callable[[], Any], second: Callable[[], Any], count: int) -> list[tuple[float, ...]]:
+    """Per round, the wall and CPU times (s) of ``first`` then ``second``, alternating (after one warm-up each)."""
     first()
     second()
-    times: tuple[list[float], list[float]] = ([], [])
+    times = []
     for _ in range(count):
-        for function, into in ((first, times[0]), (second, times[1])):
-            start = time.perf_counter()
+        row: list[float] = []
+        for function in (first, second):
+            wall, cpu = time.perf_counter(), time.process_time()
             function()
-            into.append(time.perf_counter() - start)
+            row += [time.perf_counter() - wall, time.process_time() - cpu]
+        times.append(tuple(row))
     return times
 
 
-def ratio_report(label: str, ours: list[float], base: list[float], target: float) -> bool:
-    """Print best and median times and the median per-round ratio; True when the ratio meets ``target``."""
-    ratios = [a / b for a, b in zip(ours, base, strict=True)]
-    ratio = float(np.median(ratios))
+def ratio_report(label: str, times: list[tuple[float, ...]], target: float) -> bool:
+    """Print the times and the median per-round wall ratio (and CPU's); True when the wall ratio meets ``target``."""
+    wall = [ours / base for ours, _, base, _ in times]
+    cpu = [ours / base for _, ours, _, base in times]
+    ratio = float(np.median(wall))
     met = ratio <= target
+    ours, base = [t[0] for t in times], [t[2] for t in times]
     print(f"  {label}: ours {min(ours):.3f} s (median {np.median(ours):.3f}), baseline {min(base):.3f} s "
-          f"(median {np.median(base):.3f}); ratio {ratio:.2f} (rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
-          f"best/best {min(ours) / min(base):.2f}); target <= {target}: {'met' if met else 'MISSED'}")
+          f"(median {np.median(base):.3f})")
+    print(f"    wall ratio {ratio:.2f} (rounds {', '.join(f'{r:.2f}' for r in wall)}; best/best "
+          f"{min(ours) / min(base):.2f}); CPU ratio {np.median(cpu):.2f}; target <= {target}: "
+          f"{'met' if met else 'MISSED'}")
     return met
 
 
@@ -225,9 +231,8 @@ def bench_laz(points: int, count: int) -> bool:
     queries = checkpoints(CHECKPOINTS, side_m(points), 10)
     kept = read_cloud_near(path, queries, CLOUD_RADIUS_M)
     print(f"  kept {len(kept.xyz)} of {kept.n_total} points; resolution {kept.resolution} m")
-    ours, base = rounds(lambda: read_cloud_near(path, queries, CLOUD_RADIUS_M), lambda: laspy_chunked_read(path),
-                        count)
-    met = ratio_report("read_cloud_near / laspy chunked read", ours, base, TARGET_RATIO)
+    times = rounds(lambda: read_cloud_near(path, queries, CLOUD_RADIUS_M), lambda: laspy_chunked_read(path), count)
+    met = ratio_report("read_cloud_near / laspy chunked read", times, TARGET_RATIO)
     memory = peak_memory_mb(
         "import numpy as np\n"
         "from pathlib import Path\n"
@@ -264,9 +269,9 @@ def bench_ply(points: int, count: int) -> bool:
     queries = checkpoints(CHECKPOINTS, side_m(points), 11)
     kept = read_cloud_near(path, queries, CLOUD_RADIUS_M)
     print(f"  kept {len(kept.xyz)} of {kept.n_total} points; {kept.stored_dtype}, resolution {kept.resolution} m")
-    ours, base = rounds(lambda: read_cloud_near(path, queries, CLOUD_RADIUS_M),
-                        lambda: np.fromfile(path, dtype=dtype, count=n, offset=offset), count)
-    return ratio_report("read_cloud_near / numpy.fromfile of the vertex block", ours, base, TARGET_RATIO)
+    times = rounds(lambda: read_cloud_near(path, queries, CLOUD_RADIUS_M),
+                   lambda: np.fromfile(path, dtype=dtype, count=n, offset=offset), count)
+    return ratio_report("read_cloud_near / numpy.fromfile of the vertex block", times, TARGET_RATIO)
 
 
 def bench_geotiff(count: int) -> bool:

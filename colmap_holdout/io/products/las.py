@@ -81,8 +81,13 @@ def las_header(path: Path, *, what: str = "product") -> CloudHeader:
 
 
 def las_chunks_near(reader: Any, near: NearQueries | None) -> Iterator[tuple[Array, NDArray[np.uint8]]]:
-    """Per chunk, the (m, 3) float64 positions and classification of the points near the queries (all: None)."""
+    """Per chunk, the (m, 3) float64 positions and classification of the points near the queries (all: None).
+
+    Nothing is read when no query comes within the radius of the header's extent.
+    """
     header = reader.header
+    if near is not None and not near.box_is_near(header.mins[0], header.mins[1], header.maxs[0], header.maxs[1]):
+        return
     scales, offsets = np.asarray(header.scales, float), np.asarray(header.offsets, float)
     rx, ry = Rounding(float(scales[0]), float(offsets[0])), Rounding(float(scales[1]), float(offsets[1]))
     size = max(1, min(CHUNK_POINTS, int(header.point_count)))
