@@ -1,12 +1,13 @@
 """Which points of a chunk lie within a horizontal radius of some query, vectorised per chunk.
 
-A grid of cells (a quarter of the radius wide, coarser when the queries are many or
-spread far) records for each cell: no query near, inside a query's disk (every point in
-it is kept), near one query, or near several (listed in a table beside the grid). A
-chunk's points are binned into the grid with a few array operations; a point in a cell
-near one or several queries is then tested exactly, ``dx^2 + dy^2 <= radius^2`` in
-float64, against each of them. Cells are marked with a margin of :data:`MARGIN` cells,
-so a float32 binning (a PLY's) never puts a point in the wrong one.
+A grid of cells (half the radius wide, coarser when the queries are many or spread far)
+records for each cell: no query near, inside a query's disk (every point in it is kept),
+near one query, or near several (listed in a table beside the grid). A chunk's points are
+binned into the grid with a few array operations and looked up in a one-byte table of the
+cells' states (small enough for the cache); a point in a cell near one or several queries
+is then tested exactly, ``dx^2 + dy^2 <= radius^2`` in float64, against each of them.
+Cells are marked with a margin of :data:`MARGIN` cells, so a float32 binning (a PLY's)
+never puts a point in the wrong one.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ Index = NDArray[np.intp]
 #: The grid holds at most about this many cells (int32 each); beyond it the cells grow.
 MAX_CELLS = 1 << 22
 #: Cells per radius, at most; fewer when the queries are so many that the (query, cell) pairs would pass PAIRS.
-CELLS_PER_RADIUS = 4.0
+CELLS_PER_RADIUS = 2.0
 PAIRS = 4_000_000
 #: Cells are marked this many cells beyond the radius (and inside cells this much within it).
 MARGIN = 0.05
@@ -32,6 +33,8 @@ NONE = -1
 INSIDE = -2
 #: A cell near several queries holds ``SHARED - k``: row k of the table of shared cells.
 SHARED = -3
+#: A cell's state in the one-byte table: no query near, inside a disk, or near (its points are tested).
+FAR, KEEP, TEST = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,8 @@ class NearQueries:
     cell: float
     shape: tuple[int, int]  # rows (y), columns (x)
     code: NDArray[np.int32] = field(repr=False)
+    #: ``code`` as FAR, KEEP or TEST, one byte a cell.
+    state: NDArray[np.uint8] = field(repr=False)
     #: The shared cells' queries: row k's are ``members[first[k]:first[k] + count[k]]``.
     first: NDArray[np.int64] = field(repr=False)
     count: NDArray[np.int64] = field(repr=False)
@@ -136,8 +141,8 @@ def near_queries(queries_xy: Array, radius: float) -> NearQueries:
         raise ValueError(f"radius must be a finite number >= 0, not {radius}")
     nothing = np.empty(0, dtype=np.int64)
     if not len(queries):
-        return NearQueries(queries, radius, (0.0, 0.0), 1.0, (1, 1), np.full(1, NONE, dtype=np.int32), nothing,
-                           nothing, nothing)
+        return NearQueries(queries, radius, (0.0, 0.0), 1.0, (1, 1), np.full(1, NONE, dtype=np.int32),
+                           np.full(1, FAR, dtype=np.uint8), nothing, nothing, nothing)
     cell = cell_size(queries, radius)
     margin = MARGIN * cell
     low, high = queries.min(axis=0), queries.max(axis=0)
@@ -178,7 +183,9 @@ def near_queries(queries_xy: Array, radius: float) -> NearQueries:
     code[contained] = INSIDE
     grid = np.full(rows * columns, NONE, dtype=np.int32)
     grid[flat[starts]] = code
-    return NearQueries(queries, radius, origin, cell, (rows, columns), grid, starts[shared], count[shared], who)
+    state = np.where(grid == NONE, FAR, np.where(grid == INSIDE, KEEP, TEST)).astype(np.uint8)
+    return NearQueries(queries, radius, origin, cell, (rows, columns), grid, state, starts[shared], count[shared],
+                       who)
 
 
 class ChunkBinner:
@@ -187,13 +194,15 @@ class ChunkBinner:
     def __init__(self, near: NearQueries, size: int, dtype: type[np.floating[Any]] = np.float64) -> None:
         self.near = near
         self.dtype = np.dtype(dtype)
-        self.tx, self.ty = np.empty(size, self.dtype), np.empty(size, self.dtype)
-        self.ix, self.iy = np.empty(size, np.intp), np.empty(size, np.intp)
-        self.codes = np.empty(size, np.int32)
+        self.scaled = np.empty(size, self.dtype)
+        self.ix, self.iy = np.empty(size, np.int32), np.empty(size, np.int32)
+        self.states = np.empty(size, np.uint8)
+        self.marked = np.empty(size, bool)
 
-    def _bin(self, values: NDArray[Any], rounding: Rounding, axis: int, target: NDArray[Any], cells: Index) -> None:
+    def _bin(self, values: NDArray[Any], rounding: Rounding, axis: int, cells: NDArray[np.int32]) -> None:
         """Each value's cell along ``axis``, clipped to the grid (a NaN becomes an arbitrary cell, caught later)."""
         origin, inverse = self.near.origin[axis], 1.0 / self.near.cell
+        target = self.scaled[:len(values)]
         if rounding.identity:
             np.subtract(values, self.dtype.type(origin), out=target)
             np.multiply(target, self.dtype.type(inverse), out=target)
@@ -205,32 +214,34 @@ class ChunkBinner:
             cells[:] = target
 
     def candidates(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
-                   ry: Rounding = AS_STORED) -> tuple[Index, NDArray[np.int32]]:
-        """The points of the chunk in a marked cell, and their cells' codes."""
+                   ry: Rounding = AS_STORED) -> tuple[Index, NDArray[np.uint8], NDArray[np.int32]]:
+        """The points of the chunk in a marked cell, their cells' states (KEEP or TEST) and flat cell numbers."""
         n = len(x)
-        ix, iy, codes = self.ix[:n], self.iy[:n], self.codes[:n]
-        self._bin(x, rx, 0, self.tx[:n], ix)
-        self._bin(y, ry, 1, self.ty[:n], iy)
+        ix, iy, states, marked = self.ix[:n], self.iy[:n], self.states[:n], self.marked[:n]
+        self._bin(x, rx, 0, ix)
+        self._bin(y, ry, 1, iy)
         iy *= self.near.shape[1]
         iy += ix
-        self.near.code.take(iy, out=codes, mode="clip")
-        index = np.flatnonzero(codes != NONE)
-        return index, codes[index]
+        self.near.state.take(iy, out=states, mode="clip")
+        np.not_equal(states, FAR, out=marked)
+        index = np.flatnonzero(marked)
+        return index, states[index], iy[index]
 
     def keep(self, x: NDArray[Any], y: NDArray[Any], rx: Rounding = AS_STORED,
              ry: Rounding = AS_STORED) -> Index:
         """The indices of the chunk's points within the radius of some query (exact, on float64 positions)."""
         if self.near.empty:
             return np.empty(0, dtype=np.intp)
-        index, codes = self.candidates(x, y, rx, ry)
+        index, states, cells = self.candidates(x, y, rx, ry)
         if not len(index):
             return index
-        ok = codes == INSIDE
+        ok = states == KEEP
         test = np.flatnonzero(~ok)
         if len(test):
-            cx = np.asarray(x[index[test]], dtype=np.float64) * rx.scale + rx.offset
-            cy = np.asarray(y[index[test]], dtype=np.float64) * ry.scale + ry.offset
-            ok[test] = self.near.within(cx, cy, codes[test])
+            chosen = index[test]
+            cx = np.asarray(x[chosen], dtype=np.float64) * rx.scale + rx.offset
+            cy = np.asarray(y[chosen], dtype=np.float64) * ry.scale + ry.offset
+            ok[test] = self.near.within(cx, cy, self.near.code.take(cells[test], mode="clip"))
         kept = index[ok]
         if x.dtype.kind == "f":  # a NaN coordinate may have been binned into an inside cell
             kept = kept[np.isfinite(x[kept]) & np.isfinite(y[kept])]

@@ -22,8 +22,8 @@ from colmap_holdout.io.products.near import ChunkBinner, NearQueries, near_queri
 
 Array = NDArray[np.float64]
 
-#: Points per chunk: a COLMAP vertex is 27 bytes, so a chunk (1.8 MB) stays in the cache while it is binned.
-CHUNK_POINTS = 1 << 16
+#: Points per chunk: the chunk's columns and binning buffers (about 0.8 MB) stay in the cache while it is binned.
+CHUNK_POINTS = 1 << 15
 #: Threads that scan a file of at least THREADED_POINTS points (each over its share of the chunks).
 THREADS = max(1, min(2, os.cpu_count() or 1))
 THREADED_POINTS = 1 << 21
