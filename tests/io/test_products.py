@@ -243,8 +243,31 @@ def test_ept_leaves_far_tiles_unread(ept: tuple[Path, np.ndarray, np.ndarray, di
         read_cloud_near(folder, None, 1.0)
 
 
+def test_ept_with_a_gzip_hierarchy_reads_the_same(ept: tuple[Path, np.ndarray, np.ndarray, dict[str, int]]) -> None:
+    import gzip
+
+    folder = ept[0]
+    checkpoints = queries(40, seed=15, side=200.0)
+    plain = read_cloud_near(folder, checkpoints, 2.0)
+    for name in (folder / "ept-hierarchy").glob("*.json"):
+        name.with_suffix(".json.gz").write_bytes(gzip.compress(name.read_bytes()))
+        name.unlink()
+    metadata = json.loads((folder / "ept.json").read_text())
+    (folder / "ept.json").write_text(json.dumps({**metadata, "hierarchyType": "gzip"}))
+    zipped = read_cloud_near(folder, checkpoints, 2.0)
+    np.testing.assert_array_equal(zipped.xyz, plain.xyz)
+    assert len(plain.xyz) > 100
+
+
+def rewrite_metadata(folder: Path, **changes: object) -> None:
+    metadata = json.loads((folder / "ept.json").read_text())
+    (folder / "ept.json").write_text(json.dumps({**metadata, **changes}))
+
+
 @pytest.mark.parametrize(("damage", "message"), [
     (lambda f: (f / "ept.json").write_text("{not json"), "not a readable Entwine Point Tiles ept.json"),
+    (lambda f: rewrite_metadata(f, dataType="binary"), "dataType 'binary': only 'laszip' tiles are read"),
+    (lambda f: rewrite_metadata(f, schema=[{"name": "X"}]), "the schema has no X, Y and Z"),
     (lambda f: (f / "ept.json").write_text(json.dumps({"bounds": [1, 2, 3], "points": 5})), "'bounds' is not a list"),
     (lambda f: (f / "ept-hierarchy" / "1-0-0-0.json").unlink(), "hierarchy file ept-hierarchy/1-0-0-0.json is missing"),
     (lambda f: (f / "ept-hierarchy" / "0-0-0-0.json").write_text('{"0-0-0-0": "many"}'), "is not a point count"),
