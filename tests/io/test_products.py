@@ -197,11 +197,23 @@ def test_ply_nan_coordinates_are_never_kept(tmp_path: Path) -> None:
     assert got.bounds[0] == np.nanmin(stored[:, 0])
 
 
-@pytest.fixture
-def ept(tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray, dict[str, int]]:
+@pytest.fixture(scope="module")
+def ept_made(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, np.ndarray, np.ndarray, dict[str, int]]:
+    """An EPT of 30,000 points, written once (about a hundred LAZ tiles)."""
     xyz = cloud(30_000, seed=11, side=200.0)
     classes = np.random.default_rng(12).choice([1, 2, 3], len(xyz)).astype(np.uint8)
-    hierarchy = write_ept(tmp_path / "entwine_pointcloud", xyz, classes)
+    folder = tmp_path_factory.mktemp("ept") / "entwine_pointcloud"
+    return folder, xyz, classes, write_ept(folder, xyz, classes)
+
+
+@pytest.fixture
+def ept(ept_made: tuple[Path, np.ndarray, np.ndarray, dict[str, int]],
+        tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray, dict[str, int]]:
+    """A copy of the EPT that a test may damage."""
+    import shutil
+
+    folder, xyz, classes, hierarchy = ept_made
+    shutil.copytree(folder, tmp_path / "entwine_pointcloud")
     return tmp_path / "entwine_pointcloud", xyz, classes, hierarchy
 
 
