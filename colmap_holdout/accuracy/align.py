@@ -27,7 +27,7 @@ from colmap_holdout.accuracy.cameras.consensus import (
 from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
-from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_inputs, checkpoint_paths, gcp_step
+from colmap_holdout.accuracy.checkpoint_inputs import checkpoint_files, checkpoint_inputs, checkpoint_paths, gcp_step
 from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
 from colmap_holdout.accuracy.elevation.options import ElevationOptions
 from colmap_holdout.accuracy.elevation_step import elevation_step
@@ -414,9 +414,10 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
     cameras_enu = alignment.enu if alignment is not None else np.empty((0, 3))
     tested = elevation_step(workspace, params.options, checkpoints, gcps, metric, cameras_enu,
                             vertical_tolerance(elevation, summary.get("gsd_median_m")))
+    if checkpoints.gcp_lists or checkpoints.survey_files:
+        summary["checkpoint_files"] = checkpoint_files(checkpoints)
     if tested is not None:
         summary.update(tested.summary())
-        notes += tested.notes
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}
     if gcps is not None:
         summary["sample_of"].update({key: label for key, label in gcps.sample_of.items() if key in summary})

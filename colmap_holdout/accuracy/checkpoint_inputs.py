@@ -26,6 +26,7 @@ from colmap_holdout.accuracy.control.frame import (
 from colmap_holdout.accuracy.control.gcps import GcpList, SurveyPoint, gcp_list_for, place_gcps, survey_points
 from colmap_holdout.accuracy.control.names import match_image_names, measured_lines, name_warnings
 from colmap_holdout.accuracy.elevation.survey_points import (
+    GCP_LIST,
     SurveyPointFile,
     checkpoint_value_kind,
     read_checkpoint_file,
@@ -56,6 +57,15 @@ def parsed_names(text: str) -> list[str]:
     if len(set(names)) != len(names):
         raise BadInputError(f"{OPTION} {text!r}: a name is given twice")
     return names
+
+
+def checkpoint_files(inputs: CheckpointInputs) -> list[dict[str, object]]:
+    """Each checkpoint file read, with the kind the output names (gcp_list.txt or survey points) and its count."""
+    files: list[dict[str, object]] = [
+        {"path": str(g.path), "kind": GCP_LIST, "n": len({o.gcp_name for o in g.observations})}
+        for g in inputs.gcp_lists if g.path is not None]
+    files += [{"path": str(s.path), "kind": s.kind, "n": len(s)} for s in inputs.survey_files]
+    return files
 
 
 def checkpoint_paths(values: Sequence[str]) -> list[str]:

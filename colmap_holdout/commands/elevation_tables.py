@@ -88,5 +88,7 @@ def print_elevation_tables(console: Console, summary: dict[str, Any]) -> None:
             console.print(escape(line))
         for code, warning in zip(entry["warning_codes"], entry["warnings"], strict=True):
             console.print(f"[yellow]warning ({code}):[/yellow] {escape(warning)}")
+    for note in summary.get("elevation_notes") or []:
+        console.print(f"[yellow]{escape(note)}[/yellow]")
     for untested in summary.get("products_untested") or []:
         console.print(f"[yellow]{escape(untested['product'])}: not tested ({escape(untested['reason'])})[/yellow]")

@@ -84,7 +84,7 @@ def print_survey_tables(console: Console, summary: dict[str, Any]) -> None:
 #: The ``inputs`` keys that name a file or folder, with their role (SPEC "Survey control": found, not given).
 INPUT_ROLES = (("model", "model"), ("database", "database"), ("image_path", "images folder"),
                ("gnss_file", "GNSS file"), ("gcps", "GCPs"), ("checkpoints", "checkpoints"),
-               ("reference_surface", "reference surface"), ("reference", "reference model"))
+               ("reference_surface", "reference surface"), ("products", "product"), ("reference", "reference model"))
 DELIVERED_GCPS = "ground_control_points.json"
 
 
@@ -93,10 +93,14 @@ def input_lines(inputs: dict[str, Any], parameters: dict[str, Any], summary: dic
     lines = []
     project = {"odm": "the ODM project's own (in-sample: ODM fitted the model to it)",
                "opensfm": "the OpenSfM dataset's own"}.get(str(inputs.get("format")), "")
+    kinds = {entry["path"]: entry for entry in summary.get("checkpoint_files") or []}
     for key, role in INPUT_ROLES:
-        if inputs.get(key):
+        values = inputs.get(key)
+        for value in values if isinstance(values, list) else [values] if values else []:
             found = f" (found, not given: {project})" if key == "gcps" and not parameters.get("gcps") else ""
-            lines.append(f"{role}: {inputs[key]}{found}")
+            kind = kinds.get(value)
+            read = f" ({kind['kind']}, {kind['n']} points)" if kind else ""
+            lines.append(f"{role}: {value}{read}{found}")
     delivered = [name for name in inputs.get("files") or [] if name.endswith(DELIVERED_GCPS)]
     if not inputs.get("gcps") and delivered and summary.get("gcp_reference"):
         owner = project or "the delivery's own"

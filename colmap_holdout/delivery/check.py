@@ -73,7 +73,7 @@ DEFAULT_TOLERANCE_M = 1.0
 GCP_FILE_NAME = "gcp_list.txt"
 OUTPUT_NAME = "holdout_check.json"
 #: The elevation test's summary fields a check carries (SPEC "Where they appear").
-ELEVATION_FIELDS = ("elevation", "elevation_points", "products_untested")
+ELEVATION_FIELDS = ("elevation", "elevation_points", "products_untested", "elevation_notes")
 #: Align summary fields the check summary carries (batch rows read them).
 CHECK_ALIGN_FIELDS = ("cv_rmse_m", "n_cv", "consensus_rmse_m", "n_outliers", "depth_uncertainty_m", "focal_drift",
                       "focal_drift_band", "baro_ratio", "gsd_median_m", "overlap_ge5_share", "n_weakly_tied",

@@ -89,6 +89,7 @@ def elevation_products(params: ElevationParameters) -> Result:
         **outcome.summary(),
     }
     summary.pop("products_untested")
+    summary.pop("elevation_notes")
     inputs = {"products": [str(p) for p in params.products], "checkpoints": [s.source for s in sets]}
     return Result("elevation", inputs, params.to_dict(), STATUS_OK, summary, "points",
                   summary["elevation_points"], outcome.notes)

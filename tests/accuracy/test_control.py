@@ -251,7 +251,7 @@ def test_report_and_batch_csv_show_the_gcps(bare: Path, gcps: Path, tmp_path: Pa
     run = run_cli(capsys, "check", bare, *named, "--summary", summary, "-q")
     assert run.code == 0, run.stderr
     header, row = (line.split(",") for line in summary.read_text().splitlines())
-    assert header[-8:-4] == ["gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers"]
+    assert header[-11:-7] == ["gcp_reference", "n_checkpoints", "checkpoint_rmse_m", "control_outliers"]
     values = dict(zip(header, row, strict=True))
     assert values["gcp_reference"] == "control" and values["n_checkpoints"] == "4"
     assert float(values["checkpoint_rmse_m"]) < 0.2 and values["control_outliers"] == ""

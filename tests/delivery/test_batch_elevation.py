@@ -1,8 +1,8 @@
 """The batch CSV's elevation columns, and ``--skip-done`` going stale when a delivery's product changes.
 
-Two copies of the sample: ``ws00`` as it is, ``ws01`` with its own ``gcp_list.txt`` (25
-image-marked checkpoints, which under the camera GNSS test the surfaces) and a
-``dense/fused.ply`` of its points beside ``dense/sparse``. An ODM project of the sample
+Two copies of the sample checked against the same 30 survey shots on its open ground
+(``--checkpoints``): ``ws00`` as it is, ``ws01`` with a ``dense/fused.ply`` of its points
+beside ``dense/sparse``. An ODM project of the sample
 with an ``odm_dem/dsm.tif`` shows the same for a DSM.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from georeferenced import UTM, Sample, read_sample, write_checkpoints
+from georeferenced import UTM, Sample, read_sample, write_survey_points
 from helpers import run_cli
 from test_batch import sample_copies
 from test_report_elevation import write_fused
@@ -38,10 +38,11 @@ def sample() -> Sample:
     return read_sample()
 
 
-def batch_rows(capsys: pytest.CaptureFixture[str], root: Path, summary: Path) -> list[dict[str, str]]:
+def batch_rows(capsys: pytest.CaptureFixture[str], root: Path, summary: Path, *extra: str | Path
+               ) -> list[dict[str, str]]:
     """``check root/ws* --skip-done --summary summary``: the CSV's rows, by workspace name."""
     run = run_cli(capsys, "check", str(root / "ws*"), "--summary", summary, "--force", "--skip-done",
-                  "--no-depth-profile", "--quiet")
+                  "--no-depth-profile", "--quiet", *extra)
     assert run.code in (0, 5), run.stderr
     text = summary.read_text()
     assert text.splitlines()[0].split(",")[-3:] == NEW_COLUMNS
@@ -51,24 +52,28 @@ def batch_rows(capsys: pytest.CaptureFixture[str], root: Path, summary: Path) ->
 def test_elevation_columns_and_a_changed_dense_cloud(sample: Sample, tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
     plain, surveyed = sample_copies(tmp_path / "deliveries", 2)
-    write_checkpoints(surveyed / "gcp_list.txt", sample, 25, seed=7)
+    shots = tmp_path / "shots.csv"
+    write_survey_points(shots, sample)
     fused = write_fused(surveyed)
     summary = tmp_path / "summary.csv"
     first = batch_rows(capsys, tmp_path / "deliveries", summary)
     assert list(first[0]) == list(CSV_COLUMNS) and list(CSV_COLUMNS)[-3:] == NEW_COLUMNS
-    assert [row["reused"] for row in first] == ["False", "False"]
     assert [first[0][key] for key in NEW_COLUMNS] == ["", "", ""]  # no checkpoint, no product: empty
+    assert first[1]["products_verdict"] == "UNVERIFIED"  # fused.ply found, no checkpoint to test it
+    first = batch_rows(capsys, tmp_path / "deliveries", summary, "--checkpoints", shots)
+    assert [row["reused"] for row in first] == ["False", "False"]  # the parameters changed
     s = json.loads((surveyed / "holdout_check.json").read_text())["summary"]
     rmse = {entry["surface"]: entry["nva"]["rmse_m"] for entry in s["elevation"]}
-    assert set(rmse) == {"points3D", "fused.ply"} and 0.02 < rmse["points3D"] < 0.2  # 25 GCPs at RTK noise
+    assert set(rmse) == {"points3D", "fused.ply"} and rmse["points3D"] < 0.1
     worst = max(value for value in rmse.values() if value is not None)
     row = first[1]
     assert float(row["elevation_nva_rmse_m"]) == worst
-    assert row["n_elevation_points"] == "25" and len(s["elevation_points"]) == 50  # 25 names on two surfaces
+    assert row["n_elevation_points"] == "30" and len(s["elevation_points"]) == 60  # 30 names on two surfaces
     assert row["products_verdict"] == s["products_verdict"] == s["findings"]["products"] != ""
-    assert row["n_checkpoints"] == "25" and row["points_3d"] == "PASS"
+    assert first[0]["n_elevation_points"] == "30" and first[0]["products_verdict"] == ""  # no product
+    assert row["points_3d"] == "PASS"
 
-    again = batch_rows(capsys, tmp_path / "deliveries", summary)
+    again = batch_rows(capsys, tmp_path / "deliveries", summary, "--checkpoints", shots)
     assert [r["reused"] for r in again] == ["True", "True"]
     assert [{k: v for k, v in r.items() if k != "reused"} for r in again] == \
            [{k: v for k, v in r.items() if k != "reused"} for r in first]
@@ -79,9 +84,9 @@ def test_elevation_columns_and_a_changed_dense_cloud(sample: Sample, tmp_path: P
     data = bytearray(fused.read_bytes())
     data[-4:] = np.float32(np.frombuffer(bytes(data[-4:]), "<f4")[0] + 0.5).tobytes()  # the last point 0.5 up
     fused.write_bytes(bytes(data))
-    stale = batch_rows(capsys, tmp_path / "deliveries", summary)
+    stale = batch_rows(capsys, tmp_path / "deliveries", summary, "--checkpoints", shots)
     assert [r["reused"] for r in stale] == ["True", "False"]  # the changed cloud made ws01's result stale
-    assert stale[1]["n_elevation_points"] == "25" and stale[1]["products_verdict"] == row["products_verdict"]
+    assert stale[1]["n_elevation_points"] == "30" and stale[1]["products_verdict"] == row["products_verdict"]
 
 
 def write_dsm(path: Path, east: float, north: float, height: float) -> None:

@@ -78,6 +78,8 @@ def test_survey_shots_on_the_sample_pass_its_3d_points(files: dict[str, Path], s
     headline = next(f["headline"] for f in document["findings"] if f["finding"] == "points_3d")
     assert "NVA RMSE at 30 surveyed check heights" in headline
     assert "products" not in document["summary"]["findings"]  # the sample holds no product
+    kinds = document["align"]["summary"]["checkpoint_files"]
+    assert kinds == [{"path": str(files["shots"]), "kind": "survey points", "n": 30}]
 
 
 def test_raised_shots_fail_the_3d_points_with_the_bias_named(files: dict[str, Path],
@@ -229,7 +231,7 @@ def test_found_products_without_checkpoints_are_unverified(odm_project: Path,
     assert finding["headline"] == "products not tested: give --checkpoints"
     code, skipped = check(capsys, odm_project, "--no-products")
     assert "products" not in skipped["summary"]["findings"]
-    assert any("products not tested (--no-products)" in note for note in skipped["notes"] + skipped["align"]["notes"])
+    assert any("products not tested (--no-products)" in note for note in skipped["summary"]["elevation_notes"])
 
 
 def test_image_marked_checkpoints_test_the_products_and_control_points_never(

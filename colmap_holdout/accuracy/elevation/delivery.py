@@ -93,7 +93,8 @@ class ElevationOutcome:
         """``summary.elevation``, ``summary.elevation_points`` and the untested products (SPEC "Where they appear")."""
         return {"elevation": [r.to_dict() for r in self.results],
                 "elevation_points": [row for r in self.results for row in r.point_rows()],
-                "products_untested": [{"product": name, "reason": reason} for name, reason in self.untested]}
+                "products_untested": [{"product": name, "reason": reason} for name, reason in self.untested],
+                "elevation_notes": list(self.notes)}
 
 
 def combined(sets: Sequence[CheckShots], coordinates: Sequence[Array]) -> SurfaceCheckpoints:
