@@ -51,6 +51,18 @@ def assert_one_line_error(run: CliRun, code: int = 2) -> None:
     assert "Traceback" not in run.stderr
 
 
+def assert_one_line_result(run: CliRun, code: int) -> str:
+    """Exit ``code`` (a verdict, an unmet gate, no score) ending on one plain ``colmap-holdout:`` line, no ``error:``.
+
+    Returns that last line. Only bad input (2), an internal error (70) and an interruption say ``error:``.
+    """
+    assert run.code == code, (run.code, run.stderr)
+    lines = [line for line in run.stderr.splitlines() if line.strip()]
+    assert lines and lines[-1].startswith("colmap-holdout: "), run.stderr
+    assert "error:" not in lines[-1] and "Traceback" not in run.stderr, run.stderr
+    return lines[-1]
+
+
 def rotate_stored_pose(reconstruction: pycolmap.Reconstruction, name: str, rotvec_deg: list[float]) -> None:
     """Rotate the stored orientation of one image by a known rotation (camera frame), centre kept in t."""
     image = reconstruction.find_image_with_name(name)

@@ -376,25 +376,47 @@ def checked_sample(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+#: Each check fault's exit code, the verdict its holdout_check.json then holds, and the last line on stderr,
+#: as docs/reliability.md states them. An internal error is exit 70 with ``verdict: ERROR`` in the file
+#: (never a verdict: the stale PASS is replaced); a verdict ends on a plain line, ``error:`` only for 70.
+CHECK_OUTCOMES: dict[str, tuple[int, str, str]] = {
+    "score_internal_error": (70, "ERROR", "colmap-holdout: error: internal error: RuntimeError: evaluator bug"),
+    "align_internal_error": (70, "ERROR", "colmap-holdout: error: internal error: RuntimeError: evaluator bug"),
+    "score_all_views_fail": (1, "FAIL", "colmap-holdout: check: FAIL (failing findings: internal consistency)"),
+    "check_database_vanishes": (5, "UNVERIFIED", "colmap-holdout: check: UNVERIFIED (unverified findings: "
+                                                 "completeness, external accuracy, 3D points)"),
+    "depth_refit_unusable": (5, "UNVERIFIED", "colmap-holdout: check: UNVERIFIED (unverified findings: 3D points)"),
+    "depth_profile_internal_error": (70, "ERROR", "colmap-holdout: error: internal error: RuntimeError: profile bug"),
+}
+CHECK_FAULTS: list[Fault] = [score_internal_error, align_internal_error, score_all_views_fail,
+                             check_database_vanishes, depth_refit_unusable, depth_profile_internal_error]
+
+
 @pytest.mark.xdist_group("check_faults")  # one worker: the fault-free check is computed once
-@pytest.mark.parametrize("fault", [score_internal_error, align_internal_error, score_all_views_fail,
-                                   check_database_vanishes, depth_refit_unusable, depth_profile_internal_error],
-                         ids=lambda f: f.__name__)
+@pytest.mark.parametrize("fault", CHECK_FAULTS, ids=lambda f: f.__name__)
 def test_check_faults_never_pass(fault: Fault, checked_sample: Path, monkeypatch: pytest.MonkeyPatch,
                                  capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     from conftest import copy_workspace
 
+    code, verdict, last_line = CHECK_OUTCOMES[fault.__name__]
     root = copy_workspace(checked_sample, tmp_path / "ws")  # with the fault-free PASS written beside it
     with monkeypatch.context() as mp:
         fault(mp, root)
         run = run_cli(capsys, "check", root, "--tolerance", "12", "-q")
-    assert run.code != 0, run.stderr  # FAIL (1), UNVERIFIED (5) or an error: never PASS
-    result = root / "holdout_check.json"
-    if result.exists():
-        assert json.loads(result.read_text())["summary"].get("verdict") != "PASS"
+    assert "Traceback" not in run.stderr and "Traceback" not in run.stdout
+    assert (run.code, run.stderr.strip().splitlines()[-1]) == (code, last_line), run.stderr
+    assert json.loads((root / "holdout_check.json").read_text())["summary"]["verdict"] == verdict
 
 
-HARNESS_AND_CHECK = [f for _, f in HARNESS_FAULTS] + [mapper_returns_nothing, score_internal_error,
-                                                       align_internal_error, score_all_views_fail,
-                                                       check_database_vanishes, depth_refit_unusable,
-                                                       depth_profile_internal_error]
+def test_check_fault_outcomes_are_the_documented_ones() -> None:
+    """Every check fault is pinned, and docs/reliability.md states the same exit and verdict for it."""
+    assert set(CHECK_OUTCOMES) == {f.__name__ for f in CHECK_FAULTS}
+    page = (Path(__file__).resolve().parent.parent / "docs" / "reliability.md").read_text()
+    for name, (code, verdict, _) in CHECK_OUTCOMES.items():
+        row = next((line for line in page.splitlines() if line.startswith(f"| check | `{name}` |")), None)
+        assert row is not None, f"docs/reliability.md has no row for {name}"
+        cells = [cell.strip() for cell in row.strip("|").split("|")]
+        assert cells[2] == str(code) and cells[3].startswith(f"verdict {verdict}"), row
+
+
+HARNESS_AND_CHECK = [f for _, f in HARNESS_FAULTS] + [mapper_returns_nothing, *CHECK_FAULTS]

@@ -97,16 +97,27 @@ def cli() -> None:
 
 
 def fail(message: str, code: int) -> None:
-    """One line on stderr, then exit."""
+    """One error line on stderr, then exit (bad input 2, internal error 70, interrupted 130)."""
     click.echo(f"colmap-holdout: error: {message}", err=True)
     sys.exit(code)
 
 
+def conclude(message: str, code: int) -> None:
+    """A result that is not an error (a FAIL or UNVERIFIED verdict, an unmet gate, no score): one line, then exit."""
+    click.echo(f"colmap-holdout: {message}", err=True)
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """Entry point: run the group and map every error to its exit code."""
+    """Entry point: run the group and map every error to its exit code.
+
+    The bare ``colmap-holdout`` prints the help as ``--help`` does (exit 0). A verdict (FAIL,
+    UNVERIFIED), an unmet gate and no score end on a plain line; ``error:`` is kept for bad
+    input (2), an internal error (70) and an interruption (130).
+    """
+    args = list(argv) if argv is not None else sys.argv[1:]
     try:
-        cli.main(args=list(argv) if argv is not None else None, prog_name="colmap-holdout",
-                 standalone_mode=False)
+        cli.main(args=args or ["--help"], prog_name="colmap-holdout", standalone_mode=False)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
     except click.ClickException as exc:
@@ -116,13 +127,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     except BadInputError as exc:
         fail(str(exc).replace("\n", " "), EXIT_BAD_INPUT)
     except NoEvaluableViewsError as exc:
-        fail(str(exc), EXIT_NO_SCORE)
+        conclude(str(exc), EXIT_NO_SCORE)
     except GateNotMetError as exc:
-        fail(str(exc), EXIT_GATE)
+        conclude(str(exc), EXIT_GATE)
     except CheckFailedError as exc:
-        fail(str(exc), EXIT_FAIL)
+        conclude(str(exc), EXIT_FAIL)
     except UnverifiedError as exc:
-        fail(str(exc), EXIT_UNVERIFIED)
+        conclude(str(exc), EXIT_UNVERIFIED)
     except Exception as exc:  # noqa: BLE001 - never a traceback, never a pass
         if interrupted_inside(exc):  # e.g. pycolmap turns a Ctrl-C during its import into a RuntimeError
             fail("interrupted", EXIT_INTERRUPTED)

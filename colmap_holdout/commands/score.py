@@ -140,8 +140,8 @@ def score(workspace: Path | None, input_path: Path | None, database_path: Path |
         render(console, result)
         echo_written(console, destination, quiet)
     if result.status != STATUS_OK:
-        raise NoEvaluableViewsError("no held-out view could be evaluated: there is no score (never a pass)")
+        raise NoEvaluableViewsError("score: no held-out view could be evaluated: there is no score (never a pass)")
     gate = result.summary.get("gate")
     if gate is not None and not gate["passed"]:
-        raise GateNotMetError(f"confidence {result.summary['confidence']:.3f} is below --min-confidence "
+        raise GateNotMetError(f"score: confidence {result.summary['confidence']:.3f} is below --min-confidence "
                               f"{min_confidence} (the gate is not validated)")

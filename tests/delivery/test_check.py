@@ -116,7 +116,7 @@ def test_sample_beyond_a_tight_tolerance_fails(capsys: pytest.CaptureFixture[str
     between = run_cli(capsys, "check", "--sample", "--tolerance", "0.5", "--json", "-")  # the split alone failed it
     assert between.code == 5 and between.json()["summary"]["oos_rmse_m"] > 0.5  # 3D points: UNVERIFIED
     assert between.json()["summary"]["findings"]["external_accuracy"] == PASS
-    assert "colmap-holdout: error: check: FAIL" in run.stderr
+    assert run.stderr.strip().splitlines()[-1].startswith("colmap-holdout: check: FAIL (")
 
 
 def test_no_gnss_is_unverified_not_an_error(capsys: pytest.CaptureFixture[str],

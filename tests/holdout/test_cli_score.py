@@ -13,7 +13,7 @@ from pathlib import Path
 import pycolmap
 import pytest
 from conftest import copy_workspace
-from helpers import assert_one_line_error, rotate_stored_pose, run_cli
+from helpers import assert_one_line_error, assert_one_line_result, rotate_stored_pose, run_cli
 
 from colmap_holdout.holdout.split import hashed_holdout
 from colmap_holdout.io.workspace import registered_names
@@ -122,7 +122,9 @@ def test_no_evaluable_views_exits_3_with_null_confidence(capsys: pytest.CaptureF
                                                          synthetic_workspace: Callable[..., Path]) -> None:
     workspace = synthetic_workspace(20, 200)
     run = run_cli(capsys, "score", workspace, "--tau", "100")
-    assert_one_line_error(run, 3)
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert assert_one_line_result(run, 3) == ("colmap-holdout: score: no held-out view could be evaluated: there is "
+                                              "no score (never a pass)")
     document = json.loads((workspace / "holdout_score.json").read_text())
     assert document["status"] == "no_evaluable_views" and document["summary"]["confidence"] is None
 
@@ -133,7 +135,8 @@ def test_gate_not_met_exits_4(capsys: pytest.CaptureFixture[str], synthetic_work
     rotate_stored_pose(model, hashed_holdout(registered_names(model))[0], [0.0, 0.0, 4.0])
     model.write_binary(str(workspace / "sparse" / "0"))
     run = run_cli(capsys, "score", workspace, "--min-confidence", "0.95")
-    assert_one_line_error(run, 4)
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert assert_one_line_result(run, 4).startswith("colmap-holdout: score: confidence ")
     gate = json.loads((workspace / "holdout_score.json").read_text())["summary"]["gate"]
     assert gate == {**gate, "passed": False, "validated": False}
     assert run_cli(capsys, "score", workspace, "--min-confidence", "0.5", "-q").code == 0
