@@ -136,3 +136,15 @@ def test_unconstrained_camera_gnss_never_counts_its_offset() -> None:
     free = {**ELSEWHERE, "focal_tolerance_gnss": None, "depth_uncertainty_m": 0.5}
     assert points_finding(free, 1.0).verdict == PASS  # the offset counts only where the GNSS constrains
     assert "the camera GNSS not at all" in points_finding(free, 1.0).headline
+
+
+def test_a_capture_without_camera_gnss_says_so() -> None:
+    """Georeferenced by its GCPs, a capture has no camera GNSS: "no camera GNSS", never "the camera GNSS not at all"."""
+    gcp_only = {**DEPTH, "depth_gnss_n": 0, "depth_gnss_sigma_m": None, "focal_gnss_optimum": None,
+                "depth_offset_gnss_m": None}
+    finding = points_finding(gcp_only, 1.0)
+    assert finding.verdict == UNVERIFIED and "camera GNSS not at all" not in finding.headline
+    assert finding.headline.startswith("the images fix the depth scale to +-6.03 m, no camera GNSS, together "
+                                       "+-6.02 m: not within the tolerance 1 m")
+    with_gnss = points_finding({**DEPTH, "depth_gnss_n": 18}, 1.0).headline
+    assert "the images fix the depth scale to +-6.03 m, the camera GNSS not at all, together" in with_gnss

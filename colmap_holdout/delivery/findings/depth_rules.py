@@ -70,14 +70,23 @@ def gnss_elsewhere_line(s: dict[str, Any]) -> str:
             f"{float(s['focal_tolerance_gnss']):.3f})")
 
 
+def has_camera_gnss(s: dict[str, Any]) -> bool:
+    """The profile had camera GNSS to weigh (``depth_gnss_n`` > 0); a summary without the field is taken to have."""
+    return s.get("depth_gnss_n", 1) != 0
+
+
 def parts_line(s: dict[str, Any]) -> str:
-    """"the images fix the depth scale to +-A m, the camera GNSS to +-B m (or: not at all), together +-X m"."""
+    """"the images fix the depth scale to +-A m, the camera GNSS to +-B m (or: not at all), together +-X m".
+
+    With no camera GNSS at all (a capture georeferenced by its GCPs): "..., no camera GNSS, together +-X m".
+    """
     def width(tolerance: Any) -> str:
         metres = part_metres(s, tolerance)
         return f"to +-{metres:.2f} m" if metres is not None else "not at all"
 
-    line = (f"the images fix the depth scale {width(s.get('focal_tolerance_images'))}, the camera GNSS "
-            f"{width(s.get('focal_tolerance_gnss'))}, together +-{float(s['depth_uncertainty_m']):.2f} m")
+    gnss = f"the camera GNSS {width(s.get('focal_tolerance_gnss'))}" if has_camera_gnss(s) else "no camera GNSS"
+    line = (f"the images fix the depth scale {width(s.get('focal_tolerance_images'))}, {gnss}, "
+            f"together +-{float(s['depth_uncertainty_m']):.2f} m")
     offset = counted_offset(s)
     if offset:
         line += f", and the camera GNSS optimum sits {offset:.2f} m away (k = {float(s['focal_gnss_optimum']):.3f})"
