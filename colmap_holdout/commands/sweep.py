@@ -13,6 +13,7 @@ from colmap_holdout.commands.common import console_for, emit
 from colmap_holdout.commands.options import PathType, dask_timeout_option, parse_thresholds
 from colmap_holdout.commands.render import fmt, rows_table
 from colmap_holdout.errors import BadInputError, NoEvaluableViewsError
+from colmap_holdout.experiments.error_reference import error_label
 from colmap_holdout.experiments.sweep import (
     CSV_NAME,
     DEFAULT_CORRUPTION_MAX_RUNTIME_S,
@@ -71,7 +72,7 @@ def render(console: Console, result: Result, output: Path) -> None:
     low_high = s["confidence_range"]
     errors = s["error_range_m"]
     console.print(f"confidence {fmt(low_high[0]) if low_high else '-'}..{fmt(low_high[1]) if low_high else '-'} "
-                  f"({s['n_confidence_1']}/{s['n_confidence']} levels at 1.0); true error "
+                  f"({s['n_confidence_1']}/{s['n_confidence']} levels at 1.0); {error_label(s.get('error_against'))} "
                   f"{fmt(errors[0]) if errors else '-'}..{fmt(errors[1]) if errors else '-'} "
                   f"(swing {fmt(s['error_swing'], 3)}x)")
     for note in result.notes:
@@ -155,8 +156,9 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
     sparsity keeps every k-th image of the database (subsample) and maps it again;
     corruption shuffles a fraction f of the verified pairs' inliers (corrupt) and maps it
     again; fraction, tau and seeds re-score the workspace's own model with that hold-out
-    parameter. Every level gets the hold-out score, the true error (GNSS from the
-    database's pose priors or the images, or --reference), and the competing internal
+    parameter. Every level gets the hold-out score, the error (against the camera GNSS
+    from the database's pose priors or the images; the true error only against a
+    ground-truth --reference), and the competing internal
     proxies (reprojection error, BA-covariance position std, registered images, mean
     track length). A level that fails to map or has nothing evaluable is a row of nulls
     with its reason. Each finished level writes OUTPUT/levels/<level>/row.json; running
@@ -174,7 +176,7 @@ def sweep(workspace: Path | None, input_path: Path | None, database_path: Path |
       colmap-holdout stats sweeps/d1/sweep.csv && colmap-holdout plot sweeps/d1/sweep.csv -o figs/
 
     Exit codes: 0 swept, 2 bad input, 3 no level has an evaluable score.
-    A flat confidence across levels whose true error swings is the paper's saturation.
+    A flat confidence across levels whose error swings is the paper's saturation.
     """
     if reference is not None and not reference.is_dir():
         raise BadInputError(f"--reference model folder not found: {reference}")

@@ -9,10 +9,12 @@ Each level becomes a workspace, a score, an alignment and the competing proxies:
   fraction, trust threshold or split seed; the alignment uses the same split, so its
   out-of-sample numbers are for the same held-out images.
 
-The true error (``error_m``) is the GNSS RMSE of the in-sample similarity fit, or with a
-``reference`` model the RMSE of the camera-centre errors after a similarity fit to it
-(reference units). A level whose map fails, or that yields nothing evaluable, is a row
-of nulls with a ``status`` and a ``reason``; it is never dropped.
+The error (``error_m``) is the GNSS RMSE of the in-sample similarity fit (against the camera
+GNSS, whose own error it includes: not a true error), or with a ``reference`` model, the
+ground truth, the RMSE of the camera-centre errors after a similarity fit to it (reference
+units). ``summary.error_against`` says which (:mod:`colmap_holdout.experiments.error_reference`).
+A level whose map fails, or that yields nothing evaluable, is a row of nulls with a
+``status`` and a ``reason``; it is never dropped.
 
 Each finished level writes ``DIR/levels/<level>/row.json`` atomically (last, after the
 level's own score and align documents). A rerun with the same parameters skips every
@@ -42,6 +44,7 @@ from colmap_holdout.accuracy.reference import PosedImages
 from colmap_holdout.accuracy.sim3 import ROBUST_DROP_FRACTION, fit_similarity, robust_refit
 from colmap_holdout.durable import fsync_folder, fsync_tree
 from colmap_holdout.errors import BadInputError, HoldoutError, internal_error_message
+from colmap_holdout.experiments.error_reference import error_against
 from colmap_holdout.experiments.proxies import model_proxies
 from colmap_holdout.harness.degrade import (
     CORRUPT_RECORD,
@@ -98,14 +101,14 @@ ROW_COLUMNS = (
     "true_median_rot_err_deg", "true_mAA", "gnss_mAA", "truth_reason",
     "reproj_error_px", "ba_cov_median_pos_std", "ba_cov_median_pos_std_rel", "mean_track_length", "n_points3D",
     "ba_cov_reason", "n_corrupted_pairs",
-    "consensus_rmse_m", "cv_rmse_m", "n_outliers",
+    "consensus_rmse_m", "cv_rmse_m", "n_outliers", "gnss_sigma_m",
     "workspace",
     "features", "features_reused", "extract_s", "copy_s", "match_s", "map_s", "evaluate_s", "runtime_s",
 )
 #: Columns that describe the run rather than the result (left out when comparing tables).
 RUN_COLUMNS = ("features_reused", "extract_s", "copy_s", "match_s", "map_s", "evaluate_s", "runtime_s")
 NOTES = [
-    "A sweep turns one knob that drives both the degradation and the true error: any correlation "
+    "A sweep turns one knob that drives both the degradation and the error: any correlation "
     "between a signal and error_m over its levels is partly harness-induced.",
     "A row with status other than 'ok' is kept with nulls and its reason: a missing score is a failure, "
     "never a pass.",
@@ -402,13 +405,13 @@ def reference_robust_rmse(workspace: Workspace, reference: Path) -> float | None
 
 
 def error_fields(align: Result, workspace: Workspace, reference: Path | None) -> dict[str, Any]:
-    """The row's true-error columns: against the reference model if given, else against GNSS.
+    """The row's error columns: against the reference model (ground truth) if given, else against the camera GNSS.
 
     The GNSS consensus columns (``consensus_rmse_m`` in-sample, ``cv_rmse_m`` out-of-sample,
-    ``n_outliers``) come with every row that has a GNSS fit, beside either.
+    ``n_outliers``, and the GNSS sigma that grades it) come with every row that has a GNSS fit, beside either.
     """
     s = align.summary
-    gnss_consensus = {key: s.get(key) for key in ("consensus_rmse_m", "cv_rmse_m", "n_outliers")}
+    gnss_consensus = {key: s.get(key) for key in ("consensus_rmse_m", "cv_rmse_m", "n_outliers", "gnss_sigma_m")}
     if reference is None:
         return {"error_source": "gnss", "error_m": s.get("rmse_m"), "robust_error_m": s.get("robust_rmse_m"),
                 "oos_error_m": s.get("oos_rmse_m"), "n_oos": s.get("n_oos"),
@@ -459,7 +462,7 @@ def evaluate_model(workspace: Workspace, folder: Path, score_params: ScoreParame
         if row["status"] == STATUS_OK:
             row["status"] = STATUS_NO_ERROR
         if not row["reason"] or "align:" not in row["reason"]:
-            add_reason(row, "align: no true error (no GNSS fit and no reference)")
+            add_reason(row, "align: no error (no GNSS fit and no reference)")
     proxies = model_proxies(workspace.reconstruction).to_dict()
     for key in ("reproj_error_px", "ba_cov_median_pos_std", "ba_cov_median_pos_std_rel", "mean_track_length",
                 "n_points3D", "ba_cov_reason"):
@@ -666,6 +669,7 @@ def table_summary(mode: str, labels: Sequence[str], reused: set[str], rows: Sequ
         "n_confidence_1": sum(c >= 1.0 for c in confidences),
         "n_confidence": len(confidences),
         "error_range_m": errors,
+        "error_against": error_against(rows),
         "error_swing": errors[1] / errors[0] if errors and errors[0] > 0 else None,
         "executor": description,
     }

@@ -15,6 +15,7 @@ from conftest import DATA
 from helpers import assert_one_line_error, run_cli
 
 from colmap_holdout.commands import main
+from colmap_holdout.experiments.error_reference import error_against, error_label
 from colmap_holdout.experiments.sweep import (
     CSV_NAME,
     JSON_NAME,
@@ -86,6 +87,7 @@ def test_temple_sparsity_sweep_measures_real_numbers(temple_sweep: Path) -> None
     assert float(table[0]["error_m"]) == pytest.approx(full["error_m"])
     summary = document["summary"]
     assert summary["computed"] == ["1", "3"] and summary["reused"] == []
+    assert summary["error_against"] == "the reference model (ground truth)"
     assert summary["n_confidence_1"] >= 1
     for label in ("1", "3"):
         level = temple_sweep / LEVELS_FOLDER / label
@@ -166,6 +168,27 @@ def test_brighton_gnss_error_is_metres(brighton_workspace: Path, tmp_path: Path,
         assert 0.1 < row["error_m"] < 3.0 and row["oos_error_m"] is not None  # consumer GPS: metres
         assert row["confidence"] == 1.0 and row["n_registered"] == 18
     assert rows[0]["error_m"] == pytest.approx(rows[1]["error_m"])
+    # Against consumer GPS (5 m per axis, the sample's GNSS class), the error is never called true.
+    assert all(row["gnss_sigma_m"] == 5.0 for row in rows)
+    assert run.json()["summary"]["error_against"] == "the camera GNSS (consumer-grade)"
+    shown = run_cli(capsys, "sweep", brighton_workspace, "--mode", "seeds", "--levels", "0..1", "-o",
+                    tmp_path / "seeds")  # the same sweep: every level reused
+    assert shown.code == 0, shown.stderr
+    assert "error against the camera GNSS (consumer-grade) 0." in " ".join(shown.stdout.split())
+    assert "true error" not in shown.stdout
+
+
+def test_only_ground_truth_gives_a_true_error() -> None:
+    gnss = [{"error_m": 0.4, "error_source": "gnss", "gnss_sigma_m": 5.0},
+            {"error_m": 0.5, "error_source": "gnss", "gnss_sigma_m": 0.05}]
+    assert error_against(gnss) == "the camera GNSS (consumer-grade)"  # the worst grade of the rows
+    assert error_against(gnss[1:]) == "the camera GNSS (RTK-grade)"
+    assert error_against([{"error_m": 0.4, "error_source": "gnss", "gnss_sigma_m": None}]) == "the camera GNSS"
+    assert error_against([{"error_m": None, "error_source": "gnss"}]) is None
+    truth = error_against([{"error_m": 0.001, "error_source": "reference"}])
+    assert error_label(truth) == "true error against the reference model (ground truth)"
+    assert error_label(error_against(gnss)) == "error against the camera GNSS (consumer-grade)"
+    assert error_label(None) == "error"
 
 
 def test_levels_that_cannot_map_are_rows_not_crashes(temple_workspace: Path, tmp_path: Path,
