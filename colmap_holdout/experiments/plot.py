@@ -21,8 +21,8 @@ from colmap_holdout.durable import write_atomic
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.stats.analysis import DEFAULT_ERROR
 from colmap_holdout.experiments.stats.table import Capture, require_columns
+from colmap_holdout.meta import install_hint
 
-PLOT_EXTRA = "install colmap-holdout[plot] (matplotlib)"
 DPI = 150
 SIZE_IN = (6.4, 4.4)
 
@@ -67,7 +67,7 @@ def new_figure(size_in: tuple[float, float]) -> Any:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure as MplFigure
     except ImportError:
-        raise BadInputError(f"plot needs matplotlib: {PLOT_EXTRA}") from None
+        raise BadInputError(f"plot needs matplotlib (the 'plot' extra): {install_hint('plot')}") from None
     fig = MplFigure(figsize=size_in)
     FigureCanvasAgg(fig)
     return fig

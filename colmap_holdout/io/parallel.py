@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from colmap_holdout.errors import BadInputError, describe
 from colmap_holdout.io.lifetime import die_with_pool_parent, mark_pool_owner
+from colmap_holdout.meta import install_hint
 
 if TYPE_CHECKING:
     import multiprocessing.context
@@ -163,8 +164,8 @@ class DaskExecutor:
             from distributed import Client
             from distributed import as_completed as dask_completed
         except ImportError:
-            raise BadInputError("--dask-scheduler needs dask.distributed: "
-                                f"pip install 'colmap-holdout[{DASK_EXTRA}]'") from None
+            raise BadInputError(f"--dask-scheduler needs dask.distributed (the '{DASK_EXTRA}' extra): "
+                                f"{install_hint(DASK_EXTRA)}") from None
         try:
             client = Client(self.address, timeout=self.timeout_s)
         except (OSError, TimeoutError, ValueError) as exc:

@@ -25,6 +25,7 @@ from colmap_holdout.accuracy.gnss.frames import WGS84_3D, LocalFrame, parse_crs
 from colmap_holdout.accuracy.sim3 import rms
 from colmap_holdout.accuracy.survey import survey_statistics
 from colmap_holdout.errors import BadInputError, describe
+from colmap_holdout.meta import install_hint
 
 if TYPE_CHECKING:
     from pyproj import CRS
@@ -38,7 +39,6 @@ DEM_SUFFIXES = (".tif", ".tiff")
 #: A LAS header's fields up to the VLR count (header size at 94, point offset at 96, VLR count at 100).
 LAS_HEADER_FIELDS = 104
 VLR_HEADER_BYTES = 54
-EXTRA_HINT = "pip install 'colmap-holdout[surface]'"
 #: At most this many (E, N, dz) points go into the summary for the report's map.
 MAP_POINTS = 3000
 #: A cloud's median height is taken over at most this many nearest points at once (exact beyond, one by one).
@@ -96,7 +96,8 @@ def import_extra(module: str) -> Any:
     try:
         return importlib.import_module(module)
     except ImportError:
-        raise BadInputError(f"--reference-surface needs {module} (the 'surface' extra): {EXTRA_HINT}") from None
+        raise BadInputError(f"--reference-surface needs {module} (the 'surface' extra): "
+                            f"{install_hint('surface')}") from None
 
 
 def check_las_header(path: Path) -> None:

@@ -17,8 +17,7 @@ import numpy as np
 
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.experiments.stats.correlation import Interval, fisher_variance, fisher_z
-
-STATS_EXTRA = "install colmap-holdout[stats] (statsmodels)"
+from colmap_holdout.meta import install_hint
 
 
 @dataclass(frozen=True)
@@ -39,7 +38,7 @@ def require_statsmodels(what: str) -> None:
     try:
         import statsmodels  # noqa: F401
     except ImportError:
-        raise BadInputError(f"{what} needs statsmodels: {STATS_EXTRA}") from None
+        raise BadInputError(f"{what} needs statsmodels (the 'stats' extra): {install_hint('stats')}") from None
 
 
 def back(interval: Sequence[float]) -> Interval:
