@@ -99,8 +99,13 @@ class CheckParameters:
     tolerance_gsd: float | None = None  # --tolerance Ngsd: N times gsd_median_m (tolerance_m is then resolved)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form for the JSON ``parameters`` block (the keys flat, in their stable order)."""
-        data = {"min_registration": self.min_registration, "tolerance_m": self.tolerance_m,
+        """Plain-data form for the JSON ``parameters`` block (the keys flat, in their stable order).
+
+        ``tolerance_m`` is null under ``--tolerance Ngsd``: the metres are resolved from the GSD
+        (``summary.tolerance_m``), and the unused default must not read as the tolerance.
+        """
+        tolerance_m = None if self.tolerance_gsd is not None else self.tolerance_m
+        data = {"min_registration": self.min_registration, "tolerance_m": tolerance_m,
                 "tolerance_given": self.tolerance_given, "fraction": self.fraction, "seed": self.seed,
                 "holdout": list(self.holdout), **self.options.to_dict(), "tolerance_gsd": self.tolerance_gsd}
         return ordered(data, PARAMETER_ORDER)

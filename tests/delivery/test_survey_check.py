@@ -34,6 +34,10 @@ def test_tolerance_in_gsd_multiples(capsys: pytest.CaptureFixture[str]) -> None:
     assert external["lines"][0] == "tolerance: 3 GSD = 0.050 m"
     assert external["headline"].startswith("beyond tolerance: 0.493 m > 3 GSD = 0.050 m")
     assert points["lines"][0] == "tolerance: 3 GSD = 0.050 m"
+    # The parameters say what was asked: 3 GSD, no metres (the unused 1 m default would mislead a script).
+    assert document["parameters"]["tolerance_m"] is None and document["parameters"]["tolerance_gsd"] == 3.0
+    metres = run_cli(capsys, "check", "--sample", "--tolerance", "0.05", "--no-depth-profile", "--json", "-")
+    assert (metres.json()["parameters"]["tolerance_m"], metres.json()["parameters"]["tolerance_gsd"]) == (0.05, None)
 
 
 def test_tolerance_gsd_is_bad_input_without_metres(capsys: pytest.CaptureFixture[str],
