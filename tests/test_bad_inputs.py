@@ -44,6 +44,7 @@ EXPECTED = {
     'align_gcp_unknown_crs': '--gcps gcp_unknown_crs.txt line 1: unknown coordinate refere',
     'align_gcp_nan': '--gcps gcp_nan.txt line 2: non-finite value',
     'align_gcp_empty': '--gcps',
+    'align_gcp_latitude_first': 'coordinate (46.842683024, -91.99390646) is out of range: the columns must be longi',
     'subsample_every_zero': '--every must be at least 1, got 0',
     'subsample_offset_too_big': '--offset must be in [0, --every), got 5 with --every 2',
     'subsample_empty_folder': 'database not found',
@@ -86,5 +87,6 @@ def test_bad_input(case: Case, capsys: pytest.CaptureFixture[str],
     run = run_cli(capsys, *args)
     assert_one_line_error(run)
     assert EXPECTED[case.name] in run.stderr, run.stderr
+    assert "np." not in run.stderr, f"numpy's repr in a message: {run.stderr}"  # np.float64(46.8), np.int64(3)
     assert snapshot(tmp_path, FILES) == before, "an input changed or an output was left behind"
     assert not [p for p in tmp_path.rglob("*") if p.name.startswith(".") and "partial" in p.name]

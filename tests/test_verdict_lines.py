@@ -19,13 +19,16 @@ from colmap_holdout.commands import EXIT_FAIL, EXIT_UNVERIFIED
 def test_check_unverified_and_fail_lines_carry_no_error(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    unverified = run_cli(capsys, "check", "--sample", "--no-depth-profile", "-q")
+    unverified = run_cli(capsys, "check", "--sample", "--no-depth-profile")
     assert assert_one_line_result(unverified, EXIT_UNVERIFIED) == (
         "colmap-holdout: check: UNVERIFIED (unverified findings: 3D points)")
     failed = run_cli(capsys, "check", "--sample", "--tolerance", "0.45", "--no-depth-profile", "--force", "-q")
     assert assert_one_line_result(failed, EXIT_FAIL) == (
         "colmap-holdout: check: FAIL (failing findings: external accuracy)")
     assert "error:" not in unverified.stdout + failed.stdout
+    assert "CHECK: UNVERIFIED" in unverified.stdout
+    written = (tmp_path / "holdout_check.json").read_text()
+    assert "np." not in unverified.stdout + written  # no numpy repr in any line, warning or note
 
 
 def test_batch_verdict_line_carries_no_error(capsys: pytest.CaptureFixture[str],

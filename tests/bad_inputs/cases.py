@@ -175,6 +175,7 @@ CASES = [
     Case("align_gcp_unknown_crs", ("align", "{ws}", *GNSS_OK, "--gcps", "{files}/gcp_unknown_crs.txt")),
     Case("align_gcp_nan", ("align", "{ws}", *GNSS_OK, "--gcps", "{files}/gcp_nan.txt")),
     Case("align_gcp_empty", ("align", "{ws}", *GNSS_OK, "--gcps", "{files}/gcp_empty.txt")),
+    Case("align_gcp_latitude_first", ("align", "{ws}", *GNSS_OK, "--gcps", "{files}/gcp_latitude_first.txt")),
     # degradation harness and remap
     Case("subsample_every_zero", ("subsample", "{ws}", "--every", "0", "-o", "{out}")),
     Case("subsample_offset_too_big", ("subsample", "{ws}", "--every", "2", "--offset", "5", "-o", "{out}")),

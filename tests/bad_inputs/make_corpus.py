@@ -45,6 +45,7 @@ TEXT_FILES = {
     "gcp_unknown_crs.txt": f"EPSG:999999\n500000 5200000 400 10 20 {A} gcp1\n",
     "gcp_nan.txt": f"EPSG:32632\n500000 nan 400 10 20 {A} gcp1\n",
     "gcp_empty.txt": "",
+    "gcp_latitude_first.txt": f"EPSG:4326\n46.842683024 -91.99390646 200 10 20 {A} gcp1\n",
     "stats_missing_column.csv": "level,confidence\n1,1.0\n2,1.0\n3,1.0\n4,0.9\n",
     "stats_non_numeric.csv": "level,confidence,median_rot_err_deg,error_m\n1,1.0,0.01,oops\n2,1.0,0.02,1.5\n",
     "stats_empty.csv": "",

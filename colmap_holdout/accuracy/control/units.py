@@ -85,8 +85,9 @@ def check_geographic(crs: CRS, x: Array, y: Array, what: str) -> None:
         return
     bad = np.flatnonzero((np.abs(y) > 90) | (np.abs(x) > 180))
     if bad.size:
-        raise BadInputError(f"{what}: {crs.name} coordinate ({x[bad[0]]!r}, {y[bad[0]]!r}) is out of range: the "
-                            "columns must be longitude then latitude")
+        first = bad[0]  # Python floats: a message never shows numpy's repr (np.float64(...))
+        raise BadInputError(f"{what}: {crs.name} coordinate ({float(x[first])!r}, {float(y[first])!r}) is out of "
+                            "range: the columns must be longitude then latitude")
 
 
 def survey_to_wgs84(crs: CRS, x: Array, y: Array, z: Array, override: str | None,
