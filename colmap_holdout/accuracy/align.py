@@ -27,7 +27,13 @@ from colmap_holdout.accuracy.cameras.consensus import (
 from colmap_holdout.accuracy.cameras.crossval import cross_validate, cv_rows, cv_summary
 from colmap_holdout.accuracy.cameras.delivered import DELIVERED_NOTE, deliver, model_to_local, parse_model_frame
 from colmap_holdout.accuracy.cameras.shapes import consensus_shapes
-from colmap_holdout.accuracy.control.frame import CAMERA_GNSS, CONTROL_REFERENCE, CameraReference, GcpOutcome
+from colmap_holdout.accuracy.control.frame import (
+    CAMERA_GNSS,
+    CONTROL_REFERENCE,
+    MODEL_FRAME,
+    CameraReference,
+    GcpOutcome,
+)
 from colmap_holdout.accuracy.control.inputs import gcp_step
 from colmap_holdout.accuracy.gnss import GnssCollection, GnssFix, LocalFrame, collect_gnss
 from colmap_holdout.accuracy.gnss.capture_time import CaptureTimes
@@ -284,16 +290,29 @@ def empty_gnss_summary() -> dict[str, Any]:
 Metric = tuple[Similarity, LocalFrame, str]
 
 
+def metric_frame(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -> str | None:
+    """Which reference puts the model in metres (``summary.metric_frame``, the frame of the survey data and the
+    surface): ``control`` where the control similarity fixed the frame, else ``camera_gnss``, else ``model_frame``
+    (--model-frame with GCPs and no camera GNSS), else None."""
+    if gcps is not None and gcps.reference == CONTROL_REFERENCE and gcps.similarity is not None:
+        return CONTROL_REFERENCE
+    if alignment is not None:
+        return CAMERA_GNSS
+    if gcps is not None and gcps.similarity is not None and gcps.frame is not None:
+        return MODEL_FRAME
+    return None
+
+
 def metric_reference(alignment: GnssAlignment | None, gcps: GcpOutcome | None) -> Metric | None:
     """The similarity to ENU metres, its frame and its label: the control similarity where it fixed the frame."""
-    if gcps is not None and gcps.reference == CONTROL_REFERENCE and gcps.similarity is not None:
-        assert gcps.frame is not None
-        return gcps.similarity, gcps.frame, "control similarity (in-sample control fit)"
-    if alignment is None:
-        if gcps is not None and gcps.similarity is not None and gcps.frame is not None:  # --model-frame, no GNSS
-            return gcps.similarity, gcps.frame, "the declared frame (--model-frame, no fit to any reference)"
+    which = metric_frame(alignment, gcps)
+    if which == CAMERA_GNSS and alignment is not None:
+        return alignment.similarity, alignment.frame, alignment.summary["camera_fit"]
+    if which is None or gcps is None or gcps.similarity is None or gcps.frame is None:
         return None
-    return alignment.similarity, alignment.frame, alignment.summary["camera_fit"]
+    label = ("control similarity (in-sample control fit)" if which == CONTROL_REFERENCE
+             else "the declared frame (--model-frame, no fit to any reference)")
+    return gcps.similarity, gcps.frame, label
 
 
 def surface_fields(reconstruction: pycolmap.Reconstruction, metric: Metric | None,
@@ -392,6 +411,7 @@ def align_workspace(workspace: Workspace, params: AlignParameters) -> Result:
                           alignment.times if alignment else CaptureTimes.none()), summary.get("gcp_points"),
         workspace.delivery.tables if workspace.delivery is not None else None)
     summary.update(survey)
+    summary["metric_frame"] = metric_frame(alignment, gcps)
     for name, row in survey_rows.items():
         rows[name].update(row)
     summary["sample_of"] = {key: label for key, label in SAMPLE_OF.items() if key in summary}

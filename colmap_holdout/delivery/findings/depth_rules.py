@@ -100,9 +100,10 @@ def profile_detail(s: dict[str, Any]) -> str:
     def tol(key: str) -> str:
         return f"{float(s[key]):.3f}" if s.get(key) is not None else "no constraint"
 
+    gnss = f"camera GNSS {tol('focal_tolerance_gnss')}" if has_camera_gnss(s) else "no camera GNSS"
     return (f"depth {float(s['depth_m']):.2f} {units}, depth_per_focal {float(s['depth_per_focal']):.3f}, "
             f"depth_stiffness {float(s['depth_stiffness']):.4f}, focal tolerance {tol('focal_tolerance')} (images "
-            f"{tol('focal_tolerance_images')}, camera GNSS {tol('focal_tolerance_gnss')})")
+            f"{tol('focal_tolerance_images')}, {gnss})")
 
 
 def depth_line(s: dict[str, Any]) -> str | None:

@@ -11,6 +11,8 @@ from collections.abc import Callable, Sequence
 from html import escape
 from typing import Any
 
+from colmap_holdout.delivery.report.frames import frame_note, gcp_frame, plan_label
+
 GCP_TABLE_COLUMNS = (("gcp", "GCP"), ("role", "role"), ("n_usable", "views"), ("e_m", "E error (m)"),
                      ("n_m", "N error (m)"), ("u_m", "U error (m)"), ("h_m", "horizontal (m)"),
                      ("v_m", "vertical (m)"), ("cv_error_m", "cross-validation (m)"), ("outlier", "outlier"))
@@ -85,8 +87,10 @@ def gcp_map(summary: dict[str, Any]) -> str:
     legend = (f'<text x="{x0}" y="40" font-size="11" fill="{ROLE_COLOURS["control"]}">&#9633; control point</text>'
               f'<text x="{x0}" y="60" font-size="11" fill="{ROLE_COLOURS["checkpoint"]}">&#9671; checkpoint</text>'
               f'<text x="{x0}" y="80" font-size="11" fill="{OUTLIER_COLOUR}">red: control outlier</text>')
+    arrow = (f'<text x="{margin}" y="16" font-size="11" class="frame">N &#x2191; '
+             f'({escape(plan_label(gcp_frame(summary)))})</text>')
     return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{size + 150}" height="{size}" role="img" '
-            f'aria-label="GCP positions">{gcp_markers(rows, to_xy)}{legend}</svg>')
+            f'aria-label="GCP positions">{gcp_markers(rows, to_xy)}{legend}{arrow}</svg>')
 
 
 def gcps_on_camera_map(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -103,7 +107,7 @@ def gcp_section(summary: dict[str, Any], table: Callable[[Sequence[dict[str, Any
         return ""
     reference = summary.get("gcp_reference") or "camera_gnss"
     parts = [f'<h2 id="gcps">Ground-control points (reference: {escape(reference)})</h2>',
-             f'<p class="small">{escape(gcp_caption(summary))}.</p>',
+             f'<p class="small">{escape(gcp_caption(summary))}.</p>', frame_note(gcp_frame(summary)),
              table(gcp_table_rows(summary), GCP_TABLE_COLUMNS, numeric | GCP_TABLE_NUMERIC)]
     if not gcps_on_camera_map(summary) or summary.get("rmse_m") is None:
         parts.append(gcp_map(summary))

@@ -20,11 +20,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from html import escape
+from pathlib import Path
 from typing import Any
 
 from colmap_holdout.accuracy.cameras.consensus import OUTLIER_MEANING
+from colmap_holdout.accuracy.control.frame import CAMERA_GNSS
 from colmap_holdout.accuracy.survey import survey_axis_rows, survey_blocks, survey_figure_rows
+from colmap_holdout.delivery.findings.depth_rules import has_camera_gnss
 from colmap_holdout.delivery.findings.points import evidence_of_points
+from colmap_holdout.delivery.report.frames import block_frame, frame_note, plan_label
 from colmap_holdout.delivery.report.gcp_tables import gcp_markers, gcp_section, gcps_on_camera_map
 from colmap_holdout.delivery.report.shape_plots import shape_section
 from colmap_holdout.delivery.report.surface_map import surface_section
@@ -32,6 +36,7 @@ from colmap_holdout.delivery.report.survey_plots import survey_data_section
 from colmap_holdout.delivery.report.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 from colmap_holdout.meta import CAVEAT
+from colmap_holdout.sample import sample_workspace
 
 OUTPUT_NAME = "holdout_report.html"
 CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'"
@@ -199,7 +204,7 @@ def plan_plot(images: Sequence[dict[str, Any]], consensus: bool = False,
         inside = low <= x <= high and low <= yy <= high
         parts.append(outlier_marker(min(max(x, low), high), min(max(yy, low), high), row, inside))
     parts.append(gcp_markers(gcps, lambda e, n: (size / 2 + (e - cx) * scale, size / 2 - (n - cy) * scale)))
-    parts.append(scale_bar(extent, scale, size, margin))
+    parts.append(scale_bar(extent, scale, size, margin, plan_label(CAMERA_GNSS)))
     x0 = size + 20
     parts.append(colour_bar(x0))
     if consensus:
@@ -284,13 +289,14 @@ def points_section(align: dict[str, Any]) -> str:
     s = align.get("summary", {})
     out = ['<h2 id="points">3D points: the depth scale</h2>']
     if s.get("depth_profile_status") == "ok" and s.get("depth_m") is not None:
+        gnss = (f'the camera GNSS {cell(s.get("focal_tolerance_gnss"))} (sigma {cell(s.get("depth_gnss_sigma_m"))} m; '
+                f'optimum k {cell(s.get("focal_gnss_optimum"))}; a dash: no constraint)' if has_camera_gnss(s)
+                else "no camera GNSS")
         out.append(f'<p class="small">Each focal length fixed at k times its value (k = 1 included), bundle '
                    f'adjustment re-run on a copy (pycolmap). depth_stiffness {cell(s.get("depth_stiffness"))}, '
                    f'depth_per_focal {cell(s.get("depth_per_focal"))}, focal tolerance '
                    f'{cell(s.get("focal_tolerance"))}: the images {cell(s.get("focal_tolerance_images"))} (epsilon '
-                   f'{cell(s.get("depth_epsilon"))}, a candidate constant), the camera GNSS '
-                   f'{cell(s.get("focal_tolerance_gnss"))} (sigma {cell(s.get("depth_gnss_sigma_m"))} m; '
-                   f'optimum k {cell(s.get("focal_gnss_optimum"))}; a dash: no constraint). The depth is fixed only '
+                   f'{cell(s.get("depth_epsilon"))}, a candidate constant), {gnss}. The depth is fixed only '
                    f'to +-{cell(s.get("depth_uncertainty_m"))} {escape(str(s.get("depth_units")))}. Black: the '
                    'delivered model; red: the run at the focal prior.</p>')
         out.append(depth_plot(s))
@@ -353,7 +359,8 @@ def residual_arrows(images: Sequence[dict[str, Any]]) -> str:
         label = f'{escape(str(row["name"]))}: E {e:+.3f} m, N {n:+.3f} m, U {u:+.3f} m'
         parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="{colour}" stroke="#fff"><title>{label}</title>'
                      f'</circle>' + arrow(x, y, e * stretch, -n * stretch, colour, label))
-    parts.append(f'<text x="{margin}" y="16" font-size="11">N &#x2191;; an arrow of {escape(f"{longest:.3g}")} m '
+    parts.append(f'<text x="{margin}" y="16" font-size="11" class="frame">N &#x2191; '
+                 f'({escape(plan_label(CAMERA_GNSS))}); an arrow of {escape(f"{longest:.3g}")} m '
                  f'is {0.12 * (size - 2 * margin):.0f} px long (camera spacing to scale: '
                  f'{escape(f"{extent:.3g}")} m across)</text>')
     x0 = size + 20
@@ -391,7 +398,7 @@ def outlier_section(align: dict[str, Any]) -> str:
     return (f'<h2 id="outliers" class="fail">Outliers: {len(rows)} image(s) disagree with their GNSS position</h2>'
             f'<p>Each is more than {escape(fmt(s.get("inlier_threshold_m")))} m from its GNSS position under the '
             f'consensus fit (LO-RANSAC and least-squares refit on the inliers, in-sample); its CV residual is '
-            f'out-of-sample. For each, {escape(OUTLIER_MEANING)}.</p>'
+            f'out-of-sample. For each, {escape(OUTLIER_MEANING)}.</p>' + frame_note(CAMERA_GNSS)
             + table(rows, OUTLIER_COLUMNS, NUMERIC, digits=7))
 
 
@@ -426,10 +433,19 @@ def survey_section(summary: dict[str, Any]) -> str:
         figures = "".join(f"<tr><td>{escape(label)}</td><td class=\"num\">{cell(value)}</td></tr>"
                           for label, value in survey_figure_rows(block, key))
         warnings = "".join(f"<li>{escape(w)}</li>" for w in block.get("warnings", []))
-        out.append(f'<h3 id="{escape(key)}">{escape(title)}</h3><table><thead>{head}</thead><tbody>{axes}</tbody>'
+        out.append(f'<h3 id="{escape(key)}">{escape(title)}</h3>{frame_note(block_frame(key, summary))}'
+                   f'<table><thead>{head}</thead><tbody>{axes}</tbody>'
                    f'</table><table class="meta"><tbody>{figures}</tbody></table>'
                    + (f'<ul class="small">{warnings}</ul>' if warnings else ""))
     return "".join(out)
+
+
+def workspace_title(workspace: object) -> str:
+    """The workspace as the page's title names it: the bundled sample by its name, not its site-packages path."""
+    sample = sample_workspace()
+    if workspace is not None and Path(str(workspace)).resolve() == sample.resolve():
+        return f"bundled sample ({sample.name})"
+    return str(workspace)
 
 
 def render_report(document: dict[str, Any]) -> str:
@@ -441,17 +457,19 @@ def render_report(document: dict[str, Any]) -> str:
     views = score.get("views", [])
     thresholds = score.get("parameters", {}).get("thresholds", [1.0, 3.0, 5.0])
     workspace = document["inputs"].get("workspace") or document["inputs"].get("model")
+    name = workspace_title(workspace)
     colour = VERDICT_COLOURS.get(verdict, "#57606a")
+    tolerance = s.get("tolerance_label") or f'{float(s["tolerance_m"]):g} m'
     out = [
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
         f'<meta http-equiv="Content-Security-Policy" content="{escape(CSP)}">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>colmap-holdout check: {escape(verdict)} - {escape(str(workspace))}</title>",
+        f"<title>colmap-holdout check: {escape(verdict)} - {escape(name)}</title>",
         f"<style>{CSS}</style></head><body>",
-        f"<h1>Delivery check: {escape(str(workspace))}</h1>",
+        f"<h1>Delivery check: {escape(name)}</h1>",
         f'<div id="verdict" class="verdict" style="background:{colour}">{escape(verdict)}</div>',
         f'<p id="headline"><strong>{escape(s["headline"])}</strong> &middot; tolerance '
-        f'{float(s["tolerance_m"]):g} m &middot; minimum registration {float(s["min_registration"]):g}</p>',
+        f'{escape(tolerance)} &middot; minimum registration {float(s["min_registration"]):g}</p>',
         f'<div class="caveat" id="caveat">{escape(document.get("caveat", CAVEAT))}</div>',
         "<h2>Findings</h2><div class=\"findings\">",
         *[finding_card(finding) for finding in document["findings"]],
@@ -465,7 +483,10 @@ def render_report(document: dict[str, Any]) -> str:
                'triangulate; the dashed lines are the mAA thresholds. A red cross is a view that could not be '
                're-localised: it counts as a failure at every threshold.</p>')
     out.append(error_plot(views, thresholds))
+    camera_gnss = align is not None and align.get("summary", {}).get("rmse_m") is not None
     out.append("<h2>Camera positions, coloured by GNSS residual (external accuracy)</h2>")
+    if camera_gnss:
+        out.append(frame_note(CAMERA_GNSS))
     if align is not None and align.get("summary", {}).get("outliers"):
         out.append('<p class="small">Residuals of the consensus fit (in-sample: every image but the outliers is '
                    'in it); the split fit of the paper is dragged by the outliers, so it does not colour this map. '
@@ -483,7 +504,7 @@ def render_report(document: dict[str, Any]) -> str:
         out.append("<h2>Camera residuals: east-north arrows, coloured by up</h2>")
         out.append('<p class="small">Residuals of the similarity fitted on the retained images (model minus GNSS); '
                    'consensus outliers are left out. A coherent pattern (all arrows outward, one colour) is a '
-                   'distortion the fit could not absorb.</p>')
+                   'distortion the fit could not absorb.</p>' + frame_note(CAMERA_GNSS))
         out.append(residual_arrows(align.get("images", [])))
     if align is not None:
         out.append(points_section(align))
@@ -494,7 +515,7 @@ def render_report(document: dict[str, Any]) -> str:
         images = [{**row, "sample": "in-sample" if row.get("in_sample") else "out-of-sample"}
                   for row in outliers_first(align.get("images", []), a.get("outliers", []))]
         out.append(shape_section(align))
-        out.append("<h2>Images: GNSS residuals</h2>" + table(
+        out.append("<h2>Images: GNSS residuals</h2>" + (frame_note(CAMERA_GNSS) if camera_gnss else "") + table(
             images, IMAGE_COLUMNS + (DELIVERED_COLUMNS if delivered else ()), NUMERIC | GCP_NUMERIC))
         if delivered:
             out.append(f'<p class="small">residual (m): after the similarity fitted on the retained images (shape); '

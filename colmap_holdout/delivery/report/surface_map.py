@@ -9,14 +9,15 @@ from __future__ import annotations
 from html import escape
 from typing import Any
 
+from colmap_holdout.delivery.report.frames import frame_note, plan_label, surface_frame
 from colmap_holdout.delivery.report.svg import colour_bar, ramp_colour, scale_bar
 from colmap_holdout.io.formatting import fmt
 
 SIZE, MARGIN, BAR_W = 520, 40, 170
 
 
-def dz_map(points: list[list[float]], low: float, high: float) -> str:
-    """An SVG of (E, N, dz) points in plan view, coloured from ``low`` to ``high`` dz, with a scale bar."""
+def dz_map(points: list[list[float]], low: float, high: float, frame: str) -> str:
+    """An SVG of (E, N, dz) points in plan view, coloured from ``low`` to ``high`` dz, with a scale bar (``frame``)."""
     east = [p[0] for p in points]
     north = [p[1] for p in points]
     extent = max(max(east) - min(east), max(north) - min(north), 1e-9)
@@ -28,7 +29,7 @@ def dz_map(points: list[list[float]], low: float, high: float) -> str:
     for e, n, dz in points:
         parts.append(f'<circle cx="{SIZE / 2 + (e - cx) * scale:.1f}" cy="{SIZE / 2 - (n - cy) * scale:.1f}" r="2.2" '
                      f'fill="{ramp_colour((dz - low) / span)}"/>')
-    parts.append(scale_bar(extent, scale, SIZE, MARGIN))
+    parts.append(scale_bar(extent, scale, SIZE, MARGIN, frame))
     x0 = SIZE + 20
     parts.append(colour_bar(x0))
     parts.append(f'<text x="{x0}" y="48" font-size="11">dz (m), p5 to p95</text>'
@@ -51,5 +52,6 @@ def surface_section(summary: dict[str, Any]) -> str:
             f'{s["surface_n"]} points ({s["surface_n_uncovered"]} with no reference below them, left out).</p>'
             f'<p class="small">A vertical datum mismatch shows as a constant dz (reported, not removed); in a DSM, '
             f'vegetation and buildings are part of the surface. {len(points)} of the {s["surface_n"]} points are '
-            f'drawn.</p>'
-            + dz_map(points, float(s["surface_dz_p5_m"]), float(s["surface_dz_p95_m"])))
+            f'drawn.</p>' + frame_note(surface_frame(s))
+            + dz_map(points, float(s["surface_dz_p5_m"]), float(s["surface_dz_p95_m"]),
+                     plan_label(surface_frame(s))))

@@ -13,6 +13,7 @@ from typing import Any
 
 from colmap_holdout.accuracy.survey_data.lines import survey_lines
 from colmap_holdout.accuracy.survey_data.overlap import map_counts
+from colmap_holdout.delivery.report.frames import frame_note, metric_frame, plan_label
 from colmap_holdout.delivery.report.svg import scale_bar
 from colmap_holdout.io.formatting import fmt
 
@@ -50,7 +51,7 @@ def cell_rects(counts: Sequence[Sequence[int]], x0: float, y0: float, pixel: flo
 
 
 def overlap_map(grid: dict[str, Any], cameras: Sequence[tuple[str, list[float]]],
-                gcps: Sequence[dict[str, Any]]) -> str:
+                gcps: Sequence[dict[str, Any]], frame: str) -> str:
     """The overlap grid in band colours, with the camera centres (dots) and GCPs (diamonds, red when low_overlap)."""
     counts = map_counts(grid)
     side, (e0, n0) = float(grid["side_m"]), grid["origin_en_m"]
@@ -74,7 +75,7 @@ def overlap_map(grid: dict[str, Any], cameras: Sequence[tuple[str, list[float]]]
         parts.append(f'<polygon class="gcp" points="{x:.1f},{y - 7:.1f} {x + 7:.1f},{y:.1f} {x:.1f},{y + 7:.1f} '
                      f'{x - 7:.1f},{y:.1f}" fill="{colour}" stroke="#fff"><title>{escape(str(gcp["gcp"]))}: overlap '
                      f'{escape(str(gcp.get("overlap")))}</title></polygon>')
-    parts.append(scale_bar(extent, pixel / side, SIZE, MARGIN))
+    parts.append(scale_bar(extent, pixel / side, SIZE, MARGIN, frame))
     x0 = SIZE + 16
     for index, (label, colour) in enumerate(BAND_COLOURS):
         parts.append(f'<rect x="{x0}" y="{60 + 22 * index}" width="16" height="16" fill="{colour}"/>'
@@ -137,8 +138,8 @@ def survey_data_section(align: dict[str, Any]) -> str:
     if s.get("overlap_map"):
         cameras = [(str(row["name"]), row["centre_enu_m"]) for row in images if row.get("centre_enu_m")]
         out.append('<p class="small">Images in which each cell\'s centre, at its ground height, projects inside the '
-                   'image through the camera model (Pix4D\'s bands).</p>')
-        out.append(overlap_map(s["overlap_map"], cameras, s.get("gcp_points") or []))
+                   'image through the camera model (Pix4D\'s bands).</p>' + frame_note(metric_frame(s)))
+        out.append(overlap_map(s["overlap_map"], cameras, s.get("gcp_points") or [], plan_label(metric_frame(s))))
     elif s.get("overlap_reason"):
         out.append(f'<p class="small">Overlap: {escape(str(s["overlap_reason"]))}.</p>')
     if s.get("track_length_histogram"):
@@ -147,7 +148,8 @@ def survey_data_section(align: dict[str, Any]) -> str:
         out.append(track_histogram(s["track_length_histogram"]))
     if s.get("orientation_bias_deg") is not None:
         out.append('<p class="small">The model\'s camera rotations in NED (through the reference similarity) against '
-                   'the DJI gimbal record: the angle of D = R_model R_recorded^T, and after the robust bias.</p>')
+                   'the DJI gimbal record: the angle of D = R_model R_recorded^T, and after the robust bias.</p>'
+                   + frame_note(metric_frame(s)))
         out.append(orientation_table(images))
     elif s.get("orientation_reason"):
         out.append(f'<p class="small">Orientation: {escape(str(s["orientation_reason"]))}.</p>')

@@ -18,13 +18,13 @@ def ramp_colour(t: float) -> str:
     return "#" + "".join(f"{c:02x}" for c in mix)
 
 
-def scale_bar(extent: float, scale: float, size: int, margin: int) -> str:
-    """A round-length scale bar in the lower left and the north label of a plan view."""
+def scale_bar(extent: float, scale: float, size: int, margin: int, frame: str) -> str:
+    """A round-length scale bar in the lower left and the north label of a plan view, naming its ``frame``."""
     length = 10 ** math.floor(math.log10(extent / 4)) if extent > 0 else 1
     return (f'<line x1="{margin}" x2="{margin + length * scale:.1f}" y1="{size - 14}" y2="{size - 14}" '
             f'stroke="#1f2328" stroke-width="2"/><text x="{margin}" y="{size - 20}" font-size="11">'
             f'{escape(f"{length:g}")} m</text>'
-            f'<text x="{margin}" y="16" font-size="11">N &#x2191; (east-north, GNSS frame)</text>')
+            f'<text x="{margin}" y="16" font-size="11" class="frame">N &#x2191; ({escape(frame)})</text>')
 
 
 def colour_bar(x0: int) -> str:
