@@ -15,13 +15,13 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from colmap_holdout.accuracy.control.gcps import parse_gcp_list
 from colmap_holdout.accuracy.gnss.exif import UnreadableExifError, exif_gps, image_dji_fields, read_exif_tags
 from colmap_holdout.accuracy.gnss.textfile import parse_rows
-from colmap_holdout.accuracy.gnss.xmp import XMP_HEADER, dji_fields, find_packet
+from colmap_holdout.accuracy.gnss.xmp import END_TAG, XMP_HEADER, dji_fields, find_packet
 from colmap_holdout.errors import BadInputError
 
 EXAMPLES = int(os.environ.get("COLMAP_HOLDOUT_FUZZ_EXAMPLES", "1000"))
@@ -99,24 +99,39 @@ xmp_attrs = st.lists(
               st.text(max_size=12)), max_size=6)
 
 
+def xml_safe(text: str) -> bool:
+    """Every character is allowed in XML 1.0 (tab, newline, return, and from U+0020 on, bar U+FFFE/U+FFFF)."""
+    return all(c in "\t\n\r" or ("\x20" <= c and c not in "\ufffe\uffff") for c in text)
+
+
 @FUZZ
 @given(xmp_attrs, st.binary(max_size=64), st.booleans())
 def test_xmp_packets(attrs: list[tuple[str, str]], noise: bytes, with_header: bool) -> None:
+    """The packet is always found, exactly; a well-formed one gives back every attribute, a broken one bad input."""
     from xml.sax.saxutils import quoteattr
 
     body = XMP_TEMPLATE.format(attrs=" ".join(f"drone-dji:{k}={quoteattr(v)}" for k, v in attrs)).encode()
+    assume(all(mark not in noise for mark in (END_TAG, b"<x:xmpmeta", XMP_HEADER)))
     data = JPEG_HEAD + (XMP_HEADER if with_header else b"") + noise + body + noise
     packet = find_packet(data)
-    if packet is not None:
-        decode_or_bad_input(dji_fields, packet, "fuzz.jpg")
+    assert packet == (noise + body if with_header else body)  # after the APP1 header: all of it, noise too
+    decode_or_bad_input(dji_fields, packet, "fuzz.jpg")
+    keys = [key for key, _ in attrs]
+    if len(set(keys)) == len(keys) and all(xml_safe(value) for _, value in attrs):
+        assert dji_fields(body, "fuzz.jpg") == {key: value.strip() for key, value in attrs}
+    else:  # a repeated attribute or a character XML forbids: malformed, one line of bad input
+        with pytest.raises(BadInputError, match="malformed XMP"):
+            dji_fields(body, "fuzz.jpg")
 
 
 @FUZZ
 @given(st.binary(max_size=2048))
 def test_xmp_random_bytes(data: bytes) -> None:
-    packet = find_packet(XMP_HEADER + data + b"</x:xmpmeta>")
-    if packet is not None:
-        decode_or_bad_input(dji_fields, packet, "fuzz.jpg")
+    packet = find_packet(XMP_HEADER + data + END_TAG)
+    assert packet is not None and packet.endswith(END_TAG)  # from the header to the first end tag, always
+    first_end = data.find(END_TAG)
+    assert packet == (data[:first_end] if first_end >= 0 else data) + END_TAG
+    decode_or_bad_input(dji_fields, packet, "fuzz.jpg")
 
 
 @FUZZ
