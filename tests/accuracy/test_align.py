@@ -10,6 +10,7 @@ import pycolmap
 import pytest
 from conftest import DATA, synthetic_reconstruction
 from helpers import assert_one_line_error, run_cli
+from independent_fit import AGREEMENT_M, cv_rmse, exif_positions, lsq_rmse, model_centres, oos_rmse, prior_positions
 from scipy.spatial.transform import Rotation
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
@@ -182,14 +183,25 @@ def test_cli_writes_next_to_sparse_and_respects_force(tmp_path: Path, capsys: py
 @pytest.mark.parametrize("source", ["pose_priors", "exif"])
 def test_brighton_gnss_rmse_in_metres(brighton_workspace: Path, capsys: pytest.CaptureFixture[str],
                                       source: str) -> None:
+    """The RMSEs equal an independent ``pycolmap.estimate_sim3d`` fit in ECEF (``tests/independent_fit.py``)."""
+    if not BRIGHTON_IMAGES.is_dir():
+        pytest.skip(f"real capture brighton_beach not available: {BRIGHTON_IMAGES} is absent")
     run = run_cli(capsys, "align", brighton_workspace, "--image_path", BRIGHTON_IMAGES, "--gnss-source", source,
-                  "--json", "-")
+                  "--no-depth-profile", "--json", "-")
     assert run.code == 0, run.stderr
     s = run.json()["summary"]
     assert s["source"] == source and s["n_common"] == 18 and s["n_without_gnss"] == 0
-    assert 0.05 < s["rmse_m"] < 5.0  # consumer GPS: metres, not hundreds
-    assert s["rmse_h_m"] < 5.0 and s["rmse_v_m"] < 5.0 and s["robust_rmse_m"] <= s["rmse_m"]
-    assert s["n_oos"] == 2 and 0.0 < s["oos_rmse_m"] < 10.0 and s["oos_median_m"] is not None
+    names, centres = model_centres(brighton_workspace / "sparse" / "0")
+    positions = (prior_positions(brighton_workspace / "database.db") if source == "pose_priors"
+                 else exif_positions(BRIGHTON_IMAGES, names))
+    gnss = np.array([positions[name] for name in names])
+    assert s["rmse_m"] == pytest.approx(lsq_rmse(centres, gnss), abs=AGREEMENT_M)  # about 0.435 m: consumer GPS
+    assert s["cv_rmse_m"] == pytest.approx(cv_rmse(names, centres, gnss), abs=AGREEMENT_M)
+    held_out, oos = oos_rmse(names, centres, gnss)
+    assert s["held_out"] == held_out and s["n_oos"] == 2
+    assert s["oos_rmse_m"] == pytest.approx(oos, abs=AGREEMENT_M)
+    assert s["rmse_h_m"] < s["rmse_m"] and s["rmse_v_m"] < s["rmse_m"] and s["robust_rmse_m"] <= s["rmse_m"]
+    assert s["oos_median_m"] is not None
     assert 0.0 < s["rmse_rel_extent"] < 0.05
     images = run.json()["images"]
     assert {row["source"] for row in images} == {source}

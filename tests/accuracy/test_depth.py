@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -33,20 +34,38 @@ def sample_summary() -> dict[str, Any]:
     return align_workspace(load_workspace(sample_workspace(), image_path=images), AlignParameters()).summary
 
 
+def gnss_quadratic(runs: list[dict[str, Any]]) -> tuple[float, float, float]:
+    """``gnss_rmse_m(k)^2 = a + b (k - 1) + c (k - 1)^2`` through the refit (k = 1) and the factor runs, by numpy."""
+    c, b, a = np.polyfit([run["factor"] - 1 for run in runs], [run["gnss_rmse_m"] ** 2 for run in runs], 2)
+    return float(a), float(b), float(c)
+
+
 def test_sample_depth_is_free_of_the_images(sample_summary: dict[str, Any]) -> None:
-    """18 nadir images at one altitude: a 10% focal change costs 0.4% RMS and moves the depth 7.6%."""
+    """18 nadir images at one altitude: a 10% focal change costs 0.4% RMS and moves the depth 7.6%.
+
+    What follows from the profile's runs is derived here from them: the stiffness (the mean RMS
+    rise), the focal tolerance (``0.1 sqrt(0.01 / stiffness)``, epsilon 1%) and the camera GNSS
+    width and optimum (the closed form ``sqrt(4 sigma^2 / (n c))`` and ``1 - b / (2c)`` of the
+    quadratic through the runs' GNSS RMSE). The runs themselves come out of bundle adjustments,
+    so 0.155, 0.935 and 0.988 below are golden regression values (the sample's, on this pycolmap),
+    kept loose enough for the last digits of a solver on another CPU.
+    """
     s = sample_summary
     assert s["depth_profile_status"] == "ok" and s["depth_units"] == "m"
+    assert s["depth_stiffness"] == pytest.approx(np.mean([run["rms_rise"] for run in s["depth_runs"]]), rel=1e-12)
     assert 0 < s["depth_stiffness"] < 0.01
     assert 0.6 <= s["depth_per_focal"] <= 1.1
     assert s["focal_tolerance"] == pytest.approx(0.1 * np.sqrt(0.01 / s["depth_stiffness"]), rel=1e-12)
-    assert s["focal_tolerance"] == pytest.approx(0.155, rel=0.05)
+    assert s["focal_tolerance"] == pytest.approx(0.155, rel=0.05)  # golden regression value
     assert s["depth_uncertainty_m"] == pytest.approx(6.0, abs=0.3)
     # Consumer GNSS (sigma 5 m): the camera GNSS width is 0.935, beyond 0.2, so it constrains nothing.
-    assert s["depth_gnss_sigma_m"] == 5.0 and s["focal_tolerance_gnss"] is None
-    assert s["focal_tolerance_gnss_raw"] == pytest.approx(0.935, rel=0.05)
+    assert s["depth_gnss_sigma_m"] == 5.0 and s["depth_gnss_n"] == 18 and s["focal_tolerance_gnss"] is None
+    _, b, c = gnss_quadratic([s["depth_refit_run"], *s["depth_runs"]])
+    assert s["focal_tolerance_gnss_raw"] == pytest.approx(np.sqrt(4 * 5.0 ** 2 / (18 * c)), rel=1e-9)
+    assert s["focal_gnss_optimum"] == pytest.approx(1 - b / (2 * c), rel=1e-9)
+    assert s["focal_tolerance_gnss_raw"] == pytest.approx(0.935, rel=0.05)  # golden regression value
     assert s["focal_tolerance_images"] == s["focal_tolerance"]
-    assert s["focal_gnss_optimum"] == pytest.approx(0.988, abs=0.003)
+    assert s["focal_gnss_optimum"] == pytest.approx(0.988, abs=0.003)  # golden regression value
     assert s["depth_refit_run"]["factor"] == 1.0 and s["depth_refit_run"]["usable"]
     assert all(run["gnss_rmse_m"] > s["depth_refit_run"]["gnss_rmse_m"] for run in s["depth_runs"])
     assert 45 < s["depth_m"] < 55  # metres after the GNSS similarity
@@ -56,10 +75,25 @@ def test_sample_depth_is_free_of_the_images(sample_summary: dict[str, Any]) -> N
     assert all(run["usable"] and run["iterations"] <= 100 for run in s["depth_runs"])
 
 
+def exif_focal_prior_px(image: Path) -> float:
+    """COLMAP's focal prior from the EXIF (its ``Bitmap::ExifFocalLength``): ``f35 / 43.27 * hypot(width, height)``.
+
+    43.27 mm is the diagonal of a 35 mm frame (CIPA's rule for the 35 mm equivalent focal length).
+    """
+    from PIL import Image
+
+    with Image.open(image) as opened:
+        focal_35mm = float(opened.getexif().get_ifd(0x8769)[0xA405])  # FocalLengthIn35mmFilm: 20 for the FC300S
+        return focal_35mm / 43.27 * float(np.hypot(*opened.size))
+
+
 def test_sample_focal_drift_is_red_and_the_prior_run_is_shallower(sample_summary: dict[str, Any]) -> None:
     s = sample_summary
-    assert s["focal_prior_px"] == pytest.approx(2121.28, abs=0.01) and s["focal_px"] == pytest.approx(2776.1, abs=0.1)
-    assert s["focal_drift"] == pytest.approx(0.309, abs=0.001) and s["focal_drift_band"] == RED
+    images = require_data("brighton_beach") / "images"
+    prior = exif_focal_prior_px(images / "DJI_0018.JPG")  # 20 / 43.27 * hypot(4000, 2250) = 2121.28 px
+    assert s["focal_prior_px"] == pytest.approx(prior, rel=1e-12)
+    assert s["focal_px"] == pytest.approx(2776.1, abs=0.1)  # golden regression value (bundle adjustment)
+    assert s["focal_drift"] == pytest.approx(s["focal_px"] / prior - 1, rel=1e-12) and s["focal_drift_band"] == RED
     assert "prior_focal_length" in s["focal_prior_source"] and "EXIF" in s["focal_prior_source"]
     assert s["focal_factor_at_prior"] == pytest.approx(2121.28 / 2776.13, abs=1e-4)
     assert 0.75 * s["depth_m"] < s["depth_at_prior_m"] < 0.85 * s["depth_m"]  # the ground 10 m higher
@@ -68,7 +102,12 @@ def test_sample_focal_drift_is_red_and_the_prior_run_is_shallower(sample_summary
 
 def test_sample_barometer_says_the_cameras_sit_14_percent_too_high(sample_summary: dict[str, Any]) -> None:
     s = sample_summary
-    assert s["baro_n"] == 18 and s["baro_height_m"] == pytest.approx(40.1, abs=0.05)
+    images = sorted((require_data("brighton_beach") / "images").glob("*.JPG"))
+    # DJI's XMP RelativeAltitude (metres above the take-off point), read here by its bytes: 39.8 to 40.2.
+    heights = [float(re.search(rb'drone-dji:RelativeAltitude="([^"]+)"', path.read_bytes()[:1 << 20]).group(1))
+               for path in images]
+    assert s["baro_n"] == len(heights) == 18 and s["baro_height_m"] == pytest.approx(np.median(heights), rel=1e-12)
+    assert s["baro_height_m"] == pytest.approx(40.1, abs=0.05)
     assert s["baro_ratio"] == pytest.approx(1.14, abs=0.01)
     assert s["model_height_m"] == pytest.approx(s["baro_ratio"] * s["baro_height_m"])
     assert "take-off" in s["baro_assumption"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from nadir_scene import build_nadir_scene
 
@@ -29,10 +30,16 @@ def test_sample_with_the_residual_rms_as_sigma_fixes_the_depth_to_2_8_m() -> Non
     s = align_workspace(load_workspace(sample_workspace()), params).summary
     assert s["depth_gnss_sigma_m"] == 0.435 and s["depth_gnss_n"] == 18
     assert s["focal_tolerance_gnss"] == pytest.approx(0.081, rel=0.15)
+    # 0.081, 0.155, 0.072 and 0.988: golden regression values of the bundle adjustments; the relations below
+    # are derived (the combined tolerance, and the width's closed form over the runs' GNSS RMSE).
     assert s["focal_tolerance_images"] == pytest.approx(0.155, rel=0.05)
     assert s["focal_tolerance"] == pytest.approx(0.072, rel=0.15)
     assert s["focal_tolerance"] == pytest.approx((s["focal_tolerance_images"] ** -2
                                                   + s["focal_tolerance_gnss"] ** -2) ** -0.5, rel=1e-12)
+    runs = [s["depth_refit_run"], *s["depth_runs"]]
+    c, b, _ = np.polyfit([run["factor"] - 1 for run in runs], [run["gnss_rmse_m"] ** 2 for run in runs], 2)
+    assert s["focal_tolerance_gnss"] == pytest.approx((4 * 0.435 ** 2 / (18 * c)) ** 0.5, rel=1e-9)
+    assert s["focal_gnss_optimum"] == pytest.approx(1 - b / (2 * c), rel=1e-9)
     assert s["focal_gnss_optimum"] == pytest.approx(0.988, abs=0.003)
     assert s["depth_uncertainty_m"] == pytest.approx(2.8, abs=0.2)
     runs = [s["depth_refit_run"], *s["depth_runs"]]
@@ -43,10 +50,16 @@ def test_sample_with_the_residual_rms_as_sigma_fixes_the_depth_to_2_8_m() -> Non
 
 
 def test_width_formula_and_no_constraint() -> None:
-    width = GnssWidth.fit({1.0: 0.435, 0.9: 0.488, 1.1: 0.517}, 5.0, 18)
-    assert width is not None and width.c == pytest.approx(6.35, abs=0.05)
-    assert width.raw_tolerance() == pytest.approx(0.935, abs=0.005) and width.tolerance() is None  # beyond 0.2
-    assert width.optimum() == pytest.approx(0.988, abs=0.001) and width.extrapolated() is False
+    """The sample's three GNSS RMSEs (rounded): the quadratic through them, and its width and optimum, by hand."""
+    rmse = {1.0: 0.435, 0.9: 0.488, 1.1: 0.517}
+    y0, y_low, y_high = (rmse[k] ** 2 for k in (1.0, 0.9, 1.1))
+    b = (y_high - y_low) / 0.2  # the quadratic through k - 1 = -0.1, 0, 0.1
+    c = (y_high + y_low - 2 * y0) / (2 * 0.1 ** 2)
+    width = GnssWidth.fit(rmse, 5.0, 18)
+    assert width is not None and (width.a, width.b, width.c) == pytest.approx((y0, b, c), rel=1e-9)  # c = 6.35
+    raw = (4 * 5.0 ** 2 / (18 * c)) ** 0.5  # a chi-square of 4 over 18 cameras at sigma 5 m: 0.935
+    assert width.raw_tolerance() == pytest.approx(raw, rel=1e-9) and width.tolerance() is None  # beyond 0.2
+    assert width.optimum() == pytest.approx(1 - b / (2 * c), rel=1e-9) and width.extrapolated() is False  # 0.988
     concave = GnssWidth.fit({1.0: 0.5, 0.9: 0.4, 1.1: 0.4}, 0.05, 18)
     assert concave is not None and concave.tolerance() is None and concave.optimum() is None
     assert GnssWidth.fit({1.0: 0.5, 0.9: None, 1.1: 0.4}, 0.05, 18) is None  # a failed fit: no GNSS part

@@ -11,6 +11,16 @@ import numpy as np
 import pycolmap
 import pytest
 from helpers import rotate_stored_pose, run_cli
+from independent_fit import (
+    AGREEMENT_M,
+    cv_rmse,
+    lsq_rmse,
+    model_centres,
+    oos_rmse,
+    prior_positions,
+    rmse,
+    umeyama_residuals,
+)
 from tolerance import assert_same_data
 
 from colmap_holdout import CAVEAT
@@ -24,11 +34,14 @@ from colmap_holdout.io.workspace import load_workspace, registered_names
 from colmap_holdout.sample import sample_workspace
 
 # The sample's kept figures come out of align's Sim3 fits (LAPACK SVD, last bits per CPU): compare them
-# through tests/tolerance.py (assert_same_data), never exactly.
+# through tests/tolerance.py (assert_same_data), never exactly. test_the_kept_sample_figures_are_derived derives
+# each one independently (tests/independent_fit.py: the pose priors in ECEF, pycolmap.estimate_sim3d, hashed folds).
 #: The sample's out-of-sample RMSE over the split's 2 held-out images.
 SAMPLE_OOS_RMSE_M = 0.5480519940529013
 #: The sample's cross-validation RMSE over its 18 images (10 folds, seed 42): the figure check judges.
 SAMPLE_CV_RMSE_M = 0.49265475249482116
+#: The sample's least-squares RMSE over its 18 images (align's rmse_m; no outlier, so also the consensus RMSE).
+SAMPLE_LSQ_RMSE_M = 0.43537489543844893
 
 
 def copy_sample(destination: Path) -> Path:
@@ -58,8 +71,8 @@ def deregister(reconstruction: pycolmap.Reconstruction, names: list[str]) -> Non
         reconstruction.deregister_frame(image.frame_id)
 
 
-def write_gnss_file(root: Path, bend_m: float = 0.0) -> Path:
-    """GNSS positions of every registered image: a known similarity of the camera centres, plus a bend.
+def bent_gnss(root: Path, bend_m: float = 0.0) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The registered names, their camera centres, and their GNSS in ENU metres: a known similarity, plus a bend.
 
     The bend adds ``bend_m * (east / half-extent)^2`` metres of height: a smooth, coherent
     distortion that no internal check can see.
@@ -70,12 +83,30 @@ def write_gnss_file(root: Path, bend_m: float = 0.0) -> Path:
     enu = 12.5 * centres + np.array([10.0, -20.0, 30.0])
     half = float(np.abs(enu[:, 0] - enu[:, 0].mean()).max())
     enu[:, 2] += bend_m * ((enu[:, 0] - enu[:, 0].mean()) / half) ** 2
+    return names, centres, enu
+
+
+def write_gnss_file(root: Path, bend_m: float = 0.0) -> Path:
+    """The GNSS of :func:`bent_gnss` as a ``name lat lon h`` file (full float precision)."""
+    names, _, enu = bent_gnss(root, bend_m)
     lat, lon, h = LocalFrame(46.84, -91.99, 200.0).geodetic(enu)
     path = root / "gnss.txt"
     lines = [f"{n} {float(la)!r} {float(lo)!r} {float(hh)!r}\n"
              for n, la, lo, hh in zip(names, lat, lon, h, strict=True)]
     path.write_text("".join(lines))
     return path
+
+
+def test_the_kept_sample_figures_are_derived() -> None:
+    """The pinned RMSEs, from the sample's pose priors and model alone, by an independent fit in ECEF."""
+    names, centres = model_centres(sample_workspace() / "sparse" / "0")
+    positions = prior_positions(sample_workspace() / "database.db")
+    gnss = np.array([positions[name] for name in names])
+    assert SAMPLE_LSQ_RMSE_M == pytest.approx(lsq_rmse(centres, gnss), abs=AGREEMENT_M)
+    assert SAMPLE_CV_RMSE_M == pytest.approx(cv_rmse(names, centres, gnss, seed=42, folds=10), abs=AGREEMENT_M)
+    held_out, oos = oos_rmse(names, centres, gnss, seed=42, fraction=0.1)
+    assert held_out == ["DJI_0019.JPG", "DJI_0021.JPG"]
+    assert SAMPLE_OOS_RMSE_M == pytest.approx(oos, abs=AGREEMENT_M)
 
 
 def test_sample_passes_with_tolerance_stated_and_caveat(capsys: pytest.CaptureFixture[str], tmp_path: Path,
@@ -175,8 +206,15 @@ def test_coherent_bend_fails_externally_while_internally_perfect(capsys: pytest.
         options=ReferenceOptions(gnss_file=write_gnss_file(root, bend_m=5.0))))
     assert bent.summary["confidence"] == 1.0 and bent.summary["findings"]["internal_consistency"] == PASS
     assert bent.summary["findings"]["external_accuracy"] == FAIL and bent.summary["verdict"] == FAIL
-    assert_same_data(bent.summary["oos_rmse_m"], 1.013743840251008, "oos_rmse_m")  # metres, 2 held-out images
-    assert_same_data(bent.parts["align"]["summary"]["rmse_m"], 1.1370800645798946, "rmse_m")  # the fit cannot absorb it
+    # The fit cannot absorb the bend: the Umeyama residuals of the centres against the bent GNSS, written out
+    # here (tests/independent_fit.py), in the ENU frame the file was written from (the tool's ENU frame has
+    # another origin: a rigid motion, which leaves a similarity's residuals unchanged).
+    names, centres, enu = bent_gnss(root, bend_m=5.0)
+    assert bent.parts["align"]["summary"]["rmse_m"] == pytest.approx(
+        rmse(umeyama_residuals(centres, enu, centres, enu)), abs=AGREEMENT_M)  # 1.137 m over all 20
+    held = np.isin(names, choose_holdout(names, 0.1, 42))
+    assert held.sum() == 2 and bent.summary["oos_rmse_m"] == pytest.approx(
+        rmse(umeyama_residuals(centres[~held], enu[~held], centres[held], enu[held])), abs=AGREEMENT_M)  # 1.014 m
 
 
 def test_failed_views_warn_and_no_evaluable_view_fails(synthetic_workspace: Callable[..., Path]) -> None:

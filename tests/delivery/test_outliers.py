@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import run_cli
-from test_check import copy_sample
+from test_check import SAMPLE_LSQ_RMSE_M, copy_sample
 from tolerance import assert_same_data
 
 from colmap_holdout.accuracy.align import AlignParameters, align_workspace
@@ -20,8 +20,9 @@ from colmap_holdout.io.workspace import load_workspace
 
 #: Degrees of latitude: 0.09 deg is about 10.0 km north.
 PLANTED_DLAT = 0.09
-#: The sample's nominal consensus RMSE (no outlier: the least-squares fit on all 18 images).
-NOMINAL_CONSENSUS_RMSE_M = 0.43537489543844893
+#: The sample's nominal consensus RMSE (no outlier: the least-squares fit on all 18 images), derived
+#: independently in test_check.py (test_the_kept_sample_figures_are_derived).
+NOMINAL_CONSENSUS_RMSE_M = SAMPLE_LSQ_RMSE_M
 
 
 def plant_prior_error(database: Path, name: str, dlat: float = PLANTED_DLAT) -> None:
