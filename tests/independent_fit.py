@@ -5,8 +5,9 @@ images' EXIF (PIL), taken to ECEF by the closed form of the WGS84 ellipsoid (no 
 and fitted with ``pycolmap.estimate_sim3d`` (model centres to ECEF). A similarity fit's
 residual norms do not depend on the Cartesian frame, so ECEF gives what the tool computes
 in its local ENU frame, up to round-off: measured 3e-11 m for the pose priors' LSQ and CV
-RMSE, 1e-10 m for EXIF's LSQ RMSE and 8e-10 m for its out-of-sample RMSE over two images. Folds and the split are hashed here too:
-``sha256(f"{seed}:{name}")`` rank order, fold ``rank mod 10``, the first ``round(0.1 n)`` held out.
+RMSE, 1e-10 m for EXIF's LSQ RMSE and 8e-10 m for its out-of-sample RMSE over two images.
+Folds and the split are hashed here too: ``sha256(f"{seed}:{name}")`` rank order, fold
+``rank mod 10``, the first ``round(0.1 n)`` held out.
 
 With a 25 m inlier threshold (5 x the consumer class sigma of 5 m) and residuals under
 1.2 m, every image of the sample is a consensus inlier in every fold, so the consensus fit
