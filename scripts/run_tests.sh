@@ -12,12 +12,20 @@ if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check -e ".[test
   cat "$VENV/install.log"
   exit 1
 fi
-# The HTML report test renders pages in headless Chromium; CI installs Debian's package,
-# elsewhere the test skips and says why.
-if [ "${CI:-}" = "true" ] && ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+# The HTML report test renders pages in headless Chromium. Under CI=true it must run: CI installs
+# Debian's package, a failed install stops here, and the test fails (not skips) without a browser.
+# Elsewhere the test skips and says why.
+if [ "${CI:-}" = "true" ] && ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/null 2>&1; then
   echo "== install chromium (CI)"
-  (apt-get update -qq && apt-get install -y -qq chromium) > "$VENV/apt.log" 2>&1 \
-    || { echo "chromium could not be installed (see $VENV/apt.log); the report test will skip"; }
+  if ! command -v apt-get >/dev/null 2>&1; then
+    echo "run_tests.sh: error: CI=true: no chromium and no apt-get to install it (the report test needs it)" >&2
+    exit 1
+  fi
+  if ! (apt-get update -qq && apt-get install -y -qq chromium) > "$VENV/apt.log" 2>&1; then
+    cat "$VENV/apt.log"
+    echo "run_tests.sh: error: CI=true: chromium could not be installed (log above; the report test needs it)" >&2
+    exit 1
+  fi
 fi
 echo "== ruff"
 "$VENV/bin/ruff" check colmap_holdout tests scripts benchmarks

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -19,10 +21,18 @@ from colmap_holdout.delivery.report.html import OUTPUT_NAME
 
 BRIGHTON_IMAGES = DATA / "brighton_beach" / "images"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed "
-                                    "(apt-get install -y chromium)")
+INSTALL = "apt-get install -y chromium"
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync")
+
+
+def require_chromium() -> str:
+    """The Chromium binary; without one the test skips, except under ``CI=true``, where it fails."""
+    if CHROMIUM is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"headless Chromium is missing under CI=true (scripts/run_tests.sh installs it: {INSTALL})")
+        pytest.skip(f"headless Chromium not installed ({INSTALL})")
+    return CHROMIUM
 
 
 def chromium(*args: str) -> subprocess.CompletedProcess[str]:
@@ -63,9 +73,20 @@ def test_page_without_gnss(capsys: pytest.CaptureFixture[str], synthetic_workspa
     assert not (root / "holdout_check.json").exists()
 
 
-@needs_chromium
+def test_a_missing_chromium_fails_under_ci(monkeypatch: pytest.MonkeyPatch) -> None:
+    """CI must not pass by skipping the browser test: there a missing Chromium is a failure."""
+    monkeypatch.setattr(sys.modules[__name__], "CHROMIUM", None)
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="missing under CI=true"):
+        require_chromium()
+    monkeypatch.delenv("CI")
+    with pytest.raises(pytest.skip.Exception, match="not installed"):
+        require_chromium()
+
+
 def test_chromium_renders_the_verdict_without_console_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    require_chromium()
     monkeypatch.chdir(tmp_path)
     images = ["--image_path", str(BRIGHTON_IMAGES)] if BRIGHTON_IMAGES.is_dir() else []  # the gimbal record
     assert run_cli(capsys, "report", "--sample", "--tolerance", "12", *images).code == 0
