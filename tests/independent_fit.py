@@ -1,6 +1,6 @@
 """The sample's camera GNSS figures derived here, independently of the tool: the numbers its tests pin.
 
-The GNSS positions are read straight from the database's pose priors (pycolmap) or the
+The GNSS positions are read straight from the database's pose priors (SQLite, read-only) or the
 images' EXIF (PIL), taken to ECEF by the closed form of the WGS84 ellipsoid (no pyproj),
 and fitted with ``pycolmap.estimate_sim3d`` (model centres to ECEF). A similarity fit's
 residual norms do not depend on the Cartesian frame, so ECEF gives what the tool computes
@@ -17,6 +17,7 @@ is the plain least-squares fit on the training images.
 from __future__ import annotations
 
 import hashlib
+import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -39,12 +40,19 @@ def ecef(lat_deg: float, lon_deg: float, height_m: float) -> np.ndarray:
 
 
 def prior_positions(database: Path) -> dict[str, np.ndarray]:
-    """Each image's pose-prior position (WGS84 in the sample) in ECEF, by image name."""
-    db = pycolmap.Database.open(str(database))
+    """Each image's pose-prior position (WGS84 in the sample) in ECEF, by image name.
+
+    Read with SQLite in read-only mode (``pycolmap.Database.open`` would rewrite the file): the
+    COLMAP 4 ``pose_priors`` table, a camera's prior (sensor type 0) holding its image id, the
+    position as three little-endian doubles (latitude, longitude, ellipsoidal height).
+    """
+    connection = sqlite3.connect(f"{database.resolve().as_uri()}?mode=ro", uri=True)
     try:
-        return {db.read_image(prior.corr_data_id.id).name: ecef(*prior.position) for prior in db.read_all_pose_priors()}
+        rows = connection.execute("SELECT images.name, pose_priors.position FROM pose_priors JOIN images ON "
+                                  "pose_priors.corr_data_id = images.image_id WHERE corr_sensor_type = 0").fetchall()
     finally:
-        db.close()
+        connection.close()
+    return {name: ecef(*np.frombuffer(blob, dtype="<f8")) for name, blob in rows}
 
 
 def exif_positions(images: Path, names: list[str]) -> dict[str, np.ndarray]:
