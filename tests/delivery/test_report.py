@@ -77,11 +77,13 @@ def test_a_missing_chromium_fails_under_ci(monkeypatch: pytest.MonkeyPatch) -> N
     """CI must not pass by skipping the browser test: there a missing Chromium is a failure."""
     monkeypatch.setattr(sys.modules[__name__], "CHROMIUM", None)
     monkeypatch.setenv("CI", "true")
-    with pytest.raises(pytest.fail.Exception, match="missing under CI=true"):
+    with pytest.raises(BaseException) as under_ci:  # catches a skip too, which must not happen here
         require_chromium()
+    assert isinstance(under_ci.value, pytest.fail.Exception) and "missing under CI=true" in str(under_ci.value)
     monkeypatch.delenv("CI")
-    with pytest.raises(pytest.skip.Exception, match="not installed"):
+    with pytest.raises(BaseException) as elsewhere:
         require_chromium()
+    assert isinstance(elsewhere.value, pytest.skip.Exception) and "not installed" in str(elsewhere.value)
 
 
 def test_chromium_renders_the_verdict_without_console_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path,
