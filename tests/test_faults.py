@@ -331,6 +331,10 @@ def test_remap_that_maps_nothing_is_no_stability_result(monkeypatch: pytest.Monk
         run = run_cli(capsys, "remap", root, "--train-only", "-o", tmp_path / "out")
     document = json.loads((tmp_path / "out" / "holdout_stability.json").read_text())
     assert document["status"] != "ok" and document["summary"]["confidence"] is None, (run.code, document["status"])
+    # docs/reliability.md: exit 3, no score, on a plain line (not an error) and without a traceback.
+    assert (run.code, run.stderr.strip().splitlines()[-1]) == (
+        3, "colmap-holdout: remap: the mapper registered no model: no stability score (never a pass)"), run.stderr
+    assert "Traceback" not in run.stderr
 
 
 def score_internal_error(mp: pytest.MonkeyPatch, _: Path) -> None:

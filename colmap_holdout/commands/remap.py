@@ -172,4 +172,4 @@ def remap(workspace: Path | None, input_path: Path | None, database_path: Path |
     if not quiet:
         render(console, result, output)
     if result.status != STATUS_OK:
-        raise NoEvaluableViewsError(result.notes[0] if result.notes else "no stability score")
+        raise NoEvaluableViewsError(f"remap: {result.notes[0] if result.notes else 'no stability score'}")

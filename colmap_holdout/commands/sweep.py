@@ -223,7 +223,8 @@ def finish(console: Console, result: Result, output: Path, json_target: str | No
     if not quiet:
         render(console, result, output)
     if result.status != STATUS_OK:
-        raise NoEvaluableViewsError(f"no {rows} of the sweep has an evaluable score (see the reasons in the table)")
+        raise NoEvaluableViewsError(f"sweep: no {rows} of the sweep has an evaluable score (see the reasons in the "
+                                    "table)")
 
 
 def truth_list(text: str) -> tuple[float, ...]:
