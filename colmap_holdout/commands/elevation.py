@@ -99,7 +99,9 @@ def elevation(product_files: tuple[Path, ...], checkpoints: tuple[str, ...],
         common.echo_written(console, destination, quiet)
         if report is not None:
             console.print(f"wrote {click.format_filename(str(report))}")
+    message = f"elevation: {verdict} (" + "; ".join(
+        f"{e['surface']} {e['verdict']}" for e in result.summary["elevation"]) + ")"
     if verdict == FAIL:
-        raise CheckFailedError(f"elevation: {verdict}")
+        raise CheckFailedError(message)
     if verdict == UNVERIFIED:
-        raise UnverifiedError(f"elevation: {verdict}")
+        raise UnverifiedError(message)

@@ -157,3 +157,15 @@ def test_a_surface_in_a_coarse_datum_is_named_on_the_3d_points() -> None:
     assert not any("NAD83" in w for w in loose.warnings)  # 4 m is within a tenth of 50 m
     exact = points_finding({**DEPTH, **SURFACE_GOOD, "surface_transform": wgs84.to_dict()}, 0.01)
     assert not any("goes to WGS84" in w for w in exact.warnings)
+
+
+def test_a_capture_without_camera_gnss_says_so() -> None:
+    """Georeferenced by its GCPs, a capture has no camera GNSS: "no camera GNSS", never "the camera GNSS not at all"."""
+    gcp_only = {**DEPTH, "depth_gnss_n": 0, "depth_gnss_sigma_m": None, "focal_gnss_optimum": None,
+                "depth_offset_gnss_m": None}
+    finding = points_finding(gcp_only, 1.0)
+    assert finding.verdict == UNVERIFIED and "camera GNSS not at all" not in finding.headline
+    assert finding.headline.startswith("the images fix the depth scale to +-6.03 m, no camera GNSS, together "
+                                       "+-6.02 m: not within the tolerance 1 m")
+    with_gnss = points_finding({**DEPTH, "depth_gnss_n": 18}, 1.0).headline
+    assert "the images fix the depth scale to +-6.03 m, the camera GNSS not at all, together" in with_gnss

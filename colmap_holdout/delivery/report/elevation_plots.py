@@ -106,7 +106,7 @@ def checkpoint_map(entry: dict[str, Any], rows: Sequence[dict[str, Any]], svg_id
         colour = dz_colour(float(dz), bound) if dz is not None else "none"
         parts.append(marker(str(row["state"]), bool(row.get("vegetated")), SIZE / 2 + (e - cx) * scale,
                             SIZE / 2 - (n - cy) * scale, colour, marker_label(row), f"cp {escape(str(row['state']))}"))
-    parts.append(scale_bar(extent, scale, SIZE, MARGIN, horizontal_unit(frame), short_frame(frame)))
+    parts.append(scale_bar(extent, scale, SIZE, MARGIN, short_frame(frame), horizontal_unit(frame)))
     x0 = SIZE + 16
     parts.append(f'<text x="{x0}" y="48" font-size="11">dz = surface minus survey (m)</text>{colour_bar(x0)}'
                  f'<text x="{x0 + 24}" y="68" font-size="11">{escape(f"{bound:+.3g}")} m and above</text>'

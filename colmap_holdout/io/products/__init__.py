@@ -8,7 +8,7 @@ the ``surface`` extra, imported when a reader runs.
 
 from colmap_holdout.io.products.cloud import CloudHeader, CloudPoints, cloud_header, read_cloud_near
 from colmap_holdout.io.products.crs import product_crs
-from colmap_holdout.io.products.extra import EXTRA_HINT, import_extra
+from colmap_holdout.io.products.extra import import_extra
 from colmap_holdout.io.products.find import DELIVERY_PRODUCTS, find_products, product_kind
 from colmap_holdout.io.products.geotiff import (
     GridHeader,
@@ -23,7 +23,6 @@ from colmap_holdout.io.products.las import check_las_header
 
 __all__ = [
     "DELIVERY_PRODUCTS",
-    "EXTRA_HINT",
     "CloudHeader",
     "CloudPoints",
     "GridHeader",

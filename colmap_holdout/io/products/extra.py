@@ -6,8 +6,7 @@ import importlib
 from typing import Any
 
 from colmap_holdout.errors import BadInputError
-
-EXTRA_HINT = "pip install 'colmap-holdout[surface]'"
+from colmap_holdout.meta import install_hint
 
 
 def import_extra(module: str, what: str = "--reference-surface") -> Any:
@@ -15,4 +14,4 @@ def import_extra(module: str, what: str = "--reference-surface") -> Any:
     try:
         return importlib.import_module(module)
     except ImportError:
-        raise BadInputError(f"{what} needs {module} (the 'surface' extra): {EXTRA_HINT}") from None
+        raise BadInputError(f"{what} needs {module} (the 'surface' extra): {install_hint('surface')}") from None
