@@ -48,7 +48,7 @@ def test_this_checkout_gets_the_source_hint() -> None:
 def test_every_extra_message_uses_the_helper(extra: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """With the extra's module unimportable (``sys.modules[name] = None``), the message carries the helper's hint."""
     if extra == "surface":
-        from colmap_holdout.accuracy.points.surface import import_extra
+        from colmap_holdout.io.products import import_extra
 
         monkeypatch.setitem(sys.modules, "laspy", None)
         call = lambda: import_extra("laspy")  # noqa: E731

@@ -245,3 +245,23 @@ def test_image_marked_checkpoints_test_the_products_and_control_points_never(
     assert len(rows) == 12
     assert {states[f"cp{k:02d}"] for k in range(6, 12)} == {"control"}
     assert all(states[f"cp{k:02d}"] != "control" for k in range(6))
+
+
+def test_survey_shots_in_a_coarse_datum_warn_on_the_3d_points(files: dict[str, Path], tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """NAD83 State Plane (EPSG:2251, feet) goes to WGS84 through a 4 m zero shift, which no fit absorbs here."""
+    from pyproj import CRS, Transformer
+
+    rows = [line.split(",") for line in files["shots"].read_text().splitlines()[2:]]
+    east, north, height = (np.array([float(r[k]) for r in rows]) for k in (1, 2, 3))
+    feet = CRS.from_epsg(2251).axis_info[0].unit_conversion_factor
+    x, y = Transformer.from_crs("EPSG:32615", "EPSG:2251", always_xy=True).transform(east, north)
+    plane = tmp_path / "state_plane.csv"
+    plane.write_text("EPSG:2251\nname,easting,northing,elevation\n" + "".join(
+        f"{r[0]},{float(x[k])!r},{float(y[k])!r},{float(height[k] / feet)!r}\n" for k, r in enumerate(rows)))
+    _, document = check(capsys, "--sample", "--checkpoints", plane)
+    points = entry(document, "points3D")
+    warning = points["warnings"][points["warning_codes"].index("coarse_datum")]
+    assert "NAD83 to WGS 84 (1)" in warning and "stated accuracy 4 m" in warning
+    _, plain = check(capsys, "--sample", "--checkpoints", files["shots"])
+    assert "coarse_datum" not in entry(plain, "points3D")["warning_codes"]  # WGS84 UTM: exact

@@ -20,7 +20,7 @@ import pytest
 from georeferenced import Sample, read_sample, write_survey_points
 from helpers import cli_exit_code, run_cli
 from test_check import copy_sample
-from test_report import chromium, needs_chromium
+from test_report import chromium, require_chromium
 
 from colmap_holdout.delivery.report.elevation_plots import colour_bound, histogram_edges
 from colmap_holdout.delivery.report.elevation_section import elevation_section
@@ -214,8 +214,8 @@ def test_colour_bound_and_histogram_edges() -> None:
     assert len(single) == 2 and single[0] <= 0.5 <= single[-1]
 
 
-@needs_chromium
 def test_chromium_renders_the_section(sample_page: tuple[str, dict, Path], tmp_path: Path) -> None:
+    require_chromium()
     page, _, path = sample_page
     dom = chromium("--dump-dom", path.as_uri())
     assert dom.returncode == 0, dom.stderr[-2000:]

@@ -37,6 +37,7 @@ from colmap_holdout.accuracy.elevation.result import CLOUD, POINTS3D, SurfaceInf
 from colmap_holdout.accuracy.elevation.states import ElevationSettings, SurfaceCheckpoints
 from colmap_holdout.accuracy.elevation.survey_points import GCP_LIST
 from colmap_holdout.accuracy.elevation.tin import cloud_read_radius_m, tin_heights
+from colmap_holdout.accuracy.gnss.datum import coarse_warning, inspect_transform
 from colmap_holdout.accuracy.gnss.frames import LocalFrame, parse_crs
 from colmap_holdout.errors import BadInputError
 
@@ -47,6 +48,8 @@ Array = NDArray[np.float64]
 #: Model coordinates (n, 3) to ENU metres: the 3D points' transform.
 ToEnu = Callable[[Array], Array]
 PRODUCT_OPTION = "--product"
+#: The warning code of a survey point file whose datum goes to WGS84 coarsely (issue 32's datum rule).
+COARSE_DATUM = "coarse_datum"
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,29 @@ def georeferenced_product(request: ProductRequest, sets: Sequence[CheckShots], s
     return evaluate_surface(info, checkpoints, heights, settings), distances
 
 
+def datum_warnings(sets: Sequence[CheckShots], frame: LocalFrame, tolerance_m: float) -> list[str]:
+    """SPEC "Coarse datum transforms": a survey point file whose CRS goes to WGS84 (the 3D points' frame)
+    through a transformation coarser than a tenth of the tolerance; no fit absorbs its constant shift."""
+    warnings = []
+    for shots in sets:
+        if shots.kind == GCP_LIST or not len(shots):  # a gcp_list.txt's transformation is judged with the GCPs
+            continue
+        transform = inspect_transform(shots.crs, f"--checkpoints {Path(shots.source).name}", frame.lon0, frame.lat0)
+        warning = coarse_warning(transform, tolerance_m, "between the surveyed heights and the 3D points")
+        warnings += [warning] if warning else []
+    return warnings
+
+
+def with_datum_warnings(result: SurfaceResult, sets: Sequence[CheckShots], frame: LocalFrame,
+                        tolerance_m: float) -> SurfaceResult:
+    """The result with a ``coarse_datum`` warning for each survey point file in a coarse datum."""
+    found = datum_warnings(sets, frame, tolerance_m)
+    if not found:
+        return result
+    return dataclasses.replace(result, warnings=(*result.warnings, *found),
+                               warning_codes=(*result.warning_codes, *[COARSE_DATUM] * len(found)))
+
+
 def unique_names(products: Sequence[ProductRequest]) -> list[ProductRequest]:
     """The products with a distinct ``name`` each: a file name, with its folder where two share one."""
     names = [p.path.name for p in products]
@@ -223,7 +249,8 @@ def elevation_test(sets: Sequence[CheckShots], model: ModelFrame | None, product
     if model is not None:
         enu = [in_enu(s, model.frame) for s in sets]
         checkpoints = combined(sets, enu)
-        results.append(points3d_surface(model, checkpoints, settings))
+        results.append(with_datum_warnings(points3d_surface(model, checkpoints, settings), sets, model.frame,
+                                           settings.vertical_tolerance_m))
         if len(model.cameras_enu):
             centre = np.median(model.cameras_enu, axis=0)
             for index, xyz in enumerate(enu):
