@@ -68,6 +68,12 @@ class NearQueries:
     first: NDArray[np.int64] = field(repr=False)
     count: NDArray[np.int64] = field(repr=False)
     members: NDArray[np.int64] = field(repr=False)
+    #: The queries' x and y, each contiguous (gathered per candidate point).
+    columns: tuple[Array, Array] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "columns", (np.ascontiguousarray(self.queries[:, 0]),
+                                             np.ascontiguousarray(self.queries[:, 1])))
 
     @property
     def empty(self) -> bool:
@@ -83,24 +89,33 @@ class NearQueries:
 
     def inside(self, x: Array, y: Array, query: NDArray[np.int64]) -> NDArray[np.bool_]:
         """Whether each float64 position lies within the radius of its query."""
-        dx, dy = x - self.queries[query, 0], y - self.queries[query, 1]
+        dx, dy = x - self.queries_x[query], y - self.queries_y[query]
         return dx * dx + dy * dy <= self.radius * self.radius
+
+    @property
+    def queries_x(self) -> Array:
+        return self.columns[0]
+
+    @property
+    def queries_y(self) -> Array:
+        return self.columns[1]
 
     def within(self, x: Array, y: Array, codes: NDArray[np.int32]) -> NDArray[np.bool_]:
         """The exact test of positions whose cells are near one query (its index) or several (SHARED - k)."""
         single = codes >= 0
         if single.all():
             return self.inside(x, y, codes.astype(np.int64))
-        ok = np.zeros(len(x), dtype=bool)
-        ok[single] = self.inside(x[single], y[single], codes[single].astype(np.int64))
         shared = np.flatnonzero(~single)
         row = SHARED - codes[shared].astype(np.int64)
-        count = self.count[row]
+        first = codes.astype(np.int64)
+        first[shared] = self.members[self.first[row]]  # a shared cell's first query, then the others below
+        ok = self.inside(x, y, first)
+        count = self.count[row] - 1
         point = np.repeat(shared, count)
         ends = np.cumsum(count)
-        rank = np.arange(ends[-1]) - np.repeat(ends - count, count)
+        rank = np.arange(ends[-1]) - np.repeat(ends - count, count) + 1
         hits = self.inside(x[point], y[point], self.members[np.repeat(self.first[row], count) + rank])
-        ok[shared] = np.logical_or.reduceat(hits, ends - count)
+        ok[shared] |= np.logical_or.reduceat(hits, ends - count)
         return ok
 
 
