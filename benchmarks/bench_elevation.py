@@ -11,8 +11,8 @@ ratio is each round's, the median over the rounds (the machine is shared):
 - ``laz``: :func:`read_cloud_near` of a 20-million-point LAZ (UTM 17N, 50 points per m^2,
   point format 3 as PDAL writes for ODM) for 1000 checkpoints at a 3 m radius, against
   laspy's own chunked read of the same file (every chunk decompressed, nothing kept).
-  Target: at most 1.3x, and under 300 MB of peak memory above the start (the peak RSS of
-  a fresh subprocess, ``resource.getrusage``, minus its RSS before the read).
+  Target: at most 1.3x, and under 300 MB of peak memory above the start (in a fresh
+  subprocess, the peak RSS, VmHWM reset just before the read, minus the RSS then).
 - ``ply``: :func:`read_cloud_near` of a float32 PLY of as many points (COLMAP's fused.ply
   layout: x, y, z, normals, colours) against ``numpy.fromfile`` of its vertex block.
   Target: at most 1.3x.
@@ -192,16 +192,20 @@ def ratio_report(label: str, times: list[tuple[float, ...]], target: float) -> b
 def peak_memory_mb(code: str) -> dict[str, float]:
     """Run ``code`` in a fresh interpreter; it prints a JSON object, to which the peak RSS above its start is added.
 
-    ``code`` sets ``start`` (RSS in bytes before the measured part) with :func:`rss_now`.
+    ``code`` calls ``reset()`` before the measured part: it notes the RSS and resets the
+    peak (``/proc/self/clear_refs``), so the peak (VmHWM) afterwards is the measured part's.
     """
-    script = ("import json, resource, sys\n"
-              "def rss_now():\n"
-              "    with open('/proc/self/statm') as f:\n"
-              "        import os\n"
-              "        return int(f.read().split()[1]) * os.sysconf('SC_PAGE_SIZE')\n"
+    script = ("import json, sys\n"
+              "def status(key):\n"
+              "    with open('/proc/self/status') as f:\n"
+              "        return next(int(line.split()[1]) * 1024 for line in f if line.startswith(key + ':'))\n"
+              "def reset():\n"
+              "    global start\n"
+              "    with open('/proc/self/clear_refs', 'w') as f:\n"
+              "        f.write('5')\n"
+              "    start = status('VmRSS')\n"
               + code +
-              "\npeak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024\n"
-              "result['peak_above_start_mb'] = (peak - start) / 1e6\n"
+              "\nresult['peak_above_start_mb'] = (status('VmHWM') - start) / 1e6\n"
               "print(json.dumps(result))\n")
     answer = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO, check=False)
     if answer.returncode:
@@ -242,7 +246,7 @@ def bench_laz(points: int, count: int) -> bool:
         "from colmap_holdout.io.products import read_cloud_near\n"
         "import laspy, lazrs, scipy.spatial, pyproj\n"
         f"queries = checkpoints(CHECKPOINTS, side_m({points}), 10)\n"
-        "start = rss_now()\n"
+        "reset()\n"
         f"kept = read_cloud_near(Path({str(path)!r}), queries, CLOUD_RADIUS_M)\n"
         "result = {'kept': len(kept.xyz)}\n")
     ok = memory["peak_above_start_mb"] < TARGET_LAZ_MB
@@ -290,7 +294,7 @@ def bench_geotiff(count: int) -> bool:
         "from colmap_holdout.io.products import read_grid_near\n"
         "import rasterio, pyproj\n"
         f"queries = checkpoints(GRID_CHECKPOINTS, {side!r}, 12)\n"
-        "start = rss_now()\n"
+        "reset()\n"
         "began = time.perf_counter()\n"
         f"grid = read_grid_near(Path({str(path)!r}), queries, GRID_RADIUS_M)\n"
         "result = {'seconds': time.perf_counter() - began, 'windows': sum(w is not None for w in grid.windows)}\n")
