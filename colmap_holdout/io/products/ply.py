@@ -22,8 +22,8 @@ from colmap_holdout.io.products.near import ChunkBinner, NearQueries, near_queri
 
 Array = NDArray[np.float64]
 
-#: Points per chunk: the chunk's columns and binning buffers (about 0.8 MB) stay in the cache while it is binned.
-CHUNK_POINTS = 1 << 15
+#: Points per chunk (measured: 2^17 is faster than 2^15 or 2^19, and lets two threads overlap).
+CHUNK_POINTS = 1 << 17
 #: Threads that scan a file of at least THREADED_POINTS points (each over its share of the chunks).
 THREADS = max(1, min(2, os.cpu_count() or 1))
 THREADED_POINTS = 1 << 21
