@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Elevation at surveyed points: what reading the products costs (SPEC "Speed and memory").
 
-    python benchmarks/bench_elevation.py [--section laz ply geotiff] [--points 20000000] [--rounds 3]
+    python benchmarks/bench_elevation.py [--section laz ply geotiff interpolation] [--points 20000000] [--rounds 3]
 
 Each section is one function, run by ``main`` in turn; the files are generated once into
 ``benchmarks/.cache`` (gitignored; a 20-million-point LAZ takes a few minutes to write) and
@@ -18,6 +18,9 @@ ratio is each round's, the median over the rounds (the machine is shared):
   Target: at most 1.3x.
 - ``geotiff``: :func:`read_grid_near` of a 20,000 x 20,000 float32 DSM (tiled, deflate,
   as ODM writes it) for 100 checkpoints at a 1 m radius. Target: within 1 s and 100 MB.
+- ``interpolation`` (``bench_elevation_interp.py``): 1000 checkpoints on a cloud of 50 points
+  per m^2, once read: the TIN heights against the floor of one k-d tree query and one
+  64-point Delaunay per checkpoint, measured in the same run. Target: at most 1.5x.
 
 The script prints the figures and ratios and exits 1 when a target is missed or cannot run.
 """
@@ -35,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_elevation_interp import bench_interpolation
 
 from colmap_holdout.io.products import read_cloud_near, read_grid_near
 
@@ -314,9 +318,13 @@ def bench_geotiff(count: int) -> bool:
     return ok_time and ok_memory
 
 
+#: The sections, in the order they run: the readers, then the heights once the points are read.
+SECTIONS = ("laz", "ply", "geotiff", "interpolation")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--section", nargs="+", choices=["laz", "ply", "geotiff"], default=["laz", "ply", "geotiff"])
+    parser.add_argument("--section", nargs="+", choices=list(SECTIONS), default=list(SECTIONS))
     parser.add_argument("--points", type=int, default=20_000_000, help="points of the LAZ and the PLY")
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
@@ -324,6 +332,7 @@ def main() -> int:
         "laz": lambda: bench_laz(args.points, args.rounds),
         "ply": lambda: bench_ply(args.points, args.rounds),
         "geotiff": lambda: bench_geotiff(args.rounds),
+        "interpolation": lambda: bench_interpolation(repeats=args.rounds),
     }
     missed = []
     for name in args.section:

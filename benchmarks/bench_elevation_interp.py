@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -83,13 +84,10 @@ def floor_after_build(tree: Any, points: np.ndarray, queries: np.ndarray) -> Non
         Delaunay(points[nearest, :2] - query)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--checkpoints", type=int, default=1000)
-    parser.add_argument("--density", type=float, default=50.0, help="points per m^2")
-    parser.add_argument("--radius", type=float, default=3.0, help="metres kept around each checkpoint")
-    parser.add_argument("--repeats", type=int, default=3)
-    args = parser.parse_args()
+def bench_interpolation(checkpoints: int = 1000, density: float = 50.0, radius: float = 3.0,
+                        repeats: int = 3) -> bool:
+    """The TIN, grid and plane heights against the floor, printed; whether the TIN is within its target."""
+    args = argparse.Namespace(checkpoints=checkpoints, density=density, radius=radius, repeats=repeats)
     queries, points, classes = scene(args.checkpoints, args.density, args.radius)
     print(f"cloud: {len(points):,} points within {args.radius:g} m of {len(queries)} checkpoints at "
           f"{args.density:g} points/m^2 (E {queries[:, 0].min():,.0f}.., N {queries[:, 1].min():,.0f}..)")
@@ -136,7 +134,18 @@ def main() -> None:
     print(f"{'plane_heights (1/10 points)':>28} {plane:7.3f}")
     verdict = "within" if tin / base <= TARGET else "BEYOND"
     print(f"target: tin_heights at most {TARGET}x the floor: {tin / base:.2f}x, {verdict}")
+    return tin / base <= TARGET
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--checkpoints", type=int, default=1000)
+    parser.add_argument("--density", type=float, default=50.0, help="points per m^2")
+    parser.add_argument("--radius", type=float, default=3.0, help="metres kept around each checkpoint")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    return 0 if bench_interpolation(args.checkpoints, args.density, args.radius, args.repeats) else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
