@@ -265,3 +265,29 @@ def test_survey_shots_in_a_coarse_datum_warn_on_the_3d_points(files: dict[str, P
     assert "NAD83 to WGS 84 (1)" in warning and "stated accuracy 4 m" in warning
     _, plain = check(capsys, "--sample", "--checkpoints", files["shots"])
     assert "coarse_datum" not in entry(plain, "points3D")["warning_codes"]  # WGS84 UTM: exact
+
+
+def test_a_fused_cloud_is_tested_only_beside_the_scored_model(files: dict[str, Path], tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    """COLMAP's dense/fused.ply is in the model frame of dense/sparse: tested when that is the scored model."""
+    import shutil
+
+    import pycolmap
+    from helpers import rotate_stored_pose
+    from test_report_elevation import write_fused
+
+    workspace = shutil.copytree(sample_workspace(), tmp_path / "ws")
+    write_fused(workspace)
+    _, same = check(capsys, workspace, "--checkpoints", files["shots"])
+    fused = entry(same, "fused.ply")
+    assert fused["kind"] == "cloud" and fused["frame"].startswith("ENU metres, through the camera similarity")
+    assert fused["n_measured"] + fused["n_steep"] + fused["n_no_surface"] == 30
+    dense = pycolmap.Reconstruction(str(workspace / "dense" / "sparse"))
+    rotate_stored_pose(dense, sorted(dense.image(i).name for i in dense.reg_image_ids())[0], [0.0, 0.0, 1.0])
+    dense.write_binary(str(workspace / "dense" / "sparse"))
+    _, other = check(capsys, workspace, "--checkpoints", files["shots"])
+    assert "fused.ply" not in {e["surface"] for e in other["summary"]["elevation"]}
+    assert other["summary"]["products_untested"] == [
+        {"product": str(workspace / "dense" / "fused.ply"),
+         "reason": "dense/sparse is not the scored model (other images or poses)"}]
+    assert other["summary"]["findings"]["products"] == "UNVERIFIED"
