@@ -1,6 +1,9 @@
 site_name: colmap-holdout
 site_description: Track-leakage-free hold-out self-validation and external accuracy checks for COLMAP reconstructions
 docs_dir: docs
+# The included outputs are not pages of their own.
+exclude_docs: |
+  outputs/
 theme:
   name: material
   features:
@@ -23,6 +26,11 @@ markdown_extensions:
   - attr_list
   - pymdownx.highlight
   - pymdownx.superfences
+  # Command outputs are written by scripts/docs_outputs.py into docs/outputs/ and included
+  # inside the pages' code fences: --8<-- "outputs/NAME.txt". A missing file fails the build.
+  - pymdownx.snippets:
+      base_path: [docs]
+      check_paths: true
 nav:
   - Home: index.md
   - Walkthroughs:
