@@ -31,7 +31,7 @@ class Step:
     command: str
     keep: tuple[Selector | str, ...] = ()
     exit: int = 0
-    shown: bool = True
+    prompt: bool = True
 
 
 @dataclass(frozen=True)
@@ -58,14 +58,107 @@ class Entry:
     timeout: float = 1800.0
 
 
-#: The last lines of a check: the panel's end, what was written, the verdict line.
+#: The headline of every finding of a check panel, and the panel's sections.
+FINDINGS = r"^(Completeness|Internal consistency|External accuracy|3D points|Products|warnings):|^$"
+#: The end of a check: the panel's last rule, what was written, the verdict line.
 CHECK_END = Span(r"^╰", None)
+#: A check panel from its title to its warnings.
+PANEL = Span(r"^╭─ CHECK", r"^warnings:")
+
+
+def finding(name: str) -> Span:
+    """One finding of a check panel: its headline and its lines."""
+    return Span(f"^{name}:", FINDINGS)
+
+
+def title() -> Span:
+    """A check panel's title and its summary line(s), up to the first blank line."""
+    return Span(r"^╭─ CHECK", r"^$")
+
+
+#: Three deliveries of the sample for the batch: as it is, one camera's GNSS tag 3.8 km off, a cut model file.
+DELIVERIES = """\
+SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
+mkdir deliveries && for f in flight01 flight02 flight03; do cp -r "$SAMPLE" deliveries/$f; done
+head -c 1000 "$SAMPLE/sparse/0/points3D.bin" > deliveries/flight03/sparse/0/points3D.bin
+python - <<'EOF'
+import sqlite3, numpy as np
+db = sqlite3.connect("deliveries/flight02/database.db")
+pid, blob = db.execute("SELECT pose_prior_id, position FROM pose_priors JOIN images "
+                       "ON corr_data_id = image_id WHERE name = 'DJI_0030.JPG'").fetchone()
+lat_lon_alt = np.frombuffer(blob, dtype="<f8").copy()
+lat_lon_alt[1] += 0.05  # 0.05 degrees east: 3.8 km
+db.execute("UPDATE pose_priors SET position = ? WHERE pose_prior_id = ?", (lat_lon_alt.tobytes(), pid))
+db.commit()
+EOF"""
+
+SURFACE = "python scripts/synthetic_surface.py {name} \\\n    --centre 46.84266,-91.99400 --height {height} --crs EPSG:32615"
+IMAGES = "../shared/data/brighton_beach/images"
 
 FIXTURES: dict[str, Fixture] = {
     "gcps": Fixture(("python scripts/sample_checkpoints.py gcp_list.txt",)),
+    "control": Fixture(("python scripts/sample_checkpoints.py gcp_list.txt --without-gnss sample_nognss "
+                        "--utm-delivery delivery_utm",)),
+    "deliveries": Fixture((DELIVERIES,)),
 }
 
 ENTRIES: tuple[Entry, ...] = (
-    Entry("check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
-        Span(r"^╭─ CHECK", r"^Internal consistency:"), CHECK_END)),)),
+    # docs/walkthroughs/colmap-delivery.md
+    Entry("check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(PANEL, CHECK_END)),)),
+    Entry("align_sample", (Step("colmap-holdout align --sample", keep=(
+        Span("^absolute accuracy", "in-sample robust RMSE"), "^│ GNSS sigma", "^│ consensus inlier",
+        "^│ CV out-of-sample RMSE / median", Span("^┏", "DJI_0020"), "DJI_0030", Line("DJI_0035", after=1),
+        Span("^3D points: the depth scale", "k 0.9"), "^│ focal_tolerance_gnss", "^│ camera GNSS optimum",
+        "^│ focal_tolerance \\(combined", "^│ depth_uncertainty", "^wrote ")),)),
+    Entry("sample_checkpoints", (Step("python scripts/sample_checkpoints.py gcp_list.txt"),
+                                 Step("head -3 gcp_list.txt")), fast=True),
+    Entry("align_sample_gcps", (Step("colmap-holdout align --sample --gcps gcp_list.txt \\\n"
+                                     "    --checkpoint-accuracy 0.02,0.03", keep=(
+        Span("^ground-control points", "cp03"), Line("cp24", after=1),
+        Span("^survey statistics: GCP checkpoints", "^survey statistics: cameras"),
+        Line("^note: GCP errors"), Line("^note: the camera GNSS is consumer"),
+        Span("GCP reference: ", "^GSD:"), "^wrote ")),), fixtures=("gcps",), width=96),
+    Entry("check_sample_gcps", (Step("colmap-holdout check --sample --gcps gcp_list.txt", keep=(
+        title(), finding("3D points"), Line("External accuracy: the camera GNSS is consumer"), CHECK_END)),),
+        fixtures=("gcps",)),
+    Entry("report_sample_gcps", (Step("colmap-holdout report --sample --gcps gcp_list.txt --output sample_report.html"),),
+          fixtures=("gcps",)),
+    Entry("sample_checkpoints_control", (Step("python scripts/sample_checkpoints.py gcp_list.txt \\\n"
+                                              "    --without-gnss sample_nognss --utm-delivery delivery_utm"),),
+          fast=True),
+    Entry("check_nognss_checkpoints", (Step("colmap-holdout check sample_nognss --gcps gcp_list.txt \\\n"
+                                            "    --checkpoints cp00,cp05,cp10,cp15,cp20 --tolerance 0.5", keep=(
+        title(), finding("External accuracy"), finding("3D points"), "Completeness: GCP\\(s\\) in cells",
+        CHECK_END)),), fixtures=("control",)),
+    Entry("check_utm_delivered", (Step("colmap-holdout check delivery_utm --model-frame EPSG:32615 \\\n"
+                                       "    --gcps gcp_list.txt --tolerance 0.5", exit=5, keep=(
+        title(), Span("^Completeness:", "^GSD:"), finding("External accuracy"), finding("3D points"),
+        CHECK_END)),), fixtures=("control",)),
+    Entry("surface_flat160", (Step(SURFACE.format(name="flat160.tif", height=160)),
+                              Step("colmap-holdout check --sample --reference-surface flat160.tif", exit=1,
+                                   keep=(title(), Span("^3D points:", "^the images fix"), CHECK_END)))),
+    Entry("surface_ground", (Step(SURFACE.format(name="ground.tif", height=152.55)),
+                             Step("colmap-holdout check --sample --reference-surface ground.tif", exit=1,
+                                  keep=(Span("^3D points:", "^the images fix"),)),
+                             Step("colmap-holdout check --sample --reference-surface ground.tif --tolerance 1.5",
+                                  keep=(Span(r"^╭─ CHECK", "^$"), Span("^3D points:", "^tolerance"))))),
+    Entry("batch_deliveries", (Step(DELIVERIES, prompt=False),), fast=True),
+    Entry("batch_loop", (Step('for w in deliveries/*/; do\n'
+                              '    colmap-holdout check "$w" -q --no-depth-profile; echo "$w exit $?"\n'
+                              'done'),), fixtures=("deliveries",)),
+    Entry("batch_workers", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv", exit=1),),
+          fixtures=("deliveries",), width=132),
+    Entry("batch_csv", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv -q", exit=1),
+                        Step("cat summary.csv")), fixtures=("deliveries",)),
+    Entry("batch_rerun", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv -q", exit=1,
+                               prompt=True),
+                          Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv \\\n"
+                               "    --force --skip-done -q", exit=1),
+                          Step("cut -d, -f1,3,20 summary.csv")), fixtures=("deliveries",)),
+    Entry("check_sample_3gsd", (Step(f"colmap-holdout check --sample --image_path {IMAGES} \\\n"
+                                     "    --tolerance 3gsd", exit=1, keep=(
+        PANEL, Line("Completeness: 18.1%"), Line("External accuracy: DJI_0024"), Line("3D points: barometric"),
+        CHECK_END)),), data=("brighton_beach/images",)),
+    Entry("report_sample_images", (Step(f"colmap-holdout report --sample --image_path {IMAGES} \\\n"
+                                        "    --output survey_report.html"),), data=("brighton_beach/images",)),
 )

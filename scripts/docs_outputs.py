@@ -145,9 +145,10 @@ def shell(command: str, cwd: Path, width: int, timeout: float) -> tuple[int, str
 class Runner:
     """Runs entries in scratch folders under ``work``, building each fixture once."""
 
-    def __init__(self, work: Path, keep: bool = False) -> None:
+    def __init__(self, work: Path, keep: bool = False, full: bool = False) -> None:
         self.work = work.resolve()
         self.keep = keep
+        self.full = full
         self.built: dict[str, Path] = {}
 
     def fixture(self, name: str) -> Path:
@@ -198,11 +199,11 @@ class Runner:
                                  f"{tail(output)}")
             output = neutral(output, [(cwd, CHECKOUT), (scratch / "shared", "~/shared")])
             try:
-                shown = excerpt(output, step.keep, entry.width)
+                shown = excerpt(output, () if self.full else step.keep, entry.width)
             except ExcerptError as exc:
                 raise EntryError(f"{entry.name}: {step.command!r}: {exc} (the output changed: update the "
                                  f"entry in scripts/docs_entries.py)\n{tail(output, 60)}") from exc
-            parts.append(f"$ {step.command}\n{shown}" if step.shown else shown)
+            parts.append(f"$ {step.command}\n{shown}" if step.prompt else f"{step.command}\n{shown}")
         text = "".join(part if part.endswith("\n") or not part else part + "\n" for part in parts)
         leftover = FORBIDDEN.search(text)
         if leftover is not None:
@@ -267,9 +268,13 @@ def select(only: Sequence[str] | None, fast: bool) -> list[Entry]:
     return chosen
 
 
-def generate(entries: Sequence[Entry], work: Path, report: bool = True, keep: bool = False) -> list[Outcome]:
-    """Run ``entries`` (their fixtures built under ``work``); print one line each when ``report``."""
-    runner = Runner(work, keep)
+def generate(entries: Sequence[Entry], work: Path, report: bool = True, keep: bool = False,
+             full: bool = False) -> list[Outcome]:
+    """Run ``entries`` (their fixtures built under ``work``); print one line each when ``report``.
+
+    ``full`` keeps every line of every output (no excerpt), to write new selectors against.
+    """
+    runner = Runner(work, keep, full)
     outcomes = []
     for entry in entries:
         outcome = runner.run(entry)
@@ -392,6 +397,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--fast", action="store_true", help="only the fast entries")
     parser.add_argument("--list", action="store_true", help="list the entries and the pages that show them")
     parser.add_argument("--keep", action="store_true", help="keep the scratch folders (and say where they are)")
+    parser.add_argument("--full", type=Path, metavar="DIR",
+                        help="write the whole outputs, uncut, into DIR/NAME.txt (to write an excerpt against)")
     args = parser.parse_args(argv)
     if args.list:
         listing()
@@ -400,13 +407,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     started = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="docs-outputs-") as scratch:
         try:
-            outcomes = generate(entries, Path(scratch), keep=args.keep)
+            outcomes = generate(entries, Path(scratch), keep=args.keep, full=args.full is not None)
         except EntryError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
     skipped = sum(outcome.skipped is not None for outcome in outcomes)
     summary = f"{len(outcomes) - skipped} entries in {time.monotonic() - started:.0f} s"
     summary += f", {skipped} skipped (their data is absent)" if skipped else ""
+    if args.full is not None:
+        args.full.mkdir(parents=True, exist_ok=True)
+        for outcome in outcomes:
+            if outcome.text is not None:
+                (args.full / f"{outcome.entry.name}.txt").write_text(outcome.text)
+        print(f"wrote {summary} into {args.full}, uncut")
+        return 0
     if not args.check:
         write(outcomes)
         print(f"wrote {summary}")

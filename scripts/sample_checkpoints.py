@@ -48,8 +48,9 @@ def main() -> None:
     noise = write_checkpoints(args.output, sample, args.count, args.seed,
                               prefix=None if args.unnamed else "cp")
     rms = (noise ** 2).mean(axis=0) ** 0.5
-    print(f"wrote {args.output}: {args.count} checkpoints in UTM 15N, survey noise sigma "
-          f"{SIGMA[0]:g}/{SIGMA[1]:g}/{SIGMA[2]:g} m (E/N/U), drawn RMS {rms[0]:.3f}/{rms[1]:.3f}/{rms[2]:.3f} m")
+    print(f"wrote {args.output}: {args.count} checkpoints in UTM 15N ({UTM}, ellipsoidal heights)")
+    print(f"  survey noise sigma {SIGMA[0]:g}/{SIGMA[1]:g}/{SIGMA[2]:g} m (E/N/U), "
+          f"drawn RMS {rms[0]:.3f}/{rms[1]:.3f}/{rms[2]:.3f} m")
     if args.without_gnss is not None:
         without_gnss(args.without_gnss)
         print(f"wrote {args.without_gnss}: the sample with its pose priors deleted (no camera GNSS)")

@@ -47,8 +47,8 @@ def main() -> None:
         copy = georeferenced_copy(Path(scratch) / "colmap", sample.centres, enu)
         reconstruction = pycolmap.Reconstruction(str(copy / "sparse" / "0"))
     write_odm_project(reconstruction, args.project, gnss, (lat + args.shift_north, lon, h))
-    print(f"wrote {args.project}: {len(gnss)} shots in ENU at reference_lla "
-          f"{lat + args.shift_north!r}, {lon!r}, {h!r}")
+    print(f"wrote {args.project}: {len(gnss)} shots in ENU at reference_lla")
+    print(f"  {lat + args.shift_north!r}, {lon!r}, {h!r}")
 
 
 if __name__ == "__main__":

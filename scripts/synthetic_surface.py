@@ -88,8 +88,8 @@ def main() -> None:
     slope_e, slope_n = (float(v) for v in args.slope.split(","))
     x, y = Transformer.from_crs("EPSG:4326", args.crs, always_xy=True).transform(lon, lat)
     write_plane(args.output, x, y, args.size, args.cell, args.height, args.crs, slope_e, slope_n)
-    print(f"wrote {args.output}: {args.size:g} m square at {args.cell:g} m in {args.crs}, height {args.height:g} m "
-          f"at ({x:.3f}, {y:.3f})")
+    print(f"wrote {args.output}: {args.size:g} m square at {args.cell:g} m in {args.crs}")
+    print(f"  height {args.height:g} m at its centre ({x:.3f}, {y:.3f})")
 
 
 if __name__ == "__main__":
