@@ -100,7 +100,26 @@ FIXTURES: dict[str, Fixture] = {
     "control": Fixture(("python scripts/sample_checkpoints.py gcp_list.txt --without-gnss sample_nognss "
                         "--utm-delivery delivery_utm",)),
     "deliveries": Fixture((DELIVERIES,)),
+    "odm": Fixture(("python scripts/sample_odm_project.py odm_project",
+                    "python scripts/sample_odm_project.py odm_shifted --shift-north 1e-4")),
 }
+
+#: What an ODM project's check read, and the survey-control fields of its align document.
+ODM_GCP_SUMMARY = """\
+python - <<'EOF'
+import json
+document = json.load(open("odm_gcp.json"))
+print(json.dumps(document["inputs"], indent=1))
+summary = document["align"]["summary"]
+for key in ("gcp_reference", "gcp_in_sample", "n_control", "n_checkpoints", "checkpoint_rmse_m",
+            "checkpoint_reason", "control_rmse_m"):
+    print(f"{key}: {summary[key]}")
+EOF"""
+
+#: The mixed batch of the ODM walkthrough: the two projects (the first with its own gcp_list.txt) and a COLMAP copy.
+MIXED = """\
+mkdir mixed && cp -r odm_project odm_shifted mixed/ && cp gcp_list.txt mixed/odm_project/
+cp -r "$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')" mixed/colmap_flight"""
 
 ENTRIES: tuple[Entry, ...] = (
     # docs/walkthroughs/colmap-delivery.md
@@ -161,4 +180,30 @@ ENTRIES: tuple[Entry, ...] = (
         CHECK_END)),), data=("brighton_beach/images",)),
     Entry("report_sample_images", (Step(f"colmap-holdout report --sample --image_path {IMAGES} \\\n"
                                         "    --output survey_report.html"),), data=("brighton_beach/images",)),
+
+    # docs/walkthroughs/opendronemap.md
+    Entry("odm_projects", (Step("python scripts/sample_odm_project.py odm_project"),
+                           Step("python scripts/sample_odm_project.py odm_shifted --shift-north 1e-4"),
+                           Step("ls odm_project/opensfm")), fast=True),
+    Entry("check_odm", (Step("colmap-holdout check odm_project", exit=5, keep=(
+        Span("^survey statistics", "^┌"), PANEL, CHECK_END)),), fixtures=("odm",)),
+    Entry("check_odm_shifted", (Step("colmap-holdout check odm_shifted", exit=1, keep=(
+        title(), finding("External accuracy"), CHECK_END)),), fixtures=("odm",)),
+    Entry("check_odm_gcp", (Step("cp gcp_list.txt odm_project/ && colmap-holdout check odm_project \\\n"
+                                 "    --output odm_gcp.json", exit=5, keep=(title(), finding("3D points"), CHECK_END)),
+                            Step(ODM_GCP_SUMMARY)),
+          fixtures=("odm", "gcps")),
+    Entry("check_odm_checkpoints", (Step("python scripts/sample_checkpoints.py checkpoints.txt --count 5 --seed 4 "
+                                         "--unnamed"),
+                                    Step("colmap-holdout check odm_project --checkpoints checkpoints.txt \\\n"
+                                         "    --output odm_cp.json", keep=(
+                                        title(), finding("External accuracy"), finding("3D points"), CHECK_END))),
+          fixtures=("odm", "gcps"), prepare=("cp gcp_list.txt odm_project/",)),
+    Entry("mixed_batch_setup", (Step(MIXED, prompt=False),), fast=True),
+    Entry("mixed_batch", (Step("colmap-holdout check 'mixed/*' --workers 2 --summary mixed.csv", exit=1),
+                          Step("cut -d, -f1-7,13,23-25 mixed.csv")),
+          fixtures=("odm", "gcps"), prepare=(MIXED,), width=132),
+    Entry("check_berlin", (Step("cp -r ../shared/data/opensfm_berlin berlin && colmap-holdout check berlin", exit=1,
+                                keep=(PANEL, CHECK_END)),), data=("opensfm_berlin",)),
 )
+

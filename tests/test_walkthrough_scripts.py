@@ -1,4 +1,4 @@
-"""The scripts the walkthroughs run write what the walkthroughs show (``docs/walkthroughs/``)."""
+"""The scripts the walkthroughs run write what the walkthroughs show (``docs/outputs/``, which the pages include)."""
 
 from __future__ import annotations
 
@@ -16,6 +16,11 @@ import pytest
 from colmap_holdout.io.workspace import load_workspace
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def shown(name: str) -> str:
+    """The output ``docs/outputs/NAME.txt`` that a walkthrough includes (``scripts/docs_outputs.py`` writes it)."""
+    return (REPO / "docs" / "outputs" / f"{name}.txt").read_text()
 
 
 def script(name: str) -> ModuleType:
@@ -39,7 +44,7 @@ def test_the_walkthrough_scripts_write_what_the_pages_show(tmp_path: Path, monke
     monkeypatch.setattr(georeferenced, "read_sample", functools.cache(georeferenced.read_sample))  # one align run
     gcps = tmp_path / "gcp_list.txt"
     printed = run(monkeypatch, capsys, "sample_checkpoints", str(gcps))
-    page = (REPO / "docs" / "walkthroughs" / "colmap-delivery.md").read_text()
+    page = shown("sample_checkpoints")
     assert printed.replace(str(tmp_path) + "/", "").strip() in page
     lines = gcps.read_text().splitlines()
     assert lines[0] == "WGS84 UTM 15N" and len(lines) == 99  # 25 checkpoints, 98 observations
@@ -47,7 +52,7 @@ def test_the_walkthrough_scripts_write_what_the_pages_show(tmp_path: Path, monke
 
     project = tmp_path / "odm_project"
     printed = run(monkeypatch, capsys, "sample_odm_project", str(project))
-    page = (REPO / "docs" / "walkthroughs" / "opendronemap.md").read_text()
+    page = shown("odm_projects")
     assert printed.replace(str(tmp_path) + "/", "").strip() in page
     workspace = load_workspace(project)
     assert workspace.format == "odm" and len(workspace.registered_names) == 18
@@ -61,8 +66,8 @@ def test_the_checkpoint_script_writes_the_deliveries_without_camera_gnss(
     monkeypatch.chdir(tmp_path)
     printed = run(monkeypatch, capsys, "sample_checkpoints", "gcp_list.txt", "--without-gnss", "sample_nognss",
                   "--utm-delivery", "delivery_utm")
-    page = (REPO / "docs" / "walkthroughs" / "colmap-delivery.md").read_text()
-    assert printed.strip() in page and len(printed.splitlines()) == 3
+    page = shown("sample_checkpoints_control")
+    assert printed.strip() in page and len(printed.splitlines()) == 4
     bare = load_workspace(tmp_path / "sample_nognss")
     with sqlite3.connect(tmp_path / "sample_nognss" / "database.db") as connection:
         assert connection.execute("SELECT COUNT(*) FROM pose_priors").fetchone() == (0,)
@@ -75,6 +80,6 @@ def test_the_checkpoint_script_writes_the_deliveries_without_camera_gnss(
 
     printed = run(monkeypatch, capsys, "sample_checkpoints", "checkpoints.txt", "--count", "5", "--seed", "4",
                   "--unnamed")
-    assert printed.strip() in (REPO / "docs" / "walkthroughs" / "opendronemap.md").read_text()
+    assert printed.strip() in shown("check_odm_checkpoints")
     lines = (tmp_path / "checkpoints.txt").read_text().splitlines()
     assert lines[0] == "WGS84 UTM 15N" and {len(line.split()) for line in lines[1:]} == {6}  # no GCP names
