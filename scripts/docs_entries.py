@@ -36,17 +36,30 @@ class Step:
 
 @dataclass(frozen=True)
 class Fixture:
-    """A folder made by shell commands (after copying in its own fixtures), built once per run."""
+    """A folder made by shell commands (after copying in its own fixtures), built once per run.
+
+    ``cache`` keeps it across runs in ``tests/.cache/docs_outputs/`` (keyed by its commands
+    and the pycolmap version), as the suite keeps its workspaces: for a workspace built from
+    a capture's images, which takes minutes. A cached fixture's outputs are not reused.
+    """
 
     commands: tuple[str, ...]
     fixtures: tuple[str, ...] = ()
     data: tuple[str, ...] = ()
     timeout: float = 1800.0
+    width: int = WIDTH
+    exits: tuple[int, ...] = (0,)
+    cache: bool = False
 
 
 @dataclass(frozen=True)
 class Entry:
-    """One output file: its steps, its setup, its width; ``fast`` ones run in the suite."""
+    """One output file: its steps, its setup, its width; ``fast`` ones run in the suite.
+
+    With ``reuse``, a step whose command one of the entry's fixtures ran (a long sweep)
+    shows that run's output instead of running again; the fixture must run it at the
+    entry's width, in the state the entry starts from.
+    """
 
     name: str
     steps: tuple[Step, ...]
@@ -56,6 +69,7 @@ class Entry:
     data: tuple[str, ...] = ()
     width: int = WIDTH
     timeout: float = 1800.0
+    reuse: bool = False
 
 
 #: The headline of every finding of a check panel, and the panel's sections.
@@ -92,14 +106,36 @@ db.execute("UPDATE pose_priors SET position = ? WHERE pose_prior_id = ?", (lat_l
 db.commit()
 EOF"""
 
-SURFACE = "python scripts/synthetic_surface.py {name} \\\n    --centre 46.84266,-91.99400 --height {height} --crs EPSG:32615"
+SURFACE = ("python scripts/synthetic_surface.py {name} \\\n"
+           "    --centre 46.84266,-91.99400 --height {height} --crs EPSG:32615")
 IMAGES = "../shared/data/brighton_beach/images"
+
+#: The paper walkthrough's copy of the sample: the commands write beside their input workspace.
+BRIGHTON = """\
+SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
+cp -r "$SAMPLE" brighton"""
+TEMPLE_BUILD = "python scripts/build_workspace.py ../shared/data/temple_ring/images temple"
+#: seneca80 mapped cheaply (80 images at 1000 px, 2048 features): about 20 minutes on two cores, so cached.
+SENECA_BUILD = ("python scripts/build_workspace.py ../shared/data/seneca80/images seneca80 \\\n"
+                "    --max-image-size 1000 --max-features 2048")
+D1 = "colmap-holdout sweep brighton --mode sparsity --levels 1,2,3 -o d1"
+TEMPLE_D1 = ("colmap-holdout sweep temple --mode sparsity --levels 1,2,3 \\\n"
+             "    --reference ../shared/data/temple_ring/ground_truth/colmap_text --capture temple_ring -o temple_d1")
+D2 = "colmap-holdout sweep brighton --mode corruption -o d2"
+#: The sweep tables' twelve columns need this many.
+SWEEP_WIDTH = 132
 
 FIXTURES: dict[str, Fixture] = {
     "gcps": Fixture(("python scripts/sample_checkpoints.py gcp_list.txt",)),
     "control": Fixture(("python scripts/sample_checkpoints.py gcp_list.txt --without-gnss sample_nognss "
                         "--utm-delivery delivery_utm",)),
     "deliveries": Fixture((DELIVERIES,)),
+    "brighton": Fixture((BRIGHTON,)),
+    "d1": Fixture((D1,), fixtures=("brighton",), width=SWEEP_WIDTH),
+    "temple": Fixture((TEMPLE_BUILD,), data=("temple_ring/images",), width=SWEEP_WIDTH),
+    "seneca80": Fixture((SENECA_BUILD,), data=("seneca80/images",), cache=True),
+    "temple_d1": Fixture((TEMPLE_D1,), fixtures=("temple",), width=SWEEP_WIDTH),
+    "d2": Fixture((D2,), fixtures=("brighton",), width=SWEEP_WIDTH),
     "odm": Fixture(("python scripts/sample_odm_project.py odm_project",
                     "python scripts/sample_odm_project.py odm_shifted --shift-north 1e-4")),
 }
@@ -118,8 +154,9 @@ EOF"""
 
 #: The mixed batch of the ODM walkthrough: the two projects (the first with its own gcp_list.txt) and a COLMAP copy.
 MIXED = """\
+SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
 mkdir mixed && cp -r odm_project odm_shifted mixed/ && cp gcp_list.txt mixed/odm_project/
-cp -r "$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')" mixed/colmap_flight"""
+cp -r "$SAMPLE" mixed/colmap_flight"""
 
 ENTRIES: tuple[Entry, ...] = (
     # docs/walkthroughs/colmap-delivery.md
@@ -140,8 +177,8 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("check_sample_gcps", (Step("colmap-holdout check --sample --gcps gcp_list.txt", keep=(
         title(), finding("3D points"), Line("External accuracy: the camera GNSS is consumer"), CHECK_END)),),
         fixtures=("gcps",)),
-    Entry("report_sample_gcps", (Step("colmap-holdout report --sample --gcps gcp_list.txt --output sample_report.html"),),
-          fixtures=("gcps",)),
+    Entry("report_sample_gcps", (Step("colmap-holdout report --sample --gcps gcp_list.txt \\\n"
+                                      "    --output sample_report.html"),), fixtures=("gcps",)),
     Entry("sample_checkpoints_control", (Step("python scripts/sample_checkpoints.py gcp_list.txt \\\n"
                                               "    --without-gnss sample_nognss --utm-delivery delivery_utm"),),
           fast=True),
@@ -205,5 +242,32 @@ ENTRIES: tuple[Entry, ...] = (
           fixtures=("odm", "gcps"), prepare=(MIXED,), width=132),
     Entry("check_berlin", (Step("cp -r ../shared/data/opensfm_berlin berlin && colmap-holdout check berlin", exit=1,
                                 keep=(PANEL, CHECK_END)),), data=("opensfm_berlin",)),
-)
 
+    # docs/walkthroughs/paper.md
+    Entry("paper_setup", (Step(BRIGHTON, prompt=False),), fast=True),
+    Entry("paper_degrade", (Step("colmap-holdout subsample brighton --every 2 -o brighton_k2"),
+                            Step("colmap-holdout corrupt brighton --fraction 0.5 --seed 0 -o brighton_f05")),
+          fixtures=("brighton",), fast=True),
+    Entry("paper_remap", (Step("colmap-holdout remap brighton_f05 --no-structure-less-fallback --threads 1 \\\n"
+                               "    -o brighton_f05_fast"),
+                          Step("colmap-holdout score brighton_f05_fast", exit=3)),
+          fixtures=("brighton",),
+          prepare=("colmap-holdout corrupt brighton --fraction 0.5 --seed 0 -o brighton_f05 -q",)),
+    Entry("paper_d1", (Step(D1),), fixtures=("d1",), reuse=True, width=SWEEP_WIDTH),
+    Entry("paper_temple_d1", (Step(TEMPLE_BUILD), Step(TEMPLE_D1)), fixtures=("temple_d1",), reuse=True,
+          width=SWEEP_WIDTH),
+    Entry("paper_d2", (Step(D2),), fixtures=("d2",), reuse=True, width=SWEEP_WIDTH),
+    Entry("paper_seeds", (Step("colmap-holdout sweep brighton --mode seeds --levels 0..9 -o seeds"),),
+          fixtures=("brighton",), width=SWEEP_WIDTH),
+    Entry("paper_stats_clash", (Step("colmap-holdout stats d2/sweep.csv temple_d1/sweep.csv d1/sweep.csv",
+                                     exit=2),),
+          fixtures=("d1", "d2", "temple_d1")),
+    Entry("paper_stats", (Step("colmap-holdout stats d1/sweep.csv temple_d1/sweep.csv"),),
+          fixtures=("d1", "temple_d1")),
+    Entry("paper_plot", (Step("colmap-holdout plot d1/sweep.csv temple_d1/sweep.csv -o figs_d1"),),
+          fixtures=("d1", "temple_d1")),
+
+    # docs/align.md
+    Entry("align_seneca80", (Step("colmap-holdout align seneca80 --image_path ../shared/data/seneca80/images"),),
+          fixtures=("seneca80",)),
+)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import hashlib
 import os
 import re
 import resource
@@ -150,19 +151,44 @@ class Runner:
         self.keep = keep
         self.full = full
         self.built: dict[str, Path] = {}
+        self.captured: dict[str, tuple[int, str, Path]] = {}  # a fixture's command: exit code, output, folder
+        self.scratches: list[Path] = []
+
+    def close(self) -> None:
+        """Remove the fixtures' folders (unless they are kept)."""
+        for scratch in self.scratches:
+            if self.keep:
+                print(f"  kept a fixture's folder: {scratch / 'c'}", flush=True)
+            else:
+                shutil.rmtree(scratch, ignore_errors=True)
 
     def fixture(self, name: str) -> Path:
         """The folder fixture ``name`` made (its own fixtures' files first), built on first use."""
         if name in self.built:
             return self.built[name]
         spec: Fixture = FIXTURES[name]
-        folder = checkout_like(self.work / "fixtures" / name)
+        cached = cache_folder(name, spec)
+        if cached is not None and cached.is_dir():
+            self.built[name] = cached
+            return cached
+        scratch = short_scratch()  # as long a path as an entry's, so a reused output wraps the same
+        self.scratches.append(scratch)
+        folder = checkout_like(scratch, "c")
         for dependency in spec.fixtures:
             copy_into(self.fixture(dependency), folder)
         for command in spec.commands:
-            code, output = shell(command, folder, 80, spec.timeout)
-            if code != 0:
+            code, output = shell(command, folder, spec.width, spec.timeout)
+            if code not in spec.exits:
                 raise EntryError(f"fixture {name}: {command!r} exited {code}:\n{tail(output)}")
+            self.captured.setdefault(command, (code, output, folder))
+        if cached is not None:  # a workspace built from images: kept for the next run
+            (folder / "scripts").unlink()
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            staging = cached.with_name(cached.name + ".partial")
+            shutil.rmtree(staging, ignore_errors=True)
+            shutil.copytree(folder, staging, symlinks=True)
+            os.replace(staging, cached)
+            folder = cached
         self.built[name] = folder
         return folder
 
@@ -193,7 +219,11 @@ class Runner:
                 raise EntryError(f"{entry.name}: setup {command!r} exited {code}:\n{tail(output)}")
         parts = []
         for step in entry.steps:
-            code, output = shell(step.command, cwd, entry.width, entry.timeout)
+            if step.command in self.captured and entry.reuse:  # the fixture ran it: its output, not a second run
+                code, output, folder = self.captured[step.command]
+                output = neutral(output, [(folder, CHECKOUT)])
+            else:
+                code, output = shell(step.command, cwd, entry.width, entry.timeout)
             if code != step.exit:
                 raise EntryError(f"{entry.name}: {step.command!r} exited {code}, expected {step.exit}:\n"
                                  f"{tail(output)}")
@@ -210,6 +240,16 @@ class Runner:
             line = next(line for line in text.splitlines() if FORBIDDEN.search(line))
             raise EntryError(f"{entry.name}: a temporary or installation path is left in the output: {line!r}")
         return Outcome(entry, text, None, time.monotonic() - started, children_cpu() - cpu)
+
+
+def cache_folder(name: str, spec: Fixture) -> Path | None:
+    """Where a cached fixture is kept (``tests/.cache/docs_outputs/NAME-KEY``), keyed by its commands and pycolmap."""
+    if not spec.cache:
+        return None
+    import pycolmap
+
+    key = hashlib.sha256(f"{spec.commands}:{spec.fixtures}:{pycolmap.__version__}".encode()).hexdigest()[:12]
+    return REPO / "tests" / ".cache" / "docs_outputs" / f"{name}-{key}"
 
 
 def fixture_data(name: str) -> list[str]:
@@ -268,6 +308,17 @@ def select(only: Sequence[str] | None, fast: bool) -> list[Entry]:
     return chosen
 
 
+def summary_line(outcome: Outcome) -> str:
+    """One line on how an entry went: skipped and why, or its wall and CPU time."""
+    entry = outcome.entry
+    if outcome.skipped is not None:
+        return f"skipped {entry.name}: {outcome.skipped}"
+    slow = ""
+    if entry.fast and outcome.cpu > FAST_CPU_S:
+        slow = f" (fast, but above {FAST_CPU_S:g} s of CPU: mark it slow)"
+    return f"{entry.name}: {outcome.seconds:.1f} s (CPU {outcome.cpu:.1f} s){slow}"
+
+
 def generate(entries: Sequence[Entry], work: Path, report: bool = True, keep: bool = False,
              full: bool = False) -> list[Outcome]:
     """Run ``entries`` (their fixtures built under ``work``); print one line each when ``report``.
@@ -276,16 +327,14 @@ def generate(entries: Sequence[Entry], work: Path, report: bool = True, keep: bo
     """
     runner = Runner(work, keep, full)
     outcomes = []
-    for entry in entries:
-        outcome = runner.run(entry)
-        outcomes.append(outcome)
-        if report:
-            if outcome.skipped is not None:
-                print(f"skipped {entry.name}: {outcome.skipped}", flush=True)
-            else:
-                slow = (" (fast, but above "
-                        f"{FAST_CPU_S:g} s of CPU: mark it slow)") if entry.fast and outcome.cpu > FAST_CPU_S else ""
-                print(f"{entry.name}: {outcome.seconds:.1f} s (CPU {outcome.cpu:.1f} s){slow}", flush=True)
+    try:
+        for entry in entries:
+            outcome = runner.run(entry)
+            outcomes.append(outcome)
+            if report:
+                print(summary_line(outcome), flush=True)
+    finally:
+        runner.close()
     return outcomes
 
 
@@ -392,7 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Parse the arguments, then write, check or list."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true",
-                        help="regenerate into a temporary folder and compare with docs/outputs (exit 1 on a difference)")
+                        help="regenerate and compare with docs/outputs (exit 1 on a difference)")
     parser.add_argument("--only", nargs="+", metavar="NAME", help="only these entries")
     parser.add_argument("--fast", action="store_true", help="only the fast entries")
     parser.add_argument("--list", action="store_true", help="list the entries and the pages that show them")
