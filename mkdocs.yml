@@ -34,6 +34,7 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Walkthroughs:
+      - Check your own delivery: delivery.md
       - Check a COLMAP delivery: walkthroughs/colmap-delivery.md
       - Check an OpenDroneMap project: walkthroughs/opendronemap.md
       - Reproduce the paper: walkthroughs/paper.md

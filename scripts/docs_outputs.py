@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import hashlib
+import json
 import os
 import re
 import resource
@@ -169,6 +170,9 @@ class Runner:
         spec: Fixture = FIXTURES[name]
         cached = cache_folder(name, spec)
         if cached is not None and cached.is_dir():
+            record = json.loads((cached.parent / f"{cached.name}.json").read_text())
+            for command, (code, output) in record.items():
+                self.captured.setdefault(command, (code, output, cached))
             self.built[name] = cached
             return cached
         scratch = short_scratch()  # as long a path as an entry's, so a reused output wraps the same
@@ -181,13 +185,17 @@ class Runner:
             if code not in spec.exits:
                 raise EntryError(f"fixture {name}: {command!r} exited {code}:\n{tail(output)}")
             self.captured.setdefault(command, (code, output, folder))
-        if cached is not None:  # a workspace built from images: kept for the next run
+        if cached is not None:  # minutes of work: kept for the next run of the same code
             (folder / "scripts").unlink()
             cached.parent.mkdir(parents=True, exist_ok=True)
             staging = cached.with_name(cached.name + ".partial")
             shutil.rmtree(staging, ignore_errors=True)
             shutil.copytree(folder, staging, symlinks=True)
+            record = {command: self.captured[command][:2] for command in spec.commands}
+            (cached.parent / f"{cached.name}.json").write_text(json.dumps(record))
             os.replace(staging, cached)
+            for command in spec.commands:
+                self.captured[command] = (*self.captured[command][:2], folder)
             folder = cached
         self.built[name] = folder
         return folder
@@ -242,13 +250,27 @@ class Runner:
         return Outcome(entry, text, None, time.monotonic() - started, children_cpu() - cpu)
 
 
-def cache_folder(name: str, spec: Fixture) -> Path | None:
-    """Where a cached fixture is kept (``tests/.cache/docs_outputs/NAME-KEY``), keyed by its commands and pycolmap."""
-    if not spec.cache:
-        return None
+def code_digest() -> str:
+    """sha256 of the package's and the walkthrough scripts' sources and of the pycolmap version: a cache key part."""
     import pycolmap
 
-    key = hashlib.sha256(f"{spec.commands}:{spec.fixtures}:{pycolmap.__version__}".encode()).hexdigest()[:12]
+    digest = hashlib.sha256(pycolmap.__version__.encode())
+    scripts = [path for path in (REPO / "scripts").glob("*.py") if not path.name.startswith("docs_")]
+    for path in sorted([*(REPO / "colmap_holdout").rglob("*.py"), *scripts]):
+        digest.update(str(path.relative_to(REPO)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def cache_folder(name: str, spec: Fixture) -> Path | None:
+    """Where a cached fixture is kept: ``tests/.cache/docs_outputs/NAME-KEY``.
+
+    The key covers its commands, its own fixtures' specs and every source file of the
+    package and of scripts/, so any change of the code builds it again.
+    """
+    if not spec.cache:
+        return None
+    specs = [repr(FIXTURES[part]) for part in [name, *spec.fixtures]]
+    key = hashlib.sha256(f"{specs}:{code_digest()}".encode()).hexdigest()[:12]
     return REPO / "tests" / ".cache" / "docs_outputs" / f"{name}-{key}"
 
 
