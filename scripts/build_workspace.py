@@ -15,6 +15,7 @@ import argparse
 from pathlib import Path
 
 from colmap_holdout.io.reconstruct import ReconstructionSettings, reconstruct_workspace
+from colmap_holdout.remap.mapping import colmap_log
 
 
 def main() -> None:
@@ -25,6 +26,7 @@ def main() -> None:
     parser.add_argument("--max-image-size", type=int, default=640, help="feature extraction size (default 640)")
     parser.add_argument("--max-features", type=int, default=4096, help="SIFT features per image (default 4096)")
     parser.add_argument("--seed", type=int, default=0, help="seed of matching and mapping (default 0)")
+    parser.add_argument("-v", "--verbose", action="store_true", help="show COLMAP's own log")
     args = parser.parse_args()
     if args.workspace.exists():
         parser.error(f"{args.workspace} exists")
@@ -32,7 +34,8 @@ def main() -> None:
         parser.error(f"{args.images} is not a folder of images")
     settings = ReconstructionSettings(max_image_size=args.max_image_size, max_num_features=args.max_features,
                                       seed=args.seed)
-    models = reconstruct_workspace(args.images, args.workspace, settings)
+    with colmap_log(args.verbose):
+        models = reconstruct_workspace(args.images, args.workspace, settings)
     sizes = ", ".join(f"sparse/{k}: {model.num_reg_images()} images" for k, model in sorted(models.items()))
     print(f"wrote {args.workspace}: {len(models)} model(s) ({sizes or 'none'})")
 

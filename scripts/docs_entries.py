@@ -256,6 +256,36 @@ EOF"""
 BARE = """\
 SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
 mkdir bare && cp -r "$SAMPLE/sparse" bare/"""
+#: holdout_score.json with its view rows last, one per line.
+SCORE_JSON = """\
+python - <<'EOF'
+import json
+document = json.load(open("holdout_score.json"))
+views = document.pop("views")
+rows = ",\\n".join("    " + json.dumps(view) for view in views)
+print(json.dumps(document, indent=2)[:-2] + ',\\n  "views": [\\n' + rows + "\\n  ]\\n}")
+EOF"""
+#: The first 8 temple_ring views and three variants: rich, lean, and one too starved to align.
+STARVED = """\
+mkdir -p temple8/images
+for f in $(ls ../shared/data/temple_ring/images/*.png | head -8); do ln -s "$(realpath "$f")" temple8/images/; done
+cat > starved.toml <<'EOF'
+[[variants]]
+name = "rich"
+max_num_features = 512
+
+[[variants]]
+name = "lean"
+max_num_features = 512
+pairing = "sequential"
+overlap = 2
+
+[[variants]]
+name = "starved"
+max_num_features = 96
+pairing = "sequential"
+overlap = 1
+EOF"""
 #: The JSON's inputs block.
 INPUTS = """python -c 'import json; print(json.dumps(json.load(open("{file}"))["inputs"], indent=1))'"""
 #: Two variant files with mistakes.
@@ -270,15 +300,27 @@ table = page[page.index('<h3 id="survey_gcp_delivered">'):]
 table = table[:table.index("</table>", table.index("</table>") + 1) + len("</table>")]
 print(table.replace("</tr>", "</tr>\\n").replace("</thead>", "</thead>\\n"))
 EOF"""
-#: The survey data in the align summary of a check.
+#: The survey data in the align summary of a check, and one image's row.
 SURVEY_FIELDS = """\
 python - <<'EOF'
 import json
-summary = json.load(open("holdout_check.json"))["align"]["summary"]
+align = json.load(open("holdout_check.json"))["align"]
 for key in ("survey_data_units", "gsd_median_m", "gsd_p10_m", "gsd_p90_m", "tie_points_min", "tie_points_median",
             "tie_points_max", "mean_track_length", "n_weakly_tied", "area_covered_m2", "overlap_median",
-            "overlap_ge5_share", "orientation_bias_deg", "n_orientation_outliers"):
-    print(f"{key}: {summary[key]}")
+            "overlap_ge5_share", "orientation_bias_deg", "orientation_heading_bias_deg", "orientation_n_bias",
+            "orientation_error_after_bias_median_deg", "n_orientation_outliers", "orientation_outliers"):
+    print(f"{key}: {align['summary'][key]}")
+row = next(row for row in align["images"] if row["name"] == "DJI_0024.JPG")
+print("DJI_0024.JPG:", {key: value for key, value in row.items() if key.startswith(
+    ("gsd", "tie", "reproj_median", "weakly", "overlap", "low_overlap", "orientation", "gimbal"))})
+EOF"""
+#: The 3D-points finding of a check: its lines and warnings.
+POINTS_FINDING = """\
+python - <<'EOF'
+import json
+finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["name"] == "3D points")
+print("\\n".join(finding["lines"]))
+print("warnings:", *finding["warnings"], sep="\\n  ")
 EOF"""
 #: A reference surface's figures in holdout_align.json.
 SURFACE_FIELDS = """\
@@ -333,6 +375,10 @@ mkdir mixed && cp -r odm_project odm_shifted mixed/ && cp gcp_list.txt mixed/odm
 cp -r "$SAMPLE" mixed/colmap_flight"""
 
 ENTRIES: tuple[Entry, ...] = (
+    # README.md (its block between <!-- docs_outputs: readme_check_sample --> and <!-- /docs_outputs -->)
+    Entry("readme_check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
+        title(), Line("^Completeness:"), Line("^Internal consistency:"), Line("^External accuracy:"),
+        finding("3D points"), CHECK_END)),)),
     # docs/walkthroughs/colmap-delivery.md
     Entry("check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(PANEL, CHECK_END)),)),
     Entry("align_sample", (Step("colmap-holdout align --sample", keep=(
@@ -371,7 +417,7 @@ ENTRIES: tuple[Entry, ...] = (
                              Step("colmap-holdout check --sample --reference-surface ground.tif", exit=1,
                                   keep=(Span("^3D points:", "^the images fix"),)),
                              Step("colmap-holdout check --sample --reference-surface ground.tif --tolerance 1.5",
-                                  keep=(Span(r"^╭─ CHECK", "^$"), Span("^3D points:", "^tolerance"))))),
+                                  keep=(Span(r"^╭─ CHECK", "^$"), Span("^3D points:", "^tolerance:"))))),
     Entry("batch_deliveries", (Step(DELIVERIES, prompt=False),), fast=True),
     Entry("batch_loop", (Step('for w in deliveries/*/; do\n'
                               '    colmap-holdout check "$w" -q --no-depth-profile; echo "$w exit $?"\n'
@@ -380,6 +426,8 @@ ENTRIES: tuple[Entry, ...] = (
           fixtures=("deliveries",), width=132),
     Entry("batch_csv", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv -q", exit=1),
                         Step("cat summary.csv")), fixtures=("deliveries",)),
+    Entry("batch_csv_header", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv -q", exit=1),
+                               Step("head -1 summary.csv | tr , ' ' | fold -s -w 80")), fixtures=("deliveries",)),
     Entry("batch_rerun", (Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv -q", exit=1,
                                prompt=True),
                           Step("colmap-holdout check 'deliveries/*' --workers 2 --summary summary.csv \\\n"
@@ -419,12 +467,14 @@ ENTRIES: tuple[Entry, ...] = (
 
     # docs/walkthroughs/paper.md
     Entry("paper_setup", (Step(BRIGHTON, prompt=False),), fast=True),
-    Entry("paper_degrade", (Step("colmap-holdout subsample brighton --every 2 -o brighton_k2"),
+    Entry("paper_degrade", (Step("colmap-holdout subsample brighton --every 2 -o brighton_k2", keep=(
+        Span("^subsample", "^│ rows: cameras"), "^wrote ")),
                             Step("colmap-holdout corrupt brighton --fraction 0.5 --seed 0 -o brighton_f05")),
           fixtures=("brighton",), fast=True),
     Entry("paper_remap", (Step("colmap-holdout remap brighton_f05 --no-structure-less-fallback --threads 1 \\\n"
-                               "    -o brighton_f05_fast"),
-                          Step("colmap-holdout score brighton_f05_fast", exit=3)),
+                               "    -o brighton_f05_fast", keep=(Span("^remap", "^│ shared with"), "^wrote ")),
+                          Step("colmap-holdout score brighton_f05_fast", exit=3, keep=(
+                              Span("^╭─ NO SCORE", "^only 2 held-out"), Span("^wrote ", None)))),
           fixtures=("brighton",),
           prepare=("colmap-holdout corrupt brighton --fraction 0.5 --seed 0 -o brighton_f05 -q",)),
     Entry("paper_d1", (Step(D1),), fixtures=("d1",), reuse=True, width=SWEEP_WIDTH),
@@ -448,7 +498,7 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("shapes_scenes", (Step(SHAPES),), fast=True),
     Entry("check_shapes_drift", (Step("colmap-holdout check shapes/drift --gnss shapes/drift/gnss.csv \\\n"
                                       "    --gnss-accuracy 1 --tolerance 2", exit=1,
-                                      keep=(Span("^External accuracy:", "^tolerance"),)),), fixtures=("shapes",)),
+                                      keep=(Span("^External accuracy:", "^tolerance:"),)),), fixtures=("shapes",)),
     Entry("align_shapes_delay", (Step("colmap-holdout align shapes/delay --gnss shapes/delay/gnss.csv \\\n"
                                       "    --gnss-accuracy 3", keep=(
         Span("^╭─ EXTERNAL CHECK", "^cross-validation"), Span("^residual shapes", "^the paper's"),
@@ -510,7 +560,7 @@ ENTRIES: tuple[Entry, ...] = (
                                           title(), Line("^External accuracy:"), Line("^Internal consistency:"),
                                           CHECK_END)),
                                       Step("colmap-holdout check --sample --fraction 0.3 --no-depth-profile", exit=5,
-                                           keep=(Span("^Internal consistency:", "^tolerance"),
+                                           keep=(Span("^Internal consistency:", "^tolerance:"),
                                                  Line("^hold-out split GNSS RMSE"),
                                                  Line("^GNSS cross-validation RMSE over")))),),
     Entry("check_planted", (Step("colmap-holdout check planted --tolerance 10", exit=1,
@@ -541,6 +591,8 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("score_sample", (Step("colmap-holdout score --sample"),), fast=True),
     Entry("worked_example", (Step("python scripts/worked_example.py"),), fast=True),
     # docs/score.md
+    Entry("score_json", (Step("colmap-holdout score --sample -q"), Step(SCORE_JSON)), fast=True),
+    Entry("score_temple", (Step("colmap-holdout score temple"),), fixtures=("temple",)),
     Entry("score_no_score", (Step('colmap-holdout score --sample --tau 50; echo "exit $?"', keep=(
         Span("^held-out views", None),)),), fast=True),
     # docs/report.md
@@ -552,7 +604,11 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("points_sample_images", (Step(f"colmap-holdout align --sample --image_path {IMAGES}", keep=(
         Span("^3D points: the depth scale", "^╭─ EXTERNAL CHECK"),)),), data=("brighton_beach/images",)),
     Entry("points_check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
-        title(), finding("External accuracy"), finding("3D points"), Line("^3D points: focal drift"), CHECK_END)),)),
+        title(), finding("External accuracy"), finding("3D points"), Line("^3D points: focal drift"), CHECK_END)),
+                                   Step("colmap-holdout check --sample --gnss-accuracy 0.435", exit=5, keep=(
+                                       Line("^3D points:"),)))),
+    Entry("points_baro", (Step(f"colmap-holdout check --sample --image_path {IMAGES} -q", exit=5),
+                          Step(POINTS_FINDING)), data=("brighton_beach/images",)),
     # docs/survey_data.md
     Entry("survey_data_sample", (Step(f"colmap-holdout check --sample --image_path {IMAGES} \\\n"
                                       "    --no-depth-profile --tolerance 3gsd", exit=1, keep=(
@@ -574,18 +630,28 @@ ENTRIES: tuple[Entry, ...] = (
                                       Line("^note: reference surface: PROJ"),)),),
           prepare=(SURFACE.format(name="flat160.tif", height=160),)),
     # docs/results.md
+    Entry("results_sweep_brighton_variants", (Step(BRIGHTON_VARIANTS),), fixtures=("brighton_variants",), reuse=True,
+          width=SWEEP_WIDTH),
+    Entry("results_sweep_seneca_variants", (Step(SENECA_VARIANTS),), fixtures=("seneca_variants",), reuse=True,
+          width=SWEEP_WIDTH),
+    Entry("results_stats_variants_error", (Step(f"colmap-holdout stats {VARIANT_TABLES} \\\n"
+                                                "    seneca80_variants/sweep.csv --truth error_m"),),
+          fixtures=("temple_variants", "brighton_variants", "seneca_variants")),
     Entry("results_stats_variants", (Step(f"colmap-holdout stats {VARIANT_TABLES} \\\n"
                                           "    seneca80_variants/sweep.csv"),),
           fixtures=("temple_variants", "brighton_variants", "seneca_variants")),
     # docs/subsample.md
+    Entry("help_subsample", (Step("colmap-holdout subsample --help"),), fast=True),
     Entry("subsample_brighton", (Step("colmap-holdout subsample brighton --every 2 -o brighton_every2"),
+                                 Step("sha256sum -c brighton.sha256"),
                                  Step(RECORD.format(file="brighton_every2/holdout_subsample.json"))),
-          fixtures=("brighton",), fast=True),
+          fixtures=("brighton",), prepare=("sha256sum brighton/database.db > brighton.sha256",), fast=True),
     Entry("subsample_bad", (Step('colmap-holdout subsample brighton --every 0 -o x; echo "exit $?"'),
                             Step('colmap-holdout subsample brighton --every 2 -o brighton_every2; echo "exit $?"')),
           fixtures=("brighton",), prepare=("colmap-holdout subsample brighton --every 2 -o brighton_every2 -q",),
           fast=True),
     # docs/corrupt.md
+    Entry("help_corrupt", (Step("colmap-holdout corrupt --help"),), fast=True),
     Entry("corrupt_brighton", (Step("colmap-holdout corrupt brighton --fraction 0.5 --seed 1 -o brighton_f05"),
                                Step(RECORD.format(file="brighton_f05/holdout_corrupt.json"))),
           fixtures=("brighton",), fast=True),
@@ -604,6 +670,7 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("corrupt_bad", (Step('colmap-holdout corrupt brighton --fraction 1.5 -o x; echo "exit $?"'),),
           fixtures=("brighton",), fast=True),
     # docs/remap.md
+    Entry("help_remap", (Step("colmap-holdout remap --help"),), fast=True),
     Entry("remap_v2_brighton", (Step(REMAP_BRIGHTON),),
           fixtures=("remap_v2",), reuse=True),
     Entry("remap_v2_table", (Step(REMAP_TABLE),), fixtures=("remap_v2",)),
@@ -624,6 +691,7 @@ ENTRIES: tuple[Entry, ...] = (
                            Step(GRAPH_FIELDS)),
           fixtures=("temple",)),
     # docs/sweep.md
+    Entry("help_sweep", (Step("colmap-holdout sweep --help"),), fast=True),
     Entry("sweep_bad_variants", (Step(BAD_VARIANTS, prompt=False),
                                  Step("colmap-holdout sweep ../shared/data/temple_ring --mode variants "
                                       "--variants bad.toml -o out", exit=2),
@@ -637,6 +705,13 @@ ENTRIES: tuple[Entry, ...] = (
                             Step(STATS_JSON)), fixtures=("tables",), fast=True),
     Entry("stats_variants", (Step(f"colmap-holdout stats {VARIANT_TABLES}"),),
           fixtures=("temple_variants", "brighton_variants")),
+    Entry("stats_starved", (Step(STARVED, prompt=False),
+                            Step("colmap-holdout sweep temple8 --mode variants --variants starved.toml \\\n"
+                                 "    --max-image-size 320 \\\n"
+                                 "    --reference ../shared/data/temple_ring/ground_truth/colmap_text \\\n"
+                                 "    --capture temple8 -o temple8_variants"),
+                            Step("colmap-holdout stats temple8_variants/sweep.csv")),
+          data=("temple_ring/images",), width=SWEEP_WIDTH),
     # docs/plot.md
     Entry("plot_example", (Step("colmap-holdout plot helen.csv tuniu.csv bellus.csv -o figures"),),
           fixtures=("tables",), fast=True),
@@ -656,6 +731,10 @@ ENTRIES: tuple[Entry, ...] = (
                                  Line("^GNSS RMSE as delivered"), Line("^as delivered: bias"), finding("3D points"),
                                  CHECK_END)),
                              Step(INPUTS.format(file="berlin/holdout_check.json"))), data=("opensfm_berlin",)),
+    Entry("opensfm_projected", (Step("mv odm_project/opensfm/reconstruction.topocentric.json \\\n"
+                                     "    odm_project/opensfm/reconstruction.json"),
+                                Step("colmap-holdout check odm_project --no-depth-profile", exit=5,
+                                     keep=(Line("^ODM project without"),))), fixtures=("odm",)),
     Entry("opensfm_no_database", (Step("colmap-holdout remap odm_project -o x", exit=2),), fixtures=("odm",)),
     # docs/delivery.md
     Entry("delivery_bare", (Step(BARE, prompt=False),

@@ -78,12 +78,12 @@ def joined(lines: Sequence[str]) -> str:
     return " ".join(part for part in parts if part)
 
 
-def groups(lines: Sequence[str], width: int) -> list[Group]:
-    """The logical lines of ``lines``, in order."""
+def groups(lines: Sequence[str], width: int, starts: frozenset[int] = frozenset()) -> list[Group]:
+    """The logical lines of ``lines``, in order; a physical line in ``starts`` always begins one."""
     found: list[Group] = []
     start = 0
     for index in range(1, len(lines) + 1):
-        if index == len(lines) or not continues(lines[index - 1], lines[index], width):
+        if index == len(lines) or index in starts or not continues(lines[index - 1], lines[index], width):
             found.append(Group(start, index, joined(lines[start:index])))
             start = index
     return found
@@ -149,6 +149,18 @@ class Tail:
 Selector = Line | Span | Head | Tail
 
 
+def anchored_starts(lines: Sequence[str], selectors: Sequence[Selector]) -> frozenset[int]:
+    """The physical lines that a selector's ``^``-anchored pattern matches: each begins a logical line.
+
+    In a panel of unindented lines a full line followed by one whose first word is long
+    reads as a wrapped line; a pattern anchored at a line's start says which it is.
+    """
+    patterns = [pattern for selector in selectors for pattern in (
+        (selector.pattern,) if isinstance(selector, Line) else (selector.start, selector.stop)
+        if isinstance(selector, Span) else ()) if pattern and pattern.startswith("^")]
+    return frozenset(k for k, line in enumerate(lines) if k and any(re.search(p, joined([line])) for p in patterns))
+
+
 def excerpt(text: str, keep: Sequence[Selector | str], width: int) -> str:
     """The lines of ``text`` the selectors keep (a bare string is a :class:`Line`), ``...`` for each cut.
 
@@ -157,10 +169,11 @@ def excerpt(text: str, keep: Sequence[Selector | str], width: int) -> str:
     lines = text.splitlines()
     if not keep:
         return text
-    found = groups(lines, width)
+    selectors = [Line(selector) if isinstance(selector, str) else selector for selector in keep]
+    found = groups(lines, width, anchored_starts(lines, selectors))
     chosen: set[int] = set()
-    for selector in keep:
-        chosen |= (Line(selector) if isinstance(selector, str) else selector).select(found)
+    for selector in selectors:
+        chosen |= selector.select(found)
     out: list[str] = []
     previous = -1
     for k in sorted(chosen):

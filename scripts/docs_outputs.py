@@ -69,13 +69,14 @@ class EntryError(RuntimeError):
 
 @dataclass(frozen=True)
 class Outcome:
-    """One entry's written text (None when skipped), why it was skipped, and what it cost."""
+    """One entry's written text (None when skipped or failed), why, and what it cost."""
 
     entry: Entry
     text: str | None
     skipped: str | None
     seconds: float
     cpu: float
+    error: str | None = None
 
 
 def missing_data(needs: Iterable[str]) -> str | None:
@@ -145,14 +146,13 @@ def shell(command: str, cwd: Path, width: int, timeout: float) -> tuple[int, str
 
 
 class Runner:
-    """Runs entries in scratch folders under ``work``, building each fixture once."""
+    """Runs entries in scratch folders of their own, building each fixture once."""
 
-    def __init__(self, work: Path, keep: bool = False, full: bool = False) -> None:
-        self.work = work.resolve()
+    def __init__(self, keep: bool = False, full: bool = False) -> None:
         self.keep = keep
         self.full = full
         self.built: dict[str, Path] = {}
-        self.captured: dict[str, tuple[int, str, Path]] = {}  # a fixture's command: exit code, output, folder
+        self.captured: dict[str, tuple[int, str]] = {}  # a fixture's command: its exit code and neutral output
         self.scratches: list[Path] = []
 
     def close(self) -> None:
@@ -172,7 +172,7 @@ class Runner:
         if cached is not None and cached.is_dir():
             record = json.loads((cached.parent / f"{cached.name}.json").read_text())
             for command, (code, output) in record.items():
-                self.captured.setdefault(command, (code, output, cached))
+                self.captured.setdefault(command, (code, output))
             self.built[name] = cached
             return cached
         scratch = short_scratch()  # as long a path as an entry's, so a reused output wraps the same
@@ -184,18 +184,17 @@ class Runner:
             code, output = shell(command, folder, spec.width, spec.timeout)
             if code not in spec.exits:
                 raise EntryError(f"fixture {name}: {command!r} exited {code}:\n{tail(output)}")
-            self.captured.setdefault(command, (code, output, folder))
+            self.captured.setdefault(command, (code, neutral(output, [(folder, CHECKOUT),
+                                                                       (scratch / "shared", "~/shared")])))
         if cached is not None:  # minutes of work: kept for the next run of the same code
             (folder / "scripts").unlink()
             cached.parent.mkdir(parents=True, exist_ok=True)
             staging = cached.with_name(cached.name + ".partial")
             shutil.rmtree(staging, ignore_errors=True)
             shutil.copytree(folder, staging, symlinks=True)
-            record = {command: self.captured[command][:2] for command in spec.commands}
+            record = {command: self.captured[command] for command in spec.commands}
             (cached.parent / f"{cached.name}.json").write_text(json.dumps(record))
             os.replace(staging, cached)
-            for command in spec.commands:
-                self.captured[command] = (*self.captured[command][:2], folder)
             folder = cached
         self.built[name] = folder
         return folder
@@ -228,8 +227,7 @@ class Runner:
         parts = []
         for step in entry.steps:
             if step.command in self.captured and entry.reuse:  # the fixture ran it: its output, not a second run
-                code, output, folder = self.captured[step.command]
-                output = neutral(output, [(folder, CHECKOUT)])
+                code, output = self.captured[step.command]
             else:
                 code, output = shell(step.command, cwd, entry.width, entry.timeout)
             if code != step.exit:
@@ -243,19 +241,20 @@ class Runner:
                                  f"entry in scripts/docs_entries.py)\n{tail(output, 60)}") from exc
             parts.append(f"$ {step.command}\n{shown}" if step.prompt else f"{step.command}\n{shown}")
         text = "".join(part if part.endswith("\n") or not part else part + "\n" for part in parts)
-        leftover = FORBIDDEN.search(text)
-        if leftover is not None:
-            line = next(line for line in text.splitlines() if FORBIDDEN.search(line))
-            raise EntryError(f"{entry.name}: a temporary or installation path is left in the output: {line!r}")
+        private = [str(Path.home()), str(Path(sys.prefix))]
+        for line in text.splitlines():
+            if FORBIDDEN.search(line) or any(path in line for path in private if len(path) > 1):
+                raise EntryError(f"{entry.name}: a temporary, installation or home path is left in the output: "
+                                 f"{line!r}")
         return Outcome(entry, text, None, time.monotonic() - started, children_cpu() - cpu)
 
 
-def code_digest() -> str:
-    """sha256 of the package's and the walkthrough scripts' sources and of the pycolmap version: a cache key part."""
+def code_digest(commands: Sequence[str]) -> str:
+    """sha256 of the package's sources, the scripts ``commands`` run, and the pycolmap version: a cache key part."""
     import pycolmap
 
     digest = hashlib.sha256(pycolmap.__version__.encode())
-    scripts = [path for path in (REPO / "scripts").glob("*.py") if not path.name.startswith("docs_")]
+    scripts = [path for path in (REPO / "scripts").glob("*.py") if any(path.name in command for command in commands)]
     for path in sorted([*(REPO / "colmap_holdout").rglob("*.py"), *scripts]):
         digest.update(str(path.relative_to(REPO)).encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
@@ -264,13 +263,14 @@ def code_digest() -> str:
 def cache_folder(name: str, spec: Fixture) -> Path | None:
     """Where a cached fixture is kept: ``tests/.cache/docs_outputs/NAME-KEY``.
 
-    The key covers its commands, its own fixtures' specs and every source file of the
-    package and of scripts/, so any change of the code builds it again.
+    The key covers its commands, its own fixtures' specs, every source file of the package
+    and the scripts they run, so any change of that code builds it again.
     """
     if not spec.cache:
         return None
-    specs = [repr(FIXTURES[part]) for part in [name, *spec.fixtures]]
-    key = hashlib.sha256(f"{specs}:{code_digest()}".encode()).hexdigest()[:12]
+    specs = [FIXTURES[part] for part in [name, *spec.fixtures]]
+    commands = [command for part in specs for command in part.commands]
+    key = hashlib.sha256(f"{specs}:{code_digest(commands)}".encode()).hexdigest()[:12]
     return REPO / "tests" / ".cache" / "docs_outputs" / f"{name}-{key}"
 
 
@@ -333,6 +333,8 @@ def select(only: Sequence[str] | None, fast: bool) -> list[Entry]:
 def summary_line(outcome: Outcome) -> str:
     """One line on how an entry went: skipped and why, or its wall and CPU time."""
     entry = outcome.entry
+    if outcome.error is not None:
+        return f"error: {outcome.error}"
     if outcome.skipped is not None:
         return f"skipped {entry.name}: {outcome.skipped}"
     slow = ""
@@ -341,17 +343,19 @@ def summary_line(outcome: Outcome) -> str:
     return f"{entry.name}: {outcome.seconds:.1f} s (CPU {outcome.cpu:.1f} s){slow}"
 
 
-def generate(entries: Sequence[Entry], work: Path, report: bool = True, keep: bool = False,
-             full: bool = False) -> list[Outcome]:
-    """Run ``entries`` (their fixtures built under ``work``); print one line each when ``report``.
+def generate(entries: Sequence[Entry], report: bool = True, keep: bool = False, full: bool = False) -> list[Outcome]:
+    """Run ``entries`` (and the fixtures they name); print one line each when ``report``.
 
     ``full`` keeps every line of every output (no excerpt), to write new selectors against.
     """
-    runner = Runner(work, keep, full)
+    runner = Runner(keep, full)
     outcomes = []
     try:
         for entry in entries:
-            outcome = runner.run(entry)
+            try:
+                outcome = runner.run(entry)
+            except EntryError as exc:  # the others still run: a long run is not lost to one change
+                outcome = Outcome(entry, None, None, 0.0, 0.0, str(exc))
             outcomes.append(outcome)
             if report:
                 print(summary_line(outcome), flush=True)
@@ -395,7 +399,7 @@ def included() -> dict[str, list[str]]:
     """Output file name to the pages that include it."""
     pages: dict[str, list[str]] = {}
     for page in sorted(DOCS.rglob("*.md")):
-        for name in re.findall(r'--8<-- "outputs/([\w.-]+)"', page.read_text()):
+        for name in re.findall(r'^\s*--8<-- "outputs/([\w.-]+)"', page.read_text(), re.MULTILINE):
             pages.setdefault(name, []).append(str(page.relative_to(DOCS)))
     return pages
 
@@ -476,15 +480,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     entries = select(args.only, args.fast)
     started = time.monotonic()
-    with tempfile.TemporaryDirectory(prefix="docs-outputs-") as scratch:
-        try:
-            outcomes = generate(entries, Path(scratch), keep=args.keep, full=args.full is not None)
-        except EntryError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 1
+    outcomes = generate(entries, keep=args.keep, full=args.full is not None)
     skipped = sum(outcome.skipped is not None for outcome in outcomes)
-    summary = f"{len(outcomes) - skipped} entries in {time.monotonic() - started:.0f} s"
+    failed = [outcome.entry.name for outcome in outcomes if outcome.error is not None]
+    summary = f"{len(outcomes) - skipped - len(failed)} entries in {time.monotonic() - started:.0f} s"
     summary += f", {skipped} skipped (their data is absent)" if skipped else ""
+    summary += f", {len(failed)} failed ({', '.join(failed)})" if failed else ""
     if args.full is not None:
         args.full.mkdir(parents=True, exist_ok=True)
         for outcome in outcomes:
@@ -495,8 +496,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.check:
         write(outcomes)
         print(f"wrote {summary}")
-        return 0
-    problems = check(outcomes, complete=not args.only and not args.fast)
+        return 1 if failed else 0
+    problems = [f"{outcome.entry.name}: {outcome.error}" for outcome in outcomes if outcome.error is not None]
+    problems += check(outcomes, complete=not args.only and not args.fast)
     for problem in problems:
         print(problem)
     if problems:

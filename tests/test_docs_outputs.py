@@ -42,9 +42,11 @@ def pages() -> list[Path]:
 
 
 @pytest.fixture(scope="module")
-def fresh(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+def fresh() -> dict[str, str]:
     """The fast entries' outputs from the current code, by entry name (skipped ones left out)."""
-    outcomes = docs_outputs.generate(FAST, tmp_path_factory.mktemp("docs_outputs"), report=False)
+    outcomes = docs_outputs.generate(FAST, report=False)
+    failed = [outcome.error for outcome in outcomes if outcome.error is not None]
+    assert not failed, failed
     return {outcome.entry.name: outcome.text for outcome in outcomes if outcome.text is not None}
 
 
