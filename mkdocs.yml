@@ -1,6 +1,9 @@
 site_name: colmap-holdout
 site_description: Track-leakage-free hold-out self-validation and external accuracy checks for COLMAP reconstructions
 docs_dir: docs
+# The included outputs are not pages of their own.
+exclude_docs: |
+  outputs/
 theme:
   name: material
   features:
@@ -23,12 +26,15 @@ markdown_extensions:
   - attr_list
   - pymdownx.highlight
   - pymdownx.superfences
+  # Command outputs are written by scripts/docs_outputs.py into docs/outputs/ and included
+  # inside the pages' code fences: --8<-- "outputs/NAME.txt". A missing file fails the build.
   - pymdownx.snippets:
-      base_path: docs
+      base_path: [docs]
       check_paths: true
 nav:
   - Home: index.md
   - Walkthroughs:
+      - Check your own delivery: delivery.md
       - Check a COLMAP delivery: walkthroughs/colmap-delivery.md
       - Check an OpenDroneMap project: walkthroughs/opendronemap.md
       - Reproduce the paper: walkthroughs/paper.md
