@@ -352,6 +352,7 @@ FIXTURES: dict[str, Fixture] = {
     "remap_v2": Fixture((REMAP_BRIGHTON,
                          "colmap-holdout remap temple --train-only --repeat 2 --threads 1 -o temple_v2"),
                         fixtures=("brighton", "temple"), width=WIDTH),
+    "survey": Fixture(("python scripts/sample_survey_points.py shots.csv --products products",)),
     "odm": Fixture(("python scripts/sample_odm_project.py odm_project",
                     "python scripts/sample_odm_project.py odm_shifted --shift-north 1e-4")),
 }
@@ -375,6 +376,34 @@ mkdir mixed && cp -r odm_project odm_shifted mixed/ && cp gcp_list.txt mixed/odm
 cp -r "$SAMPLE" mixed/colmap_flight"""
 
 ENTRIES: tuple[Entry, ...] = (
+    # docs/elevation.md and the walkthrough's step "Check the heights at surveyed points"
+    Entry("elevation_sample_points", (Step("python scripts/sample_survey_points.py shots.csv --products products"),
+                                      Step("head -4 shots.csv"))),
+    Entry("elevation_check_sample", (Step("colmap-holdout check --sample --checkpoints shots.csv", keep=(
+        Span("^elevation at surveyed points", "^inputs:"), Line("checkpoints: "), title(), finding("3D points"),
+        CHECK_END)),), fixtures=("survey",)),
+    Entry("elevation_check_raised", (Step("python scripts/sample_survey_points.py raised.csv --raise 1"),
+                                     Step("colmap-holdout check --sample --checkpoints raised.csv --tolerance 0.5",
+                                          exit=1, keep=(Span("^elevation at surveyed points", "rtk03"),
+                                                        Span("^frame:", "^inputs:"), title(), finding("3D points"),
+                                                        CHECK_END))), fixtures=("survey",)),
+    Entry("elevation_headerless", (Step("python scripts/sample_survey_points.py shots.txt --headerless"),
+                                   Step("head -2 shots.txt"),
+                                   Step("colmap-holdout check --sample --checkpoints shots.txt", exit=2))),
+    Entry("elevation_navd88", (Step("sed '1s/.*/EPSG:32615+5703/' shots.csv > navd88.csv"),
+                               Step("colmap-holdout check --sample --checkpoints navd88.csv", exit=2)),
+          fixtures=("survey",)),
+    Entry("elevation_products", (Step("colmap-holdout elevation products/dsm.tif products/cloud.laz \\\n"
+                                      "    products/cloud_f32.ply --product-crs EPSG:32615 --checkpoints shots.csv \\\n"
+                                      "    --vertical-tolerance 0.1", exit=5, keep=(
+        Span("^elevation at surveyed points: dsm.tif", "rtk03"), Span("^frame: WGS 84", "^elevation at"),
+        Line("^elevation at surveyed points: cloud.laz"), Line("^NVA over"), Line("^warning"),
+        Span("^╭─ ELEVATION", None))),
+        Step("head -4 holdout_elevation.csv"),
+        Step(RECORD.format(file="holdout_elevation.json"), prompt=False)), fixtures=("survey",)),
+    Entry("elevation_odm_untested", (Step("colmap-holdout check odm_project", exit=5, keep=(
+        title(), finding("Products"), CHECK_END)),), fixtures=("odm", "survey"),
+        prepare=("mkdir odm_project/odm_dem && cp products/dsm.tif odm_project/odm_dem/",)),
     # README.md (its block between <!-- docs_outputs: readme_check_sample --> and <!-- /docs_outputs -->)
     Entry("readme_check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
         title(), Line("^Completeness:"), Line("^Internal consistency:"), Line("^External accuracy:"),

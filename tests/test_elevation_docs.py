@@ -1,8 +1,8 @@
-"""The survey point script writes what the elevation pages show, and ``elevation`` prints what they show.
+"""The survey point script writes the checkpoints and products the elevation pages use.
 
-``scripts/sample_survey_points.py`` makes the checkpoints and products of ``docs/elevation.md``
-and of the walkthrough's step "Check the heights at surveyed points"; their outputs are the
-files under ``docs/outputs/`` (made in /tmp/survey at 88 columns, see the page's comment).
+``scripts/sample_survey_points.py`` makes those of ``docs/elevation.md`` and of the
+walkthrough's step "Check the heights at surveyed points"; the outputs the pages show are
+written by ``scripts/docs_outputs.py`` (entries ``elevation_*``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ import georeferenced
 import numpy as np
 import pytest
 from elevation_products import sample_points_utm
-from helpers import run_cli
 from test_walkthrough_scripts import run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,26 +46,20 @@ def test_the_survey_point_script_writes_the_files_the_page_shows(survey: Path, m
     from plyfile import PlyData
 
     printed = run(monkeypatch, capsys, "sample_survey_points", "shots.csv", "--products", "products")
-    assert printed == shown("elevation_sample_points.txt")
-    shots = (survey / "shots.csv").read_text()
-    assert "".join(shots.splitlines(keepends=True)[:4]) == shown("elevation_shots_head.txt")
+    assert "shots.csv: 30 " in printed
     rows = fields(survey / "shots.csv")
     assert rows[0] == ["EPSG:32615"] and rows[1] == ["name", "easting", "northing", "elevation", "code"]
     assert [r[0] for r in rows[2:]] == [f"rtk{k:02d}" for k in range(30)] and {r[4] for r in rows[2:]} == {"NVA"}
 
-    assert run(monkeypatch, capsys, "sample_survey_points", "raised.csv", "--raise", "1") == \
-        shown("elevation_raised_points.txt")
+    run(monkeypatch, capsys, "sample_survey_points", "raised.csv", "--raise", "1")
     raised = fields(survey / "raised.csv")
     assert [r[:3] for r in raised[2:]] == [r[:3] for r in rows[2:]]  # the same names and positions
     np.testing.assert_allclose([float(r[3]) for r in raised[2:]], [float(r[3]) + 1.0 for r in rows[2:]],
                                rtol=0, atol=1e-9)
 
-    assert run(monkeypatch, capsys, "sample_survey_points", "shots.txt", "--headerless") == \
-        shown("elevation_headerless_points.txt")
+    run(monkeypatch, capsys, "sample_survey_points", "shots.txt", "--headerless")
     headerless = fields(survey / "shots.txt")
     assert headerless == [[p, n, e, z, d] for p, e, n, z, d in rows[2:]]  # PNEZD, no CRS line, no header
-    assert "".join((survey / "shots.txt").read_text().splitlines(keepends=True)[:2]) == \
-        shown("elevation_headerless_head.txt")
 
     points = sample_points_utm(READ_SAMPLE())
     cloud = laspy.read(str(survey / "products" / "cloud.laz"))
@@ -78,23 +71,3 @@ def test_the_survey_point_script_writes_the_files_the_page_shows(survey: Path, m
     with rasterio.open(survey / "products" / "dsm.tif") as dsm:
         assert dsm.crs.to_epsg() == 32615 and dsm.res == (0.25, 0.25) and dsm.dtypes == ("float32",)
         assert dsm.nodata == -9999.0
-
-
-def test_elevation_prints_what_the_page_shows(survey: Path, monkeypatch: pytest.MonkeyPatch,
-                                              capsys: pytest.CaptureFixture[str]) -> None:
-    """The whole output of the page's ``elevation`` run, and its control report, as docs/outputs/ holds them."""
-    run(monkeypatch, capsys, "sample_survey_points", "shots.csv", "--products", "products")
-    monkeypatch.setenv("COLUMNS", "88")
-    result = run_cli(capsys, "elevation", "products/dsm.tif", "products/cloud.laz", "products/cloud_f32.ply",
-                     "--product-crs", "EPSG:32615", "--checkpoints", "shots.csv", "--vertical-tolerance", "0.1")
-    assert result.code == 5  # the sparse LAZ and PLY are UNVERIFIED: fewer than half the shots measured
-    page = shown("elevation_products.txt")
-    *tables, error = page.splitlines(keepends=True)
-    before, _, written = "".join(tables).partition("\nwrote ")
-    printed_before, _, printed_written = result.stdout.partition("\nwrote ")
-    assert printed_before == before and result.stderr == error
-    # The paths written (wrapped at 88 columns where tmp_path is long), in the run's folder:
-    assert "".join(printed_written.split()) == "".join(written.replace(MADE_IN, str(survey)).split())
-    report = (survey / "holdout_elevation.csv").read_text()
-    assert len(report.splitlines()) == 1 + 3 * 30
-    assert "".join(report.splitlines(keepends=True)[:4]) == shown("elevation_products_csv.txt")
