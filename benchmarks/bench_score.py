@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
 """``score`` wall time against its unavoidable floor, on synthetic models of growing size.
 
-    python benchmarks/bench_score.py [--sizes 100 300 1000 3000]
+    python benchmarks/bench_score.py [--sizes 100 300 1000 3000] [--repeats 5]
 
 The floor is what any implementation must pay: loading the model with pycolmap plus
-the PnP calls alone (on pre-gathered trusted correspondences). Target: score total
-<= 1.5x the floor at every size, growing linearly with the number of observations.
+the PnP calls alone (on pre-gathered trusted correspondences). ``score`` is the whole
+computation as the CLI runs it: load_workspace, score_workspace and the atomic JSON
+write (the clock stops before the model is freed, as the floor's does). The floor and
+``score`` run in interleaved rounds, their order alternating, and each keeps its best
+round (the machine is shared: best-of-N is the figure least disturbed by other work);
+small models get more rounds (up to 30). Target: score <= 1.2x the floor at every
+size, with us/obs flat (the work beside PnP grows linearly with the observations).
+Exits non-zero when a run fails.
 """
 
 from __future__ import annotations
@@ -51,9 +57,11 @@ def floor_seconds(model: Path, params: ScoreParameters) -> tuple[float, float]:
 def score_seconds(root: Path, params: ScoreParameters) -> tuple[float, float]:
     """Wall time of the whole score computation, as the CLI runs it, and its confidence."""
     start = time.perf_counter()
-    result = score_workspace(load_workspace(root), params)
+    workspace = load_workspace(root)
+    result = score_workspace(workspace, params)
     write_json_atomic(root / "holdout_score.json", result.to_dict())
-    return time.perf_counter() - start, float(result.summary["confidence"])
+    seconds = time.perf_counter() - start  # before the model is freed: the floor's clock stops there too
+    return seconds, float(result.summary["confidence"])
 
 
 def cli_run(root: Path) -> tuple[float, float]:
@@ -71,14 +79,34 @@ def cli_run(root: Path) -> tuple[float, float]:
     return float(seconds), float(peak)
 
 
+TARGET = 1.2
+
+
+def best_rounds(model: Path, root: Path, params: ScoreParameters, rounds: int) -> tuple[float, float, float, float]:
+    """(load, pnp, score, confidence): the best of ``rounds`` interleaved rounds, the order alternating."""
+    floors: list[tuple[float, float]] = []
+    scores: list[tuple[float, float]] = []
+    for round_index in range(rounds):
+        for part in ("floor", "score") if round_index % 2 == 0 else ("score", "floor"):
+            if part == "floor":
+                floors.append(floor_seconds(model, params))
+            else:
+                scores.append(score_seconds(root, params))
+    load, pnp = min(floors, key=sum)
+    total, confidence = min(scores)
+    return load, pnp, total, confidence
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000])
-    parser.add_argument("--repeats", type=int, default=3, help="best of N runs")
+    parser.add_argument("--repeats", type=int, default=5, help="best of N interleaved rounds (more for small models)")
     args = parser.parse_args()
     params = ScoreParameters()
     print(f"{'images':>7} {'obs':>9} {'load s':>8} {'pnp s':>7} {'floor s':>8} {'score s':>8} {'ratio':>6} "
           f"{'us/obs':>7} {'conf':>5} {'cli s':>6} {'peak MB':>8}")
+    ratios: dict[int, float] = {}
+    per_obs: dict[int, float] = {}
     with tempfile.TemporaryDirectory() as scratch:
         for size in args.sizes:
             root = Path(scratch) / f"strip{size}"
@@ -88,15 +116,20 @@ def main() -> None:
             observations = reconstruction.compute_num_observations()
             reconstruction.write_binary(str(model))
             del reconstruction
-            floors = [floor_seconds(model, params) for _ in range(args.repeats)]
-            load, pnp = min(floors, key=sum)
-            total, confidence = min(score_seconds(root, params) for _ in range(args.repeats))
+            rounds = max(args.repeats, min(30, args.repeats * 1000 // size))
+            load, pnp, total, confidence = best_rounds(model, root, params, rounds)
             floor = load + pnp
             cli_seconds, peak_mb = cli_run(root)
-            assert json.loads((root / "holdout_score.json").read_text())["status"] == "ok"
+            if json.loads((root / "holdout_score.json").read_text())["status"] != "ok":
+                raise SystemExit(f"score did not evaluate the {size}-image model")
+            ratios[size], per_obs[size] = total / floor, 1e6 * total / observations
             print(f"{size:7d} {observations:9d} {load:8.3f} {pnp:7.3f} {floor:8.3f} {total:8.3f} "
-                  f"{total / floor:6.2f} {1e6 * total / observations:7.2f} {confidence:5.2f} "
+                  f"{ratios[size]:6.2f} {per_obs[size]:7.2f} {confidence:5.2f} "
                   f"{cli_seconds:6.2f} {peak_mb:8.0f}", flush=True)
+    worst = max(ratios.values())
+    print(f"score / floor: {' '.join(f'{ratios[n]:.2f}' for n in args.sizes)} at {args.sizes} images "
+          f"(target <= {TARGET}: {'met' if worst <= TARGET else 'NOT met'}); us/obs "
+          f"{min(per_obs.values()):.2f}-{max(per_obs.values()):.2f}")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pycolmap
@@ -42,6 +43,13 @@ def direction_error_deg(t_stored: Array, t_estimated: Array) -> float:
 def camera_centre(pose: pycolmap.Rigid3d) -> Array:
     """``C = -R^T t`` for a cam_from_world pose."""
     return -rotation_matrix(pose).T @ translation(pose)
+
+
+def camera_centres(poses: Sequence[pycolmap.Rigid3d]) -> Array:
+    """:func:`camera_centre` of each pose, as an (n, 3) array: one stacked product, the same arithmetic."""
+    rotations = np.array([pose.rotation.matrix() for pose in poses], dtype=np.float64).reshape(-1, 3, 3)
+    translations = np.array([pose.translation for pose in poses], dtype=np.float64).reshape(-1, 3, 1)
+    return -(np.ascontiguousarray(rotations.transpose(0, 2, 1)) @ translations)[:, :, 0]
 
 
 def bounding_box_diagonal(points: Array) -> float:

@@ -29,12 +29,17 @@ def mean_average_accuracy(errors: Sequence[float | None], thresholds: Sequence[f
     return float(np.mean(list(by_threshold.values())))
 
 
-def percentile(values: Sequence[float | None], q: float) -> float | None:
-    """The q-th percentile of the finite values, or None if there are none."""
+def percentiles(values: Sequence[float | None], qs: Sequence[float]) -> list[float | None]:
+    """The ``qs``-th percentiles of the finite values (one sort), or None each if there are none."""
     finite = [v for v in values if v is not None and math.isfinite(v)]
     if not finite:
-        return None
-    return float(np.percentile(finite, q))
+        return [None] * len(qs)
+    return [float(p) for p in np.percentile(finite, qs)]
+
+
+def percentile(values: Sequence[float | None], q: float) -> float | None:
+    """The q-th percentile of the finite values, or None if there are none."""
+    return percentiles(values, (q,))[0]
 
 
 def threshold_key(threshold: float) -> str:

@@ -85,14 +85,15 @@ def compare_poses(name: str, n_trusted: int, n_inliers: int, stored: pycolmap.Ri
     """Rotation, translation-direction and centre errors of an estimate against the stored pose."""
     r_stored, t_stored = rotation_matrix(stored), translation(stored)
     r_estimated, t_estimated = rotation_matrix(estimated), translation(estimated)
-    if not all(np.isfinite(a).all() for a in (r_stored, t_stored, r_estimated, t_estimated)):
+    if not np.isfinite(np.concatenate((r_stored.ravel(), t_stored, r_estimated.ravel(), t_estimated))).all():
         return ViewResult.failure(name, n_trusted, "pose is not finite", n_inliers)
     rot = rotation_error_deg(r_stored, r_estimated)
     direction = direction_error_deg(t_stored, t_estimated)
     if not (math.isfinite(rot) and math.isfinite(direction)):
         return ViewResult.failure(name, n_trusted, "translation direction undefined (zero translation)",
                                   n_inliers)
-    offset = float(np.linalg.norm(r_estimated.T @ t_estimated - r_stored.T @ t_stored))  # |C_s - C_e|, C = -R^T t
+    shift = r_estimated.T @ t_estimated - r_stored.T @ t_stored  # C_s - C_e, C = -R^T t
+    offset = math.sqrt(float(shift.dot(shift)))  # np.linalg.norm's own arithmetic, without its overhead
     return ViewResult(name, n_trusted, n_inliers, True, rot, direction, max(rot, direction), offset, None)
 
 

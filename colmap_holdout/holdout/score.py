@@ -13,23 +13,25 @@ import numpy as np
 import pycolmap
 from numpy.typing import NDArray
 
-from colmap_holdout.holdout.geometry import bounding_box_diagonal, camera_centre
+from colmap_holdout.holdout.geometry import bounding_box_diagonal, camera_centres
 from colmap_holdout.holdout.metrics import (
     DEFAULT_THRESHOLDS,
     FINE_THRESHOLDS,
     accuracy_by_threshold,
     mean_average_accuracy,
-    percentile,
+    percentiles,
     threshold_key,
 )
 from colmap_holdout.holdout.relocalize import DEFAULT_MAX_ERROR_PX, ViewResult, relocalize_view
 from colmap_holdout.holdout.split import DEFAULT_FRACTION, DEFAULT_SEED, choose_holdout
 from colmap_holdout.holdout.trusted import (
+    Correspondences,
     PointIds,
     allowed_rows,
     leaked_point_ids,
     trusted_point_ids,
     view_correspondences,
+    views_correspondences,
 )
 from colmap_holdout.io.observations import Observations, PointTable, load_tables
 from colmap_holdout.io.result import STATUS_NO_EVALUABLE, STATUS_OK, Result
@@ -46,6 +48,10 @@ GATE_NOTE = (
     "--min-confidence is a candidate gate that the paper does not validate: no known "
     "threshold separates failure from benign undersampling."
 )
+
+
+#: The per-view row's fields, in order (the row adds ``centre_offset_rel``).
+VIEW_FIELDS = tuple(field.name for field in dataclasses.fields(ViewResult))
 
 
 @dataclass(frozen=True)
@@ -83,15 +89,27 @@ class HoldoutEvaluation:
 
 def camera_extent(reconstruction: pycolmap.Reconstruction) -> float:
     """Diagonal of the bounding box of the registered camera centres."""
-    centres = [camera_centre(reconstruction.image(i).cam_from_world()) for i in reconstruction.reg_image_ids()]
-    return bounding_box_diagonal(np.asarray(centres, dtype=np.float64).reshape(-1, 3))
+    poses = [reconstruction.image(i).cam_from_world() for i in reconstruction.reg_image_ids()]
+    return bounding_box_diagonal(camera_centres(poses))
+
+
+def gather_all(tables: tuple[Observations, PointTable], image_ids: Sequence[int],
+               allowed: NDArray[np.bool_] | None) -> list[Correspondences] | None:
+    """Every held-out view's correspondences in one pass; None when that fails: each view then gathers its
+    own, so a table inconsistency fails exactly the views it touches."""
+    try:
+        return views_correspondences(*tables, image_ids, allowed)
+    except Exception:  # noqa: BLE001 - retried view by view, where any error fails its view
+        return None
 
 
 def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observations, PointTable],
-                  image: pycolmap.Image, allowed: NDArray[np.bool_] | None, params: ScoreParameters) -> ViewResult:
-    """Gather one view's trusted correspondences and re-localise it; any error fails the view."""
+                  image: pycolmap.Image, allowed: NDArray[np.bool_] | None, params: ScoreParameters,
+                  gathered: Correspondences | None = None) -> ViewResult:
+    """Gather one view's trusted correspondences (unless ``gathered``) and re-localise it; any error fails the view."""
     try:
-        correspondences = view_correspondences(*tables, image.image_id, allowed)
+        correspondences = gathered if gathered is not None else view_correspondences(*tables, image.image_id,
+                                                                                       allowed)
         stored = image.cam_from_world()
         camera = reconstruction.camera(image.camera_id)
     except Exception as exc:  # noqa: BLE001 - fail closed
@@ -114,7 +132,8 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
                   "images than tau, or every trusted point is seen by all of them")
         return HoldoutEvaluation(list(held_out), 0, [ViewResult.failure(name, 0, reason) for name in held_out],
                                  camera_extent(reconstruction))
-    held_out_ids = [by_name[name].image_id for name in held_out]
+    images = [by_name[name] for name in held_out]
+    held_out_ids = [image.image_id for image in images]
     observations, points = tables if tables is not None else load_tables(reconstruction, model_path)
     trusted: PointIds | None
     if params.barrier:
@@ -124,14 +143,18 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
         trusted = None
         n_trusted_points = len(leaked_point_ids(observations, held_out_ids))
     allowed = allowed_rows(points, trusted)
-    def evaluate(name: str) -> ViewResult:
-        return evaluate_view(reconstruction, (observations, points), by_name[name], allowed, params)
+    gathered = gather_all((observations, points), held_out_ids, allowed)
+
+    def evaluate(k: int) -> ViewResult:
+        return evaluate_view(reconstruction, (observations, points), images[k], allowed, params,
+                             gathered[k] if gathered is not None else None)
 
     views = []
     if threads > 1:
         from concurrent.futures import ThreadPoolExecutor  # only a threaded run needs it
     with ThreadPoolExecutor(max_workers=threads) if threads > 1 else nullcontext() as pool:
-        results = pool.map(evaluate, held_out) if pool is not None else map(evaluate, held_out)
+        indices = range(len(images))
+        results = pool.map(evaluate, indices) if pool is not None else map(evaluate, indices)
         for done, view in enumerate(results, start=1):
             views.append(view)
             if progress is not None:
@@ -143,7 +166,7 @@ def view_rows(evaluation: HoldoutEvaluation) -> list[dict[str, Any]]:
     """The per-view table, with the centre offset also relative to the model extent."""
     rows = []
     for view in evaluation.views:
-        row = dataclasses.asdict(view)
+        row = {name: getattr(view, name) for name in VIEW_FIELDS}  # asdict without its deep copies of scalars
         offset = view.centre_offset
         row["centre_offset_rel"] = offset / evaluation.extent if offset is not None and evaluation.extent > 0 else None
         rows.append(row)
@@ -157,7 +180,9 @@ def summarise(evaluation: HoldoutEvaluation, params: ScoreParameters) -> tuple[s
     n_localized = sum(v.localized for v in views)
     status = STATUS_OK if n_localized > 0 else STATUS_NO_EVALUABLE
     by_threshold = accuracy_by_threshold(errors, params.thresholds)
-    median_offset = percentile([v.centre_offset for v in views], 50)
+    median_rot, p90_rot = percentiles([v.rot_err_deg for v in views], (50, 90))
+    median_dir, p90_dir = percentiles([v.dir_err_deg for v in views], (50, 90))
+    median_offset, p90_offset = percentiles([v.centre_offset for v in views], (50, 90))
     summary: dict[str, Any] = {
         "confidence": mean_average_accuracy(errors, params.thresholds) if status == STATUS_OK else None,
         "mAA_by_threshold": {threshold_key(t): a for t, a in by_threshold.items()} if status == STATUS_OK else None,
@@ -167,12 +192,12 @@ def summarise(evaluation: HoldoutEvaluation, params: ScoreParameters) -> tuple[s
         "n_localized": n_localized,
         "held_out": evaluation.held_out,
         "n_trusted_points": evaluation.n_trusted_points,
-        "median_rot_err_deg": percentile([v.rot_err_deg for v in views], 50),
-        "p90_rot_err_deg": percentile([v.rot_err_deg for v in views], 90),
-        "median_dir_err_deg": percentile([v.dir_err_deg for v in views], 50),
-        "p90_dir_err_deg": percentile([v.dir_err_deg for v in views], 90),
+        "median_rot_err_deg": median_rot,
+        "p90_rot_err_deg": p90_rot,
+        "median_dir_err_deg": median_dir,
+        "p90_dir_err_deg": p90_dir,
         "median_centre_offset": median_offset,
-        "p90_centre_offset": percentile([v.centre_offset for v in views], 90),
+        "p90_centre_offset": p90_offset,
         "median_centre_offset_rel": median_offset / evaluation.extent
         if median_offset is not None and evaluation.extent > 0 else None,
         "model_extent": evaluation.extent,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,18 +25,29 @@ class Correspondences:
         return len(self.points2D)
 
 
+def distinct_pair_points(points: NDArray[np.int64], images: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The point of each distinct (point, image) pair, ascending: one sort of a key per pair."""
+    stride = int(images.max()) + 1
+    top = int(points.max())
+    if int(points.min()) < 0 or top >= 2**62 // stride:
+        return np.unique(np.column_stack([points, images]), axis=0)[:, 0]
+    keys = points * stride + images
+    if (top + 1) * stride <= np.iinfo(np.int32).max:  # a 32-bit sort is twice as fast
+        keys = keys.astype(np.int32)
+    keys.sort()
+    first = np.empty(len(keys), dtype=np.bool_)
+    first[0] = True
+    np.not_equal(keys[1:], keys[:-1], out=first[1:])
+    return keys[first].astype(np.int64) // stride
+
+
 def trusted_point_ids(observations: Observations, held_out_ids: Collection[int], tau: int) -> PointIds:
     """Sorted IDs of the points whose track holds at least ``tau`` distinct retained images."""
     retained = ~np.isin(observations.image_ids, np.fromiter(held_out_ids, dtype=np.int64))
     points, images = observations.point_ids[retained], observations.image_ids[retained]
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
-    stride = int(images.max()) + 1
-    if int(points.max()) < 2**62 // stride:  # one sortable int64 key per (point, image) pair
-        keys = np.sort(points * stride + images)
-        distinct = keys[np.concatenate([[True], keys[1:] != keys[:-1]])] // stride
-    else:
-        distinct = np.unique(np.column_stack([points, images]), axis=0)[:, 0]
+    distinct = distinct_pair_points(points, images)
     # ``distinct`` is sorted by point: run lengths are the distinct retained images per point.
     starts = np.flatnonzero(np.concatenate([[True], distinct[1:] != distinct[:-1]]))
     counts = np.diff(np.append(starts, len(distinct)))
@@ -53,12 +64,30 @@ def allowed_rows(points: PointTable, allowed: PointIds | None) -> NDArray[np.boo
     return None if allowed is None else np.isin(points.ids, allowed)
 
 
+def views_correspondences(observations: Observations, points: PointTable, image_ids: Sequence[int],
+                          allowed: NDArray[np.bool_] | None) -> list[Correspondences]:
+    """Each view's observations of allowed points (a mask from :func:`allowed_rows`; None: all), in its
+    own order, gathered for all the views at once: one point lookup, one mask, one gather each."""
+    if not image_ids:
+        return []
+    spans = np.array([observations.spans.get(i, (0, 0)) for i in image_ids], dtype=np.int64).reshape(-1, 2)
+    lengths = spans[:, 1] - spans[:, 0]
+    ends = np.cumsum(lengths)
+    # Row j of the concatenated views is observation spans[v, 0] + (j - first row of view v).
+    rows = np.repeat(spans[:, 0] - (ends - lengths), lengths) + np.arange(int(ends[-1]))
+    point_rows = points.index_of(observations.point_ids[rows])
+    counts = lengths
+    if allowed is not None:
+        keep = allowed[point_rows]
+        rows, point_rows = rows[keep], point_rows[keep]
+        counts = np.bincount(np.repeat(np.arange(len(spans)), lengths)[keep], minlength=len(spans))
+    bounds = np.cumsum(counts)[:-1]
+    xy = np.split(np.ascontiguousarray(observations.xy[rows], dtype=np.float64), bounds)
+    xyz = np.split(points.xyz[point_rows], bounds)
+    return [Correspondences(a, b) for a, b in zip(xy, xyz, strict=True)]
+
+
 def view_correspondences(observations: Observations, points: PointTable, image_id: int,
                          allowed: NDArray[np.bool_] | None) -> Correspondences:
-    """The view's observations of allowed points (a mask from :func:`allowed_rows`; None: all)."""
-    point_ids, xy = observations.of_image(image_id)
-    rows = points.index_of(point_ids)
-    if allowed is not None:
-        keep = allowed[rows]
-        rows, xy = rows[keep], xy[keep]
-    return Correspondences(np.ascontiguousarray(xy, dtype=np.float64), points.xyz[rows])
+    """One view's observations of allowed points (:func:`views_correspondences` of that view alone)."""
+    return views_correspondences(observations, points, [image_id], allowed)[0]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pycolmap
@@ -22,6 +23,7 @@ IMAGE_HEADER_BYTES = 4 + 7 * 8 + 4  # image_id u32, qvec 4 f64, tvec 3 f64, came
 POINT3D_HEADER_BYTES = 51  # id u64, xyz 3 f64, rgb 3 u8, error f64, track length u64
 TRACK_LENGTH = struct.Struct("<Q")
 DECODE_ERRORS = (ValueError, struct.error, OSError, IndexError)
+XYZ_OFFSETS = np.array([8, 16, 24])  # x, y, z f64 after the u64 id of a points3D.bin record
 
 
 @dataclass(frozen=True)
@@ -80,8 +82,18 @@ def sorted_table(ids: NDArray[np.int64], xyz: NDArray[np.float64]) -> PointTable
     return PointTable(ids[order], xyz[order])
 
 
+def unaligned_words(data: bytes, dtype: str) -> NDArray[Any]:
+    """A read-only view of ``data`` holding one ``dtype`` value at every byte offset (index it by offset)."""
+    size = np.dtype(dtype).itemsize
+    return np.ndarray((max(len(data) - size + 1, 0),), dtype=dtype, buffer=data, strides=(1,))
+
+
 def decode_images_bin(path: Path, registered: set[int]) -> Observations:
-    """Decode the observations of the registered images from ``images.bin`` (COLMAP 3.x/4.x layout)."""
+    """Decode the observations of the registered images from ``images.bin`` (COLMAP 3.x/4.x layout).
+
+    The records of the registered images are copied into one array once; the pixels are a
+    view of it (two of its three 8-byte words per record), the point ids a copy of the third.
+    """
     data = path.read_bytes()
     (count,) = struct.unpack_from("<Q", data, 0)
     offset = 8
@@ -100,26 +112,24 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
         offset += 8 * POINT2D_WORDS * n_points
     if offset != len(data):
         raise ValueError(f"{path}: {len(data) - offset} bytes left after {count} images")
-    words = np.concatenate(chunks) if chunks else np.zeros(0, dtype="<u8")
-    points = words.reshape(-1, POINT2D_WORDS)
-    point_ids = points[:, 2]
-    observed = point_ids != INVALID_POINT3D
-    if observed.all():
-        counts = np.asarray(sizes, dtype=np.int64)
-        xy = points[:, :2].copy().view("<f8")
-        return grouped(image_ids, counts, point_ids.astype(np.int64), xy)
-    chunk_of = np.repeat(np.arange(len(chunks)), sizes)
-    counts = np.bincount(chunk_of[observed], minlength=len(chunks))
-    return grouped(image_ids, counts, point_ids[observed].astype(np.int64), points[observed, :2].view("<f8"))
+    records = (np.concatenate(chunks) if chunks else np.zeros(0, dtype="<u8")).reshape(-1, POINT2D_WORDS)
+    observed = records[:, 2] != INVALID_POINT3D
+    counts = np.asarray(sizes, dtype=np.int64)
+    if not observed.all():
+        counts = np.bincount(np.repeat(np.arange(len(chunks)), sizes)[observed], minlength=len(chunks))
+        records = records[observed]
+    point_ids = np.ascontiguousarray(records[:, 2]).view("<i8")  # contiguous: every caller reads them all
+    return grouped(image_ids, counts, point_ids, records.view("<f8")[:, :2])
 
 
 def grouped(image_ids: list[int], counts: NDArray[np.int64], point_ids: NDArray[np.int64],
             xy: NDArray[np.float64]) -> Observations:
     """Observations stored image after image, ``counts[k]`` of them for ``image_ids[k]``."""
     ends = np.cumsum(counts, dtype=np.int64)
-    spans = {image_id: (int(end - n), int(end)) for image_id, n, end in zip(image_ids, counts, ends, strict=True)}
+    spans = {image_id: (end - n, end) for image_id, n, end in zip(image_ids, counts.tolist(), ends.tolist(),
+                                                                   strict=True)}
     owner = np.repeat(np.asarray(image_ids, dtype=np.int64), counts)
-    return Observations(owner, point_ids, np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2), spans)
+    return Observations(owner, point_ids, np.asarray(xy, dtype=np.float64).reshape(-1, 2), spans)
 
 
 def id_counts(ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -132,20 +142,22 @@ def id_counts(ids: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int
     return distinct, counts.astype(np.int64)
 
 
-def record_starts_in_id_order(data: bytes, observations: Observations) -> NDArray[np.int64] | None:
-    """Record offsets of ``points3D.bin`` if it stores the points by ascending id (as COLMAP
+def record_starts_in_id_order(data: bytes, observations: Observations) -> tuple[NDArray[np.int64],
+                                                                               NDArray[np.int64]] | None:
+    """Record offsets and ids of ``points3D.bin`` if it stores the points by ascending id (as COLMAP
     writes them), with track lengths equal to the observation counts; None if not."""
     ids, lengths = id_counts(observations.point_ids)
     sizes = POINT3D_HEADER_BYTES + 8 * lengths
-    starts = 8 + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     if len(ids) == 0 or 8 + int(sizes.sum()) != len(data):
         return None
-    raw = np.frombuffer(data, dtype=np.uint8)
-    stored_ids = raw[starts[:, None] + np.arange(8)].copy().view("<u8").reshape(-1)
-    stored_lengths = raw[starts[:, None] + 43 + np.arange(8)].copy().view("<u8").reshape(-1)
-    if not (np.array_equal(stored_ids, ids) and np.array_equal(stored_lengths, lengths)):
+    starts = np.empty(len(ids), dtype=np.int64)
+    starts[0] = 8
+    np.cumsum(sizes[:-1], out=starts[1:])
+    starts[1:] += 8
+    words = unaligned_words(data, "<i8")
+    if not (np.array_equal(words[starts], ids) and np.array_equal(words[starts + 43], lengths)):
         return None
-    return starts
+    return starts, ids
 
 
 def record_starts_by_scan(data: bytes) -> NDArray[np.int64]:
@@ -168,14 +180,13 @@ def decode_points3D_bin(path: Path, observations: Observations | None = None) ->
     (verified against the file); otherwise every header is walked.
     """
     data = path.read_bytes()
-    starts = record_starts_in_id_order(data, observations) if observations is not None else None
-    if starts is None:
-        starts = record_starts_by_scan(data)
-    raw = np.frombuffer(data, dtype=np.uint8)
-    base = starts[:, None]
-    ids = raw[base + np.arange(8)].copy().view("<u8").reshape(-1).astype(np.int64)
-    xyz = raw[base + 8 + np.arange(24)].copy().view("<f8").reshape(-1, 3)
-    return sorted_table(ids, xyz)
+    xyz_at = unaligned_words(data, "<f8")
+    found = record_starts_in_id_order(data, observations) if observations is not None else None
+    if found is not None:
+        starts, ids = found
+        return PointTable(ids, xyz_at[starts[:, None] + XYZ_OFFSETS])
+    starts = record_starts_by_scan(data)
+    return sorted_table(unaligned_words(data, "<i8")[starts], xyz_at[starts[:, None] + XYZ_OFFSETS])
 
 
 def observations_from_objects(reconstruction: pycolmap.Reconstruction) -> Observations:
