@@ -14,6 +14,7 @@ reading the files (the depth profile builds them when it runs:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain, repeat
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +26,10 @@ from colmap_holdout.io.delivered import DeliveredGcp, DeliveredPosition, Deliver
 from colmap_holdout.io.models import ModelSummary
 from colmap_holdout.io.observations import Observations, PointTable, grouped, sorted_table
 from colmap_holdout.io.opensfm.cameras import colmap_camera, opensfm_size
-from colmap_holdout.io.opensfm.files import DeliveryFiles, TrackRows, read_files
+from colmap_holdout.io.opensfm.files import DeliveryFiles, read_files
+from colmap_holdout.io.opensfm.jsonfile import paused_gc
 from colmap_holdout.io.opensfm.layout import GCP_JSON_NAME, REFERENCE_NAME, DeliveryLayout
+from colmap_holdout.io.opensfm.tracks import TrackRows
 
 PROJECTED_NOTE = ("ODM project without opensfm/reconstruction.topocentric.json: read the projected "
                   "reconstruction.json, whose linearised transform leaves position-dependent scale errors of up to "
@@ -77,22 +80,36 @@ def build_cameras(component: dict[str, Any], path: Path) -> dict[str, pycolmap.C
             for number, (key, obj) in enumerate(component["cameras"].items(), start=1)}
 
 
+def shot_vectors(shots: list[Any], key: str) -> np.ndarray | None:
+    """Every shot's ``key`` as an (n, 3) array when all are plain finite triples (else None: each
+    shot is then checked on its own, and the first bad one named)."""
+    try:
+        vectors = np.array([shot.get(key) for shot in shots], dtype=np.float64)
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return vectors if vectors.shape == (len(shots), 3) and np.isfinite(vectors).all() else None
+
+
 def build_reconstruction(component: dict[str, Any], cameras: dict[str, pycolmap.Camera],
                          path: Path) -> pycolmap.Reconstruction:
     """Cameras and posed images; image ids from 1 in name order."""
     reconstruction = pycolmap.Reconstruction()
     for each in cameras.values():
         reconstruction.add_camera_with_trivial_rig(each)
-    for image_id, name in enumerate(sorted(component["shots"]), start=1):
-        shot = component["shots"][name]
+    names = sorted(component["shots"])
+    shots = [component["shots"][name] for name in names]
+    rotations, translations = shot_vectors(shots, "rotation"), shot_vectors(shots, "translation")
+    for image_id, (name, shot) in enumerate(zip(names, shots, strict=True), start=1):
         if not isinstance(shot, dict):
             raise BadInputError(f"{path}: shot {name!r} is not an object")
         camera = cameras.get(str(shot.get("camera")))
         if camera is None:
             raise BadInputError(f"{path}: shot {name!r} uses camera {shot.get('camera')!r}, which the "
                                 "reconstruction does not hold")
-        rotation = vector3(shot.get("rotation"), f"{path}: shot {name!r} rotation")
-        translation = vector3(shot.get("translation"), f"{path}: shot {name!r} translation")
+        rotation = (rotations[image_id - 1] if rotations is not None
+                    else vector3(shot.get("rotation"), f"{path}: shot {name!r} rotation"))
+        translation = (translations[image_id - 1] if translations is not None
+                       else vector3(shot.get("translation"), f"{path}: shot {name!r} translation"))
         pose = pycolmap.Rigid3d(pycolmap.Rotation3d(rotation), translation)
         image = pycolmap.Image(name=name, camera_id=camera.camera_id, image_id=image_id)
         reconstruction.add_image_with_trivial_frame(image, pose)
@@ -103,23 +120,37 @@ def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], 
     """Point ids (from 1, in file order) by OpenSfM key, and their positions."""
     points = component.get("points") or {}
     try:
-        xyz = np.array([p["coordinates"] for p in points.values()], dtype=np.float64).reshape(-1, 3)
+        coordinates = [p["coordinates"] for p in points.values()]
+        xyz = coordinate_array(coordinates)
     except (TypeError, KeyError, ValueError):
         raise BadInputError(f"{path}: a point has no three coordinates") from None
     ids = np.arange(1, len(points) + 1, dtype=np.int64)
     return dict(zip(points, ids.tolist(), strict=True)), sorted_table(ids, xyz)
 
 
+def coordinate_array(coordinates: list[Any]) -> np.ndarray:
+    """The (n, 3) positions: one flat pass over plain triples, else numpy's own conversion of the lists."""
+    if all(type(c) is list and len(c) == 3 for c in coordinates):
+        try:
+            flat = np.fromiter(chain.from_iterable(coordinates), dtype=np.float64, count=3 * len(coordinates))
+            return flat.reshape(-1, 3)
+        except (TypeError, ValueError):
+            pass  # a coordinate numpy converts only through np.array (None, a numeric string)
+    return np.array(coordinates, dtype=np.float64).reshape(-1, 3)
+
+
 def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction,
                       point_ids: dict[str, int]) -> Observations:
     """The tracks of the component's points in its images, in COLMAP pixels, grouped by image."""
-    by_name = {reconstruction.image(i).name: reconstruction.image(i) for i in reconstruction.reg_image_ids()}
+    by_name = {image.name: image for image in map(reconstruction.image, reconstruction.reg_image_ids())}
     image_of = np.array([by_name[n].image_id if n in by_name else -1 for n in rows.image_names], dtype=np.int64)
-    point_of = np.array([point_ids.get(t, -1) for t in rows.track_ids], dtype=np.int64)
+    point_of = np.fromiter(map(point_ids.get, rows.track_ids, repeat(-1)), dtype=np.int64, count=len(rows.track_ids))
     image_ids = image_of[rows.image_codes] if len(image_of) else np.zeros(0, np.int64)
     points = point_of[rows.track_codes] if len(point_of) else np.zeros(0, np.int64)
     kept = (image_ids >= 0) & (points >= 0)
-    image_ids, points, xy = image_ids[kept], points[kept], rows.xy[kept]
+    xy = rows.xy
+    if not kept.all():
+        image_ids, points, xy = image_ids[kept], points[kept], xy[kept]
     width = np.zeros(len(by_name) + 1)
     height = np.zeros(len(by_name) + 1)
     size = np.ones(len(by_name) + 1)
@@ -128,9 +159,12 @@ def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction,
         width[image.image_id], height[image.image_id], size[image.image_id] = (
             camera.width, camera.height, opensfm_size(camera))
     pixels = xy * size[image_ids, None] + np.stack([width[image_ids], height[image_ids]], axis=1) / 2
-    order = np.argsort(image_ids, kind="stable")
-    present, counts = np.unique(image_ids[order], return_counts=True)
-    return grouped(present.tolist(), counts, points[order], pixels[order])
+    if len(image_ids) and not (image_ids[1:] >= image_ids[:-1]).all():  # OpenSfM writes each image's rows together
+        order = np.argsort(image_ids, kind="stable")
+        image_ids, points, pixels = image_ids[order], points[order], pixels[order]
+    counts = np.bincount(image_ids, minlength=len(size))
+    present = np.flatnonzero(counts)
+    return grouped(present.tolist(), counts[present].astype(np.int64), points, pixels)
 
 
 def read_reference(files: DeliveryFiles) -> tuple[float, float, float] | None:
@@ -236,5 +270,7 @@ def build_delivery(files: DeliveryFiles) -> DeliveredModel:
 
 
 def read_delivery(layout: DeliveryLayout) -> DeliveredModel:
-    """Read a delivery in one pass: its files (each once), then the model built from them."""
-    return build_delivery(read_files(layout))
+    """Read a delivery in one pass: its files (each once), then the model built from them (the garbage
+    collector paused: the parsed documents hold no cycles, see :mod:`.jsonfile`)."""
+    with paused_gc():
+        return build_delivery(read_files(layout))
