@@ -39,7 +39,8 @@ def line(image: bytes = b"a.jpg", track: bytes = b"1", x: bytes = b"0.5", y: byt
 READ_BY_ARROW = {
     "plain": HEADER + line() + line(b"b.jpg", b"2"),
     "string_track_ids": HEADER + line(track=b"t1") + line(track=b"2"),
-    "zero_padded_track": HEADER + line(track=b"007"),
+    "zero_padded_track": HEADER + line(track=b"007") + line(track=b"-0"),
+    "hex_track_id": HEADER + line(track=b"0x10"),  # text to numpy; pyarrow would read 16 as an integer
     "nan_and_inf": HEADER + line(x=b"nan", y=b"-Infinity"),
     "exponents": HEADER + line(x=b"1e-3", y=b"1E400"),
     "blank_line": HEADER + line() + b"\n" + line(b"b.jpg"),
@@ -52,6 +53,7 @@ READ_BY_ARROW = {
 #: Files pyarrow declines: numpy reads them or names the bad line.
 DECLINED = {
     "signed_track": HEADER + line(track=b"+5"),
+    "spaced_track": HEADER + line(track=b" 5"),
     "huge_track": HEADER + line(track=b"99999999999999999999"),
     "empty_x": HEADER + line(x=b""),
     "latin1_name": HEADER + line(image=b"\xe9.jpg"),
@@ -70,7 +72,8 @@ def columns_of(data: bytes) -> int:
 
 def rows_as_records(rows: TrackRows) -> list[tuple[str, str, str, str]]:
     """Each row as (image, track, x, y), the floats as exact hex."""
-    return [(rows.image_names[i], rows.track_ids[t], float(x).hex(), float(y).hex())
+    tracks = rows.track_ids if isinstance(rows.track_ids, list) else rows.track_ids.to_pylist()
+    return [(rows.image_names[i], tracks[t], float(x).hex(), float(y).hex())
             for i, t, (x, y) in zip(rows.image_codes, rows.track_codes, rows.xy, strict=True)]
 
 

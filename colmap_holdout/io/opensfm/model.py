@@ -14,7 +14,7 @@ reading the files (the depth profile builds them when it runs:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import chain, repeat
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +29,7 @@ from colmap_holdout.io.opensfm.cameras import colmap_camera, opensfm_size
 from colmap_holdout.io.opensfm.files import DeliveryFiles, read_files
 from colmap_holdout.io.opensfm.jsonfile import paused_gc
 from colmap_holdout.io.opensfm.layout import GCP_JSON_NAME, REFERENCE_NAME, DeliveryLayout
-from colmap_holdout.io.opensfm.tracks import TrackRows
+from colmap_holdout.io.opensfm.tracks import TrackRows, positions_in
 
 PROJECTED_NOTE = ("ODM project without opensfm/reconstruction.topocentric.json: read the projected "
                   "reconstruction.json, whose linearised transform leaves position-dependent scale errors of up to "
@@ -116,8 +116,8 @@ def build_reconstruction(component: dict[str, Any], cameras: dict[str, pycolmap.
     return reconstruction
 
 
-def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], PointTable]:
-    """Point ids (from 1, in file order) by OpenSfM key, and their positions."""
+def point_table(component: dict[str, Any], path: Path) -> tuple[list[str], PointTable]:
+    """The OpenSfM point keys in file order (point ``k`` of that list has id ``k + 1``), and the positions."""
     points = component.get("points") or {}
     try:
         coordinates = [p["coordinates"] for p in points.values()]
@@ -125,7 +125,7 @@ def point_table(component: dict[str, Any], path: Path) -> tuple[dict[str, int], 
     except (TypeError, KeyError, ValueError):
         raise BadInputError(f"{path}: a point has no three coordinates") from None
     ids = np.arange(1, len(points) + 1, dtype=np.int64)
-    return dict(zip(points, ids.tolist(), strict=True)), sorted_table(ids, xyz)
+    return list(points), sorted_table(ids, xyz)
 
 
 def coordinate_array(coordinates: list[Any]) -> np.ndarray:
@@ -139,26 +139,25 @@ def coordinate_array(coordinates: list[Any]) -> np.ndarray:
     return np.array(coordinates, dtype=np.float64).reshape(-1, 3)
 
 
-def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction,
-                      point_ids: dict[str, int]) -> Observations:
+def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction, point_keys: list[str]) -> Observations:
     """The tracks of the component's points in its images, in COLMAP pixels, grouped by image."""
     by_name = {image.name: image for image in map(reconstruction.image, reconstruction.reg_image_ids())}
     image_of = np.array([by_name[n].image_id if n in by_name else -1 for n in rows.image_names], dtype=np.int64)
-    point_of = np.fromiter(map(point_ids.get, rows.track_ids, repeat(-1)), dtype=np.int64, count=len(rows.track_ids))
+    found = positions_in(rows.track_ids, point_keys)
+    point_of = np.where(found >= 0, found + 1, -1)
     image_ids = image_of[rows.image_codes] if len(image_of) else np.zeros(0, np.int64)
     points = point_of[rows.track_codes] if len(point_of) else np.zeros(0, np.int64)
     kept = (image_ids >= 0) & (points >= 0)
     xy = rows.xy
     if not kept.all():
         image_ids, points, xy = image_ids[kept], points[kept], xy[kept]
-    width = np.zeros(len(by_name) + 1)
-    height = np.zeros(len(by_name) + 1)
+    half = np.zeros((len(by_name) + 1, 2))  # width / 2, height / 2 of each image
     size = np.ones(len(by_name) + 1)
     for image in by_name.values():
         camera = reconstruction.camera(image.camera_id)
-        width[image.image_id], height[image.image_id], size[image.image_id] = (
-            camera.width, camera.height, opensfm_size(camera))
-    pixels = xy * size[image_ids, None] + np.stack([width[image_ids], height[image_ids]], axis=1) / 2
+        half[image.image_id] = camera.width / 2, camera.height / 2
+        size[image.image_id] = opensfm_size(camera)
+    pixels = xy * size[image_ids, None] + half[image_ids]
     if len(image_ids) and not (image_ids[1:] >= image_ids[:-1]).all():  # OpenSfM writes each image's rows together
         order = np.argsort(image_ids, kind="stable")
         image_ids, points, pixels = image_ids[order], points[order], pixels[order]
@@ -259,8 +258,8 @@ def build_delivery(files: DeliveryFiles) -> DeliveredModel:
     check_rig_instances(component, layout.reconstruction)
     reconstruction = build_reconstruction(component, build_cameras(component, layout.reconstruction),
                                           layout.reconstruction)
-    point_ids, points = point_table(component, layout.reconstruction)
-    tables = (observation_table(files.tracks, reconstruction, point_ids), points) if files.tracks else None
+    point_keys, points = point_table(component, layout.reconstruction)
+    tables = (observation_table(files.tracks, reconstruction, point_keys), points) if files.tracks else None
     reference = read_reference(files)
     topocentric = not layout.projected and reference is not None
     notes = (PROJECTED_NOTE,) if layout.projected else ()

@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import re
 from dataclasses import dataclass
+from itertools import repeat
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +25,10 @@ from colmap_holdout.errors import BadInputError
 
 #: Columns of each tracks.csv version: image, track, feature, x, y, size, r, g, b[, segmentation, instance].
 TRACKS_COLUMNS = {b"OPENSFM_TRACKS_VERSION_v1": 9, b"OPENSFM_TRACKS_VERSION_v2": 11}
-#: A field numpy reads as an integer (the track ids of every OpenSfM version).
+#: A field numpy may read as an integer (then every track id must be one).
 NUMPY_INTEGER = re.compile(r"\s*[+-]?[0-9]+\s*")
+#: Track ids that numpy and pyarrow both read as the same int64 (the track ids OpenSfM writes).
+DECIMAL = r"^-?[0-9]{1,18}$"
 
 
 @dataclass(frozen=True)
@@ -34,7 +37,7 @@ class TrackRows:
 
     image_names: list[str]
     image_codes: NDArray[np.intp]
-    track_ids: list[str]
+    track_ids: Any  # list[str] from numpy; from pyarrow, its array of the same strings (see positions_in)
     track_codes: NDArray[np.intp]
     xy: NDArray[np.float64]
 
@@ -102,7 +105,8 @@ def numpy_rows(body: bytes, columns: int, path: Path, version: bytes, name_width
 
 
 def arrow_table(data: bytes, columns: int, track_type: Any) -> Any:
-    """Image, track, x, y of every line after the header by pyarrow (raises on anything unusual)."""
+    """Image, track, x, y of every line after the header by pyarrow (raises on anything unusual; read
+    as text, the track ids are checked before they are taken as integers: pyarrow reads ``0x10``)."""
     import pyarrow as pa
     import pyarrow.csv as csv
 
@@ -118,10 +122,10 @@ def arrow_table(data: bytes, columns: int, track_type: Any) -> Any:
                                            null_values=[], strings_can_be_null=False))
 
 
-def arrow_codes(column: Any) -> tuple[list[Any], NDArray[np.intp]]:
-    """Distinct values of a pyarrow column and each row's index into them (one hash pass)."""
+def arrow_codes(column: Any) -> tuple[Any, NDArray[np.intp]]:
+    """Distinct values of a pyarrow column (a pyarrow array) and each row's index into them (one hash pass)."""
     encoded = column.dictionary_encode().combine_chunks()
-    return encoded.dictionary.to_pylist(), np.asarray(encoded.indices, dtype=np.intp)
+    return encoded.dictionary, np.asarray(encoded.indices, dtype=np.intp)
 
 
 def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
@@ -129,29 +133,38 @@ def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
     installed or the file is not one it reads as numpy does."""
     try:
         import pyarrow as pa
+        import pyarrow.compute as compute
     except ImportError:
         return None
     if b"\x00" in data:
         return None
     try:
-        table = arrow_table(data, columns, pa.int64())
-        integer = True
+        table = arrow_table(data, columns, pa.string())
     except (pa.ArrowInvalid, pa.ArrowTypeError):
-        try:
-            table = arrow_table(data, columns, pa.string())
-        except (pa.ArrowInvalid, pa.ArrowTypeError):
-            return None
-        integer = False
+        return None
     if table.num_rows == 0 or any(table.column(name).null_count for name in table.column_names):
         return None
     image_names, image_codes = arrow_codes(table.column("c0"))
     track_ids, track_codes = arrow_codes(table.column("c1"))
-    if integer:
-        track_ids = [str(v) for v in track_ids]
-    elif all(NUMPY_INTEGER.fullmatch(v) for v in track_ids):
-        return None  # numpy reads these as integers (spaces, a sign) where pyarrow did not
+    if compute.all(compute.match_substring_regex(track_ids, DECIMAL)).as_py():
+        track_ids = track_ids.cast(pa.int64()).cast(pa.string())  # numpy reads integers: str(int) of each
+    elif all(NUMPY_INTEGER.fullmatch(v) for v in track_ids.to_pylist()):
+        return None  # integers with spaces, a sign or too many digits: numpy's own reading decides
     xy = np.column_stack([table.column("c3").to_numpy(), table.column("c4").to_numpy()])
-    return TrackRows(image_names, image_codes, track_ids, track_codes, xy)
+    return TrackRows(image_names.to_pylist(), image_codes, track_ids, track_codes, xy)
+
+
+def positions_in(values: Any, keys: list[str]) -> NDArray[np.int64]:
+    """The index in ``keys`` (distinct) of each of ``values``, -1 where absent: one pyarrow hash
+    lookup for pyarrow's track ids, a dict for numpy's."""
+    if isinstance(values, list):
+        index = {key: k for k, key in enumerate(keys)}
+        return np.fromiter(map(index.get, values, repeat(-1)), dtype=np.int64, count=len(values))
+    import pyarrow as pa
+    import pyarrow.compute as compute
+
+    found = compute.index_in(values, value_set=pa.array(keys, type=pa.string()))
+    return np.asarray(found.fill_null(-1), dtype=np.int64)
 
 
 def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
