@@ -4,7 +4,8 @@ Measured side by side in one run, every command in a fresh process:
 
 1. start-up: ``colmap-holdout --help`` against ``python -c "import pycolmap"`` (the floor:
    no command can start faster than the library it is built on);
-2. ``score --sample`` and ``check --sample`` (with their terminal output, and with ``-q``)
+2. ``score --sample`` and ``check --sample`` (with their terminal output, and with ``-q``; a
+   ``check`` runs when it exits with its verdict: the sample's is UNVERIFIED, exit 5)
    against the floor plus the library call's own time (``load_workspace`` + ``score_workspace``
    / ``check_workspace``, timed in a fresh process after its imports, so the first call pays
    what the command's first call pays, e.g. pyproj for the GNSS);
@@ -31,6 +32,7 @@ from __future__ import annotations
 import argparse
 import compileall
 import csv
+import json
 import os
 import resource
 import shlex
@@ -61,6 +63,9 @@ else:
     check_workspace(workspace, CheckParameters())
 print(time.perf_counter() - start, time.process_time() - cpu)
 """
+#: Exit codes of a ``check`` that ran: its verdict (0 PASS, 1 FAIL, 5 UNVERIFIED; the sample's 3D points are
+#: UNVERIFIED, exit 5). Anything else (2 bad input, 70 internal error, ...) means the benchmark cannot run.
+VERDICT_CODES = (0, 1, 5)
 TARGET_HELP = 1.5
 TARGET_SINGLE = 1.5
 TARGET_SPEEDUP = 1.8
@@ -80,9 +85,16 @@ def timed(command: Sequence[str], cwd: Path, expect: Callable[[int], bool] = lam
     return elapsed, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
 
 
+def expected_codes(command: Sequence[str]) -> Callable[[int], bool]:
+    """What counts as a run of ``command``: a verdict for ``check`` (also inside a bash command), else exit 0."""
+    if "check" in command or any(" check " in part for part in command):
+        return lambda code: code in VERDICT_CODES
+    return lambda code: code == 0
+
+
 def wall(command: Sequence[str], cwd: Path) -> float:
     """Wall time of one fresh process."""
-    return timed(command, cwd)[0]
+    return timed(command, cwd, expected_codes(command))[0]
 
 
 def library_time(which: str, cwd: Path) -> tuple[float, float]:
@@ -125,7 +137,7 @@ def bench_single(scratch: Path, rounds: int) -> bool:
         wall(command, scratch)
     for _ in range(rounds):
         for name, command in commands.items():
-            elapsed, used = timed(command, scratch)
+            elapsed, used = timed(command, scratch, expected_codes(command))
             times[name].append(elapsed)
             cpu[name].append(used)
         for which in library:
@@ -177,6 +189,15 @@ def summary_counts(path: Path) -> tuple[dict[str, int], int]:
     return counts, sum(row["reused"] == "True" for row in rows)
 
 
+def sample_verdict(scratch: Path) -> str:
+    """The verdict ``check --sample`` gives (every copy of the sample must get the same)."""
+    answer = subprocess.run([CLI, "check", "--sample", "-q", "--json", "-"], cwd=scratch, capture_output=True,
+                            text=True)
+    if answer.returncode not in VERDICT_CODES:
+        raise SystemExit(f"check --sample exited {answer.returncode}: {answer.stderr.strip()}")
+    return str(json.loads(answer.stdout)["summary"]["verdict"])
+
+
 def bench_batch(scratch: Path, count: int, workers: int, rounds: int, loop: bool = True) -> bool:
     """A bash loop of ``check`` against one ``--workers`` call against a ``--skip-done`` rerun.
 
@@ -184,14 +205,16 @@ def bench_batch(scratch: Path, count: int, workers: int, rounds: int, loop: bool
     waited for; the pool's workers are children of the fork server, whose CPU time is not
     reliably reported to this process.
     """
+    verdict = sample_verdict(scratch)
     root = scratch / "deliveries"
     root.mkdir()
     started = time.perf_counter()
     make_copies(root, count)
     size = sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) / 1e9
     print(f"\n{count} copies of the sample ({size:.2f} GB, made in {time.perf_counter() - started:.1f} s); "
-          f"{rounds} rounds")
-    each = f"for w in deliveries/*/; do {shlex.quote(CLI)} check \"$w\" -q || [ $? -eq 5 ]; done"
+          f"{rounds} rounds; each check's verdict: {verdict}")
+    each = (f"for w in deliveries/*/; do {shlex.quote(CLI)} check \"$w\" -q; "
+            "c=$?; case $c in 0|1|5) ;; *) exit $c;; esac; done")
     batch = f"{shlex.quote(CLI)} check deliveries/*/ --workers {workers} -q --summary summary.csv --force"
     commands = {
         "bash loop: check per workspace": ["bash", "-c", each],
@@ -209,14 +232,14 @@ def bench_batch(scratch: Path, count: int, workers: int, rounds: int, loop: bool
             for result in root.glob("*/holdout_check.json"):
                 if "skip-done" not in name:
                     result.unlink()  # every check computes afresh; the rerun reuses the batch's results
-            elapsed, used = timed(command, scratch)
+            elapsed, used = timed(command, scratch, expected_codes(command))
             times[name].append(elapsed)
             cpu[name].append(used)
             counts, reused = summary_counts(scratch / "summary.csv") if "loop" not in name else ({}, 0)
             if "skip-done" in name and reused != count:
                 raise SystemExit(f"--skip-done reused {reused} of {count} workspaces")
-            if counts and counts != {"PASS": count}:
-                raise SystemExit(f"unexpected verdicts {counts}")
+            if counts and counts != {verdict: count}:
+                raise SystemExit(f"verdicts {counts}, expected the sample's {verdict} for all {count}")
     for name, values in times.items():
         used = "" if "one call" in name else f"   CPU {spread(cpu[name])}"
         print(f"  {name:46s} {spread(values)}  ({statistics.median(values) / count * 1000:.0f} ms per workspace)"

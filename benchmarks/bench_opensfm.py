@@ -1,31 +1,39 @@
 #!/usr/bin/env python3
-"""Reading an OpenSfM dataset against its floor, and ``score`` from OpenSfM files against COLMAP files.
+"""Reading an OpenSfM dataset against its floor, and load + score from OpenSfM files against COLMAP files.
 
     python benchmarks/bench_opensfm.py [--images 3000] [--obs-per-image 334] [--repeats 3]
 
 The model is the synthetic strip (``synthetic_strip.py``: 3,000 images, 1M observations by
 default), written once as COLMAP binary files and once as an OpenSfM dataset by the test-only
 writer (``tests/io/opensfm_writer.py``) as a ``perspective`` camera with no distortion, which
-reads back as SIMPLE_RADIAL (k = 0); the COLMAP copy gets that camera too. Timed in interleaved rounds, best round kept:
+reads back as SIMPLE_RADIAL (k = 0); the COLMAP copy gets that camera too. Timed in interleaved
+rounds, the order of the parts reversed every other round, best round kept (the machine is
+shared: best-of-N is the figure least disturbed by other work); each clock stops before what
+the part built is freed:
 
-- ``floor``: ``json.load`` of reconstruction.json plus one vectorised numpy parse of
-  tracks.csv (``np.loadtxt`` of its numeric columns, the faster of the two numpy parses tried);
+- ``floor``: the fastest parse of the two files there is, ``orjson.loads`` of reconstruction.json
+  (the garbage collector paused) plus pyarrow's CSV reader of the four columns of tracks.csv
+  that are used (one thread, as the reader runs it); the old floor (``json.load`` plus
+  ``np.loadtxt`` of the numeric columns) is printed beside it;
 - ``read``: ``load_workspace`` of the dataset (cameras, poses, the observation table in
   COLMAP pixels, exif/ positions);
-- ``score colmap`` / ``score opensfm``: ``score_workspace`` on each copy, loaded beforehand
-  (for COLMAP it includes decoding images.bin and points3D.bin into the tables; the OpenSfM
-  tables were built while reading);
-- ``load+score colmap`` / ``load+score opensfm``: the same with ``load_workspace`` (what a
-  ``score`` call costs, text parsing included).
+- ``load+score colmap`` / ``load+score opensfm``: ``load_workspace`` then ``score_workspace``,
+  what a ``score`` call costs (for COLMAP, pycolmap's read and the decoding of images.bin and
+  points3D.bin; for OpenSfM, the text files);
+- ``score colmap`` / ``score opensfm``: ``score_workspace`` alone on each workspace loaded
+  beforehand (printed, not judged: the COLMAP side decodes its tables inside it, the OpenSfM
+  side built them while reading).
 
-Targets: read <= 1.5x floor; score opensfm <= 1.5x score colmap (both printed with and
-without the load).
+Targets: load+score opensfm <= 1.5x load+score colmap; read <= 1.5x the floor. It checks that
+both copies give the same held-out set and confidence, and exits non-zero when it cannot run
+(orjson or pyarrow missing: ``pip install colmap-holdout[fast]``) or when they differ.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import importlib.util
 import json
 import sys
 import tempfile
@@ -42,34 +50,56 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "io"))
 from opensfm_writer import write_dataset  # noqa: E402
 
 from colmap_holdout.holdout.score import ScoreParameters, score_workspace  # noqa: E402
+from colmap_holdout.io.opensfm.jsonfile import paused_gc  # noqa: E402
+from colmap_holdout.io.opensfm.tracks import arrow_table  # noqa: E402
 from colmap_holdout.io.workspace import load_workspace  # noqa: E402
 
 TARGET = 1.5
 
 
-def floor_loadtxt(dataset: Path) -> Any:
-    """json.load + np.loadtxt of the numeric columns of tracks.csv."""
-    with (dataset / "reconstruction.json").open() as handle:
-        data = json.load(handle)
-    table = np.loadtxt(dataset / "tracks.csv", delimiter="\t", skiprows=1, usecols=range(1, 11))
-    return data, table
+def floor_fast(dataset: Path) -> Any:
+    """orjson.loads (collector paused) + pyarrow's CSV reader of image, track, x and y."""
+    import orjson
+    import pyarrow as pa
+
+    with paused_gc():
+        data = orjson.loads((dataset / "reconstruction.json").read_bytes())
+    return data, arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
 
 
-def floor_split(dataset: Path) -> Any:
-    """json.load + one numpy array of every field (bytes split), numeric columns converted."""
+def floor_numpy(dataset: Path) -> Any:
+    """json.load + np.loadtxt of the numeric columns of tracks.csv (the floor before orjson and pyarrow)."""
     with (dataset / "reconstruction.json").open() as handle:
         data = json.load(handle)
-    body = (dataset / "tracks.csv").read_bytes().split(b"\n", 1)[1].rstrip(b"\n")
-    fields = np.array(body.replace(b"\n", b"\t").split(b"\t")).reshape(-1, 11)
-    return data, fields[:, 3:5].astype(np.float64)
+    return data, np.loadtxt(dataset / "tracks.csv", delimiter="\t", skiprows=1, usecols=range(1, 11))
 
 
 def timed(run: Callable[[], Any]) -> float:
-    """Seconds of one call, after collecting the garbage the previous part left."""
+    """Seconds of one call, after collecting the garbage the previous part left; what it built is freed after."""
     gc.collect()
     start = time.perf_counter()
-    run()
-    return time.perf_counter() - start
+    built = run()
+    seconds = time.perf_counter() - start
+    del built
+    return seconds
+
+
+def require_fast_parsers() -> None:
+    """Exit 2 when the benchmark cannot run: its floor and the reader's fast path need orjson and pyarrow."""
+    missing = [name for name in ("orjson", "pyarrow") if importlib.util.find_spec(name) is None]
+    if missing:
+        raise SystemExit(f"bench_opensfm: {' and '.join(missing)} not installed (pip install colmap-holdout[fast])")
+
+
+def same_scores(colmap: Any, opensfm: Any) -> None:
+    """Exit 1 when the two copies do not give the same held-out set and confidence."""
+    for key in ("held_out", "confidence", "n_trusted_points"):
+        if colmap.summary[key] != opensfm.summary[key]:
+            raise SystemExit(f"bench_opensfm: {key} differs between the COLMAP and the OpenSfM copy")
+
+
+def verdict(name: str, ratio: float) -> str:
+    return f"{name} = {ratio:.2f}  (target <= {TARGET}: {'met' if ratio <= TARGET else 'NOT met'})"
 
 
 def main() -> None:
@@ -78,6 +108,7 @@ def main() -> None:
     parser.add_argument("--obs-per-image", type=int, default=334)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
+    require_fast_parsers()
 
     with tempfile.TemporaryDirectory() as scratch:
         root = Path(scratch)
@@ -96,32 +127,28 @@ def main() -> None:
 
         params = ScoreParameters()
         loaded = {"colmap": load_workspace(root / "colmap"), "opensfm": load_workspace(root / "dataset")}
+        same_scores(score_workspace(loaded["colmap"], params), score_workspace(loaded["opensfm"], params))
         parts: dict[str, Callable[[], Any]] = {
-            "floor (json.load + np.loadtxt)": lambda: floor_loadtxt(root / "dataset"),
-            "floor (json.load + numpy split)": lambda: floor_split(root / "dataset"),
+            "floor (orjson + pyarrow csv)": lambda: floor_fast(root / "dataset"),
+            "old floor (json.load + np.loadtxt)": lambda: floor_numpy(root / "dataset"),
             "read (load_workspace)": lambda: load_workspace(root / "dataset"),
             "score colmap": lambda: score_workspace(loaded["colmap"], params),
             "score opensfm": lambda: score_workspace(loaded["opensfm"], params),
-            "load+score colmap": lambda: score_workspace(load_workspace(root / "colmap"), params),
-            "load+score opensfm": lambda: score_workspace(load_workspace(root / "dataset"), params),
+            "load+score colmap": lambda: (w := load_workspace(root / "colmap"), score_workspace(w, params)),
+            "load+score opensfm": lambda: (w := load_workspace(root / "dataset"), score_workspace(w, params)),
         }
         times: dict[str, list[float]] = {name: [] for name in parts}
-        for _ in range(args.repeats):
-            for name, run in parts.items():
+        for round_index in range(args.repeats):
+            for name, run in list(parts.items())[:: 1 if round_index % 2 == 0 else -1]:
                 times[name].append(timed(run))
         best = {name: min(values) for name, values in times.items()}
         for name, value in best.items():
-            print(f"{name:34s} best {value:7.3f} s   median {float(np.median(times[name])):7.3f} s")
-        floor = min(best["floor (json.load + np.loadtxt)"], best["floor (json.load + numpy split)"])
-        read_ratio = best["read (load_workspace)"] / floor
-        score_ratio = best["score opensfm"] / best["score colmap"]
-        total_ratio = best["load+score opensfm"] / best["load+score colmap"]
-        print(f"read / floor           = {read_ratio:.2f}  (target <= {TARGET}: "
-              f"{'met' if read_ratio <= TARGET else 'NOT met'})")
-        print(f"score opensfm / colmap = {score_ratio:.2f}  (target <= {TARGET}: "
-              f"{'met' if score_ratio <= TARGET else 'NOT met'})")
-        print(f"load+score opensfm / colmap = {total_ratio:.2f}  (text files against binary ones: "
-              f"{'within' if total_ratio <= TARGET else 'NOT within'} {TARGET})")
+            print(f"{name:36s} best {value:7.3f} s   median {float(np.median(times[name])):7.3f} s")
+        print(verdict("load+score opensfm / colmap", best["load+score opensfm"] / best["load+score colmap"]))
+        floor = best["floor (orjson + pyarrow csv)"]
+        print(verdict("read / floor               ", best["read (load_workspace)"] / floor))
+        print(f"score opensfm / colmap      = {best['score opensfm'] / best['score colmap']:.2f}  (tables built "
+              "while reading against tables decoded inside score; not judged)")
 
 
 if __name__ == "__main__":

@@ -42,6 +42,7 @@ class DeliveryFiles:
     tracks: TrackRows | None
     reference: Any | None  # reference_lla.json
     exif: dict[str, Any]  # exif/NAME.exif of the scored component's shots, by shot name
+    exif_paths: dict[str, Path]  # the files those were read from
     gcps: Any | None  # ground_control_points.json
 
     @property
@@ -63,6 +64,6 @@ def read_files(layout: DeliveryLayout) -> DeliveryFiles:
     tracks = read_tracks(tracks_path, max(len(name.encode()) for name in shots) + 1) if tracks_path else None
     reference, gcps = (read_json(path) if (path := layout.optional(name)) is not None else None
                        for name in (REFERENCE_NAME, GCP_JSON_NAME))
-    exif = {name: read_json(path) for name in sorted(shots)
-            if (path := layout.dataset / "exif" / f"{name}.exif").is_file()}
-    return DeliveryFiles(layout, components, models, scored, tracks, reference, exif, gcps)
+    exif_paths = layout.exif_of(sorted(shots))
+    exif = {name: read_json(path) for name, path in exif_paths.items()}
+    return DeliveryFiles(layout, components, models, scored, tracks, reference, exif, exif_paths, gcps)

@@ -4,7 +4,8 @@ orjson parses a large reconstruction.json two to three times faster and gives th
 objects; a document it refuses (NaN or Infinity, which Python's json writes and reads,
 integers beyond 64 bits, a byte-order mark, invalid UTF-8, a syntax error) is handed to
 the standard parser, which reads it or names the error exactly as it always has. While a
-delivery is read, the cyclic garbage collector is paused: building hundreds of thousands
+delivery is read (:func:`colmap_holdout.io.opensfm.read_delivery`), the cyclic garbage collector
+is paused by :func:`paused_gc`: building hundreds of thousands
 of dicts and lists would otherwise make it walk the growing tree again and again (it
 frees nothing there, since a parsed document holds no cycles), which costs more than the
 parse itself.
@@ -55,13 +56,12 @@ def standard_json(data: bytes, path: Path) -> Any:
 
 def parse_json(data: bytes, path: Path) -> Any:
     """The document in ``data``: orjson's parse when it accepts it, else the standard one."""
-    with paused_gc():
-        if ORJSON is not None:
-            try:
-                return ORJSON.loads(data)
-            except ORJSON.JSONDecodeError:
-                pass  # the standard parser reads it (NaN, big integers) or names the error
-        return standard_json(data, path)
+    if ORJSON is not None:
+        try:
+            return ORJSON.loads(data)
+        except ORJSON.JSONDecodeError:
+            pass  # the standard parser reads it (NaN, big integers) or names the error
+    return standard_json(data, path)
 
 
 def read_json(path: Path) -> Any:

@@ -8,7 +8,9 @@ workspace. Nothing here reads a file's contents.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from colmap_holdout.errors import BadInputError
@@ -25,6 +27,14 @@ EXPORT_HINT = ("make a COLMAP workspace from it with OpenSfM's export_colmap (`b
                "which writes DATASET/colmap_export/ with database.db) and run on that")
 
 
+def is_file(entry: os.DirEntry[str]) -> bool:
+    """``Path.is_file`` of a directory entry (symlinks followed; False when it cannot be told)."""
+    try:
+        return entry.is_file()
+    except OSError:
+        return False
+
+
 @dataclass(frozen=True)
 class DeliveryLayout:
     """Where a delivery's files are: the output root, the OpenSfM dataset folder and the JSON read."""
@@ -36,11 +46,26 @@ class DeliveryLayout:
     projected: bool  # ODM's projected reconstruction.json (no topocentric file)
     image_path: Path | None
 
+    @cached_property
+    def exif_listing(self) -> dict[str, bool]:
+        """The names in ``exif/`` (one directory read), each with whether it is a file."""
+        try:
+            with os.scandir(self.dataset / "exif") as entries:
+                return {entry.name: is_file(entry) for entry in entries}
+        except OSError:
+            return {}
+
     @property
     def exif_files(self) -> list[Path]:
         """``exif/*.exif``, sorted."""
         folder = self.dataset / "exif"
-        return [folder / name for name in sorted(p.name for p in folder.glob("*.exif"))] if folder.is_dir() else []
+        return [folder / name for name in sorted(name for name in self.exif_listing if name.endswith(".exif"))]
+
+    def exif_of(self, names: list[str]) -> dict[str, Path]:
+        """``exif/NAME.exif`` of each of ``names`` that has that file, in the order given."""
+        folder, listing = self.dataset / "exif", self.exif_listing
+        return {name: folder / f"{name}.exif" for name in names
+                if (listing.get(f"{name}.exif", False) if "/" not in name else (folder / f"{name}.exif").is_file())}
 
     def optional(self, name: str) -> Path | None:
         """``dataset/name`` when it is a file."""

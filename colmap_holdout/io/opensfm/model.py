@@ -130,7 +130,7 @@ def point_table(component: dict[str, Any], path: Path) -> tuple[list[str], Point
 
 def coordinate_array(coordinates: list[Any]) -> np.ndarray:
     """The (n, 3) positions: one flat pass over plain triples, else numpy's own conversion of the lists."""
-    if all(type(c) is list and len(c) == 3 for c in coordinates):
+    if not coordinates or (set(map(type, coordinates)) == {list} and set(map(len, coordinates)) == {3}):
         try:
             flat = np.fromiter(chain.from_iterable(coordinates), dtype=np.float64, count=3 * len(coordinates))
             return flat.reshape(-1, 3)
@@ -157,7 +157,10 @@ def observation_table(rows: TrackRows, reconstruction: pycolmap.Reconstruction, 
         camera = reconstruction.camera(image.camera_id)
         half[image.image_id] = camera.width / 2, camera.height / 2
         size[image.image_id] = opensfm_size(camera)
-    pixels = xy * size[image_ids, None] + half[image_ids]
+    if len(size) > 1 and (size[1:] == size[1]).all() and (half[1:] == half[1]).all():  # one image size
+        pixels = xy * size[1] + half[1]
+    else:
+        pixels = xy * size[image_ids, None] + half[image_ids]
     if len(image_ids) and not (image_ids[1:] >= image_ids[:-1]).all():  # OpenSfM writes each image's rows together
         order = np.argsort(image_ids, kind="stable")
         image_ids, points, pixels = image_ids[order], points[order], pixels[order]
@@ -179,7 +182,7 @@ def exif_position(files: DeliveryFiles, name: str) -> DeliveredPosition | None:
     """``exif/NAME.exif``'s ``gps`` (latitude, longitude, altitude, dop), when it has a position."""
     if name not in files.exif:
         return None
-    path = files.layout.dataset / "exif" / f"{name}.exif"
+    path = files.exif_paths[name]
     data = files.exif[name]
     gps = data.get("gps") if isinstance(data, dict) else None
     if not isinstance(gps, dict) or "latitude" not in gps or "longitude" not in gps:
