@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,10 +87,24 @@ class HoldoutEvaluation:
     extent: float
 
 
+def images_extent(images: Iterable[pycolmap.Image]) -> float:
+    """Diagonal of the bounding box of the images' camera centres."""
+    return bounding_box_diagonal(camera_centres([image.cam_from_world() for image in images]))
+
+
 def camera_extent(reconstruction: pycolmap.Reconstruction) -> float:
     """Diagonal of the bounding box of the registered camera centres."""
-    poses = [reconstruction.image(i).cam_from_world() for i in reconstruction.reg_image_ids()]
-    return bounding_box_diagonal(camera_centres(poses))
+    return images_extent(map(reconstruction.image, reconstruction.reg_image_ids()))
+
+
+def registered_by_name(reconstruction: pycolmap.Reconstruction) -> dict[str, pycolmap.Image]:
+    """The registered images by name, read once; a name registered twice is bad input (as
+    :func:`registered_names` says it)."""
+    images = [reconstruction.image(i) for i in reconstruction.reg_image_ids()]
+    by_name = {image.name: image for image in images}
+    if len(by_name) != len(images):
+        registered_names(reconstruction)
+    return by_name
 
 
 def gather_all(tables: tuple[Observations, PointTable], image_ids: Sequence[int],
@@ -119,19 +133,22 @@ def evaluate_view(reconstruction: pycolmap.Reconstruction, tables: tuple[Observa
 
 def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence[str], params: ScoreParameters,
                      progress: Progress | None = None, model_path: Path | None = None,
-                     threads: int = 1, tables: tuple[Observations, PointTable] | None = None) -> HoldoutEvaluation:
+                     threads: int = 1, tables: tuple[Observations, PointTable] | None = None,
+                     by_name: dict[str, pycolmap.Image] | None = None) -> HoldoutEvaluation:
     """Re-localise every held-out view against the trusted points (or all its points, leaked).
 
     Views run on ``threads`` threads (pycolmap releases the GIL); each view's RANSAC seed
     depends only on its name, so the result does not depend on the thread count.
+    ``by_name``: the registered images by name, when the caller has them.
     """
-    by_name = registered_images(reconstruction)
+    by_name = registered_images(reconstruction) if by_name is None else by_name
+    extent = images_extent(by_name.values())
     retained = len(by_name) - len(held_out)
     if retained <= params.tau:
         reason = (f"too few retained images ({retained}) for tau = {params.tau}: the hold-out needs more retained "
                   "images than tau, or every trusted point is seen by all of them")
         return HoldoutEvaluation(list(held_out), 0, [ViewResult.failure(name, 0, reason) for name in held_out],
-                                 camera_extent(reconstruction))
+                                 extent)
     images = [by_name[name] for name in held_out]
     held_out_ids = [image.image_id for image in images]
     observations, points = tables if tables is not None else load_tables(reconstruction, model_path)
@@ -159,7 +176,7 @@ def evaluate_holdout(reconstruction: pycolmap.Reconstruction, held_out: Sequence
             views.append(view)
             if progress is not None:
                 progress(done, len(held_out))
-    return HoldoutEvaluation(list(held_out), n_trusted_points, views, camera_extent(reconstruction))
+    return HoldoutEvaluation(list(held_out), n_trusted_points, views, extent)
 
 
 def view_rows(evaluation: HoldoutEvaluation) -> list[dict[str, Any]]:
@@ -226,9 +243,10 @@ def score_reconstruction(reconstruction: pycolmap.Reconstruction, params: ScoreP
     be decoded directly (fast); without it pycolmap's objects are walked. ``tables``, when
     given (an OpenSfM delivery's), are the observations and points themselves.
     """
-    names = registered_names(reconstruction)
+    by_name = registered_by_name(reconstruction)
+    names = sorted(by_name)
     held_out = choose_holdout(names, params.fraction, params.seed, params.holdout)
-    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads, tables)
+    evaluation = evaluate_holdout(reconstruction, held_out, params, progress, model_path, threads, tables, by_name)
     status, summary = summarise(evaluation, params)
     summary["n_registered"] = len(names)
     return status, summary, view_rows(evaluation)

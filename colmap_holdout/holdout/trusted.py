@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from colmap_holdout.holdout.geometry import Array
-from colmap_holdout.io.observations import Observations, PointTable
+from colmap_holdout.io.observations import DENSE_IDS, Observations, PointTable
 
 PointIds = NDArray[np.int64]
 
@@ -41,9 +41,22 @@ def distinct_pair_points(points: NDArray[np.int64], images: NDArray[np.int64]) -
     return keys[first].astype(np.int64) // stride
 
 
+def retained_rows(image_ids: NDArray[np.int64], held_out_ids: Collection[int]) -> NDArray[np.bool_]:
+    """True for the observations of images not held out: one lookup in a table by image id (they are
+    small, as COLMAP's and the OpenSfM reader's are), else ``np.isin``."""
+    held = np.fromiter(held_out_ids, dtype=np.int64)
+    if len(image_ids) and len(held):
+        low, top = min(int(image_ids.min()), int(held.min())), max(int(image_ids.max()), int(held.max()))
+        if low >= 0 and top < DENSE_IDS * len(image_ids) + 1024:
+            table = np.ones(top + 1, dtype=np.bool_)
+            table[held] = False
+            return table[image_ids]
+    return ~np.isin(image_ids, held)
+
+
 def trusted_point_ids(observations: Observations, held_out_ids: Collection[int], tau: int) -> PointIds:
     """Sorted IDs of the points whose track holds at least ``tau`` distinct retained images."""
-    retained = ~np.isin(observations.image_ids, np.fromiter(held_out_ids, dtype=np.int64))
+    retained = retained_rows(observations.image_ids, held_out_ids)
     points, images = observations.point_ids[retained], observations.image_ids[retained]
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
