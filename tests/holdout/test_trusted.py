@@ -11,13 +11,15 @@ import pycolmap
 import pytest
 from conftest import synthetic_reconstruction
 
+from colmap_holdout.errors import BadInputError
 from colmap_holdout.holdout.geometry import camera_centre, camera_centres
 from colmap_holdout.holdout.metrics import percentile, percentiles
-from colmap_holdout.holdout.score import ScoreParameters, camera_extent, evaluate_holdout
+from colmap_holdout.holdout.score import ScoreParameters, camera_extent, evaluate_holdout, score_reconstruction
 from colmap_holdout.holdout.split import hashed_holdout
 from colmap_holdout.holdout.trusted import (
     allowed_rows,
     distinct_pair_points,
+    retained_rows,
     trusted_point_ids,
     views_correspondences,
 )
@@ -136,3 +138,21 @@ def test_percentiles_in_one_call_equal_each_alone() -> None:
         assert percentiles(values, (50, 90)) == [percentile(values, 50), percentile(values, 90)]
         assert percentile(values, 50) == float(np.percentile(np.array(values[:n]), 50))
     assert percentiles([None, math.nan], (50, 90)) == [None, None]
+
+
+@pytest.mark.parametrize("scale", [1, 10**12], ids=["table", "isin"])
+def test_retained_rows_equal_isin(scale: int) -> None:
+    rng = np.random.default_rng(5)
+    image_ids = rng.integers(1, 60, 4000) * scale
+    held = [int(v) for v in rng.choice(np.unique(image_ids), 6, replace=False)] + [999 * scale]
+    assert np.array_equal(retained_rows(image_ids, held), ~np.isin(image_ids, held))
+    assert retained_rows(image_ids, []).all() and len(retained_rows(image_ids[:0], held)) == 0
+
+
+def test_a_name_registered_twice_is_bad_input() -> None:
+    reconstruction = synthetic_reconstruction(8, 100)
+    first, second = sorted(reconstruction.reg_image_ids())[:2]
+    twin = reconstruction.image(first).name
+    reconstruction.image(second).name = twin
+    with pytest.raises(BadInputError, match=f"registers image name '{twin}' more than once"):
+        score_reconstruction(reconstruction, ScoreParameters())
