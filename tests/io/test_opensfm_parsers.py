@@ -41,6 +41,7 @@ READ_BY_ARROW = {
     "string_track_ids": HEADER + line(track=b"t1") + line(track=b"2"),
     "zero_padded_track": HEADER + line(track=b"007") + line(track=b"-0"),
     "hex_track_id": HEADER + line(track=b"0x10"),  # text to numpy; pyarrow would read 16 as an integer
+    "spaced_track": HEADER + line(track=b" 5"),
     "nan_and_inf": HEADER + line(x=b"nan", y=b"-Infinity"),
     "exponents": HEADER + line(x=b"1e-3", y=b"1E400"),
     "blank_line": HEADER + line() + b"\n" + line(b"b.jpg"),
@@ -53,7 +54,6 @@ READ_BY_ARROW = {
 #: Files pyarrow declines: numpy reads them or names the bad line.
 DECLINED = {
     "signed_track": HEADER + line(track=b"+5"),
-    "spaced_track": HEADER + line(track=b" 5"),
     "huge_track": HEADER + line(track=b"99999999999999999999"),
     "empty_x": HEADER + line(x=b""),
     "latin1_name": HEADER + line(image=b"\xe9.jpg"),

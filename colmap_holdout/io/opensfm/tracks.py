@@ -105,15 +105,14 @@ def numpy_rows(body: bytes, columns: int, path: Path, version: bytes, name_width
 
 
 def arrow_table(data: bytes, columns: int, track_type: Any) -> Any:
-    """Image, track, x, y of every line after the header by pyarrow (raises on anything unusual; read
-    as text, the track ids are checked before they are taken as integers: pyarrow reads ``0x10``)."""
+    """Image, track, x, y of every line after the header by pyarrow (raises on anything unusual)."""
     import pyarrow as pa
     import pyarrow.csv as csv
 
     names = [f"c{k}" for k in range(columns)]
     return csv.read_csv(
-        pa.BufferReader(data),
-        read_options=csv.ReadOptions(column_names=names, skip_rows=1, use_threads=False, block_size=1 << 24),
+        pa.BufferReader(pa.py_buffer(data)),
+        read_options=csv.ReadOptions(column_names=names, skip_rows=1, block_size=1 << 24),
         parse_options=csv.ParseOptions(delimiter="\t", quote_char=False, double_quote=False, escape_char=False,
                                        newlines_in_values=False, ignore_empty_lines=True),
         convert_options=csv.ConvertOptions(include_columns=["c0", "c1", "c3", "c4"], check_utf8=True,
@@ -129,8 +128,8 @@ def arrow_codes(column: Any) -> tuple[Any, NDArray[np.intp]]:
 
 
 def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
-    """The rows by pyarrow (``data``: the whole file, without carriage returns), or None when it is not
-    installed or the file is not one it reads as numpy does."""
+    """The rows by pyarrow (``data``: the whole file, without carriage returns),
+    or None when it is not installed or the file is not one it reads as numpy does."""
     try:
         import pyarrow as pa
         import pyarrow.compute as compute
@@ -138,18 +137,26 @@ def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
         return None
     if b"\x00" in data:
         return None
-    try:
-        table = arrow_table(data, columns, pa.string())
-    except (pa.ArrowInvalid, pa.ArrowTypeError):
-        return None
+    table = None
+    if b"0x" not in data and b"0X" not in data:  # then an integer pyarrow reads is one numpy reads alike
+        try:
+            table = arrow_table(data, columns, pa.int64())
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            pass  # text track ids, or integers with a sign
+    integer = table is not None
+    if table is None:
+        try:
+            table = arrow_table(data, columns, pa.string())
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            return None
     if table.num_rows == 0 or any(table.column(name).null_count for name in table.column_names):
         return None
     image_names, image_codes = arrow_codes(table.column("c0"))
     track_ids, track_codes = arrow_codes(table.column("c1"))
-    if compute.all(compute.match_substring_regex(track_ids, DECIMAL)).as_py():
+    if integer or compute.all(compute.match_substring_regex(track_ids, DECIMAL)).as_py():
         track_ids = track_ids.cast(pa.int64()).cast(pa.string())  # numpy reads integers: str(int) of each
     elif all(NUMPY_INTEGER.fullmatch(v) for v in track_ids.to_pylist()):
-        return None  # integers with spaces, a sign or too many digits: numpy's own reading decides
+        return None  # integers with a sign or too many digits: numpy's own reading decides
     xy = np.column_stack([table.column("c3").to_numpy(), table.column("c4").to_numpy()])
     return TrackRows(image_names.to_pylist(), image_codes, track_ids, track_codes, xy)
 
@@ -174,17 +181,20 @@ def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
     than the longest name looked for keeps every longer name distinct from all of those.
     """
     try:
-        data = path.read_bytes()
+        data = path.read_bytes()  # not a memory map: a file truncated while mapped would kill the process (SIGBUS)
     except OSError as exc:
         raise BadInputError(f"cannot read {path}: {exc}") from exc
     plain = b"\r" not in data
-    text = data if plain else data.replace(b"\r", b"")
-    end = text.find(b"\n")
-    header = text if end < 0 else text[:end]
+    end = data.find(b"\n")
+    first = data[:end] if end >= 0 else data[:]
+    header = first if plain else first.replace(b"\r", b"")
     version = header.strip()
     columns = TRACKS_COLUMNS.get(version)
     if columns is None:
         raise BadInputError(f"{path}: unknown tracks format {header[:40].decode(errors='replace')!r} "
                             "(expected OPENSFM_TRACKS_VERSION_v1 or _v2)")
     fast = arrow_rows(data, columns) if plain else None
-    return fast if fast is not None else numpy_rows(text[len(header) + 1:], columns, path, version, name_width)
+    if fast is not None:
+        return fast
+    text = data[:] if plain else data[:].replace(b"\r", b"")
+    return numpy_rows(text.partition(b"\n")[2], columns, path, version, name_width)
