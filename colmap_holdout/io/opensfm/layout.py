@@ -55,17 +55,28 @@ class DeliveryLayout:
         except OSError:
             return {}
 
+    @cached_property
+    def exif_paths(self) -> dict[str, Path]:
+        """``exif/*.exif`` by file name, sorted."""
+        folder = self.dataset / "exif"
+        return {name: folder / name for name in sorted(name for name in self.exif_listing if name.endswith(".exif"))}
+
     @property
     def exif_files(self) -> list[Path]:
         """``exif/*.exif``, sorted."""
-        folder = self.dataset / "exif"
-        return [folder / name for name in sorted(name for name in self.exif_listing if name.endswith(".exif"))]
+        return list(self.exif_paths.values())
 
     def exif_of(self, names: list[str]) -> dict[str, Path]:
         """``exif/NAME.exif`` of each of ``names`` that has that file, in the order given."""
-        folder, listing = self.dataset / "exif", self.exif_listing
-        return {name: folder / f"{name}.exif" for name in names
-                if (listing.get(f"{name}.exif", False) if "/" not in name else (folder / f"{name}.exif").is_file())}
+        folder, listing, paths = self.dataset / "exif", self.exif_listing, self.exif_paths
+        found = {}
+        for name in names:
+            if "/" not in name:
+                if listing.get(f"{name}.exif", False):
+                    found[name] = paths[f"{name}.exif"]
+            elif (folder / f"{name}.exif").is_file():  # a name with folders: exif/sub/NAME.exif
+                found[name] = folder / f"{name}.exif"
+        return found
 
     def optional(self, name: str) -> Path | None:
         """``dataset/name`` when it is a file."""

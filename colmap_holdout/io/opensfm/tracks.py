@@ -138,7 +138,7 @@ def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
     if b"\x00" in data:
         return None
     table = None
-    if b"0x" not in data and b"0X" not in data:  # then an integer pyarrow reads is one numpy reads alike
+    if b"x" not in data and b"X" not in data:  # no 0x: an integer pyarrow reads is one numpy reads alike
         try:
             table = arrow_table(data, columns, pa.int64())
         except (pa.ArrowInvalid, pa.ArrowTypeError):
