@@ -12,9 +12,10 @@ shared: best-of-N is the figure least disturbed by other work); each clock stops
 the part built is freed:
 
 - ``floor``: the fastest parse of the two files there is, ``orjson.loads`` of reconstruction.json
-  (the garbage collector paused) plus pyarrow's CSV reader of the four columns of tracks.csv
-  that are used (one thread, as the reader runs it); the old floor (``json.load`` plus
-  ``np.loadtxt`` of the numeric columns) is printed beside it;
+  (the garbage collector paused; the parsed document freed inside the clock, as the reader
+  frees it) plus pyarrow's CSV reader of the four columns of tracks.csv that are used (with
+  its reader threads, as the reader runs it); the old floor (``json.load`` plus ``np.loadtxt``
+  of the numeric columns) is printed beside it;
 - ``read``: ``load_workspace`` of the dataset (cameras, poses, the observation table in
   COLMAP pixels, exif/ positions);
 - ``load+score colmap`` / ``load+score opensfm``: ``load_workspace`` then ``score_workspace``,
@@ -23,6 +24,10 @@ the part built is freed:
 - ``score colmap`` / ``score opensfm``: ``score_workspace`` alone on each workspace loaded
   beforehand (printed, not judged: the COLMAP side decodes its tables inside it, the OpenSfM
   side built them while reading).
+
+``--parsers`` also times each parser that was weighed for the two files (json and orjson,
+with and without the collector paused; numpy, pyarrow and, when installed, pandas for
+tracks.csv): the measurement behind the choice in docs/opensfm.md.
 
 Targets: load+score opensfm <= 1.5x load+score colmap; read <= 1.5x the floor. It checks that
 both copies give the same held-out set and confidence, and exits non-zero when it cannot run
@@ -35,6 +40,7 @@ import argparse
 import gc
 import importlib.util
 import json
+import math
 import sys
 import tempfile
 import time
@@ -58,13 +64,15 @@ TARGET = 1.5
 
 
 def floor_fast(dataset: Path) -> Any:
-    """orjson.loads (collector paused) + pyarrow's CSV reader of image, track, x and y."""
+    """orjson.loads (collector paused) + pyarrow's CSV reader of image, track, x and y; the parsed JSON is
+    freed inside the clock, as the reader frees it (it keeps only what it builds from it)."""
     import orjson
     import pyarrow as pa
 
     with paused_gc():
         data = orjson.loads((dataset / "reconstruction.json").read_bytes())
-    return data, arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
+        del data
+    return arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
 
 
 def floor_numpy(dataset: Path) -> Any:
@@ -72,6 +80,60 @@ def floor_numpy(dataset: Path) -> Any:
     with (dataset / "reconstruction.json").open() as handle:
         data = json.load(handle)
     return data, np.loadtxt(dataset / "tracks.csv", delimiter="\t", skiprows=1, usecols=range(1, 11))
+
+
+def parser_candidates(dataset: Path) -> dict[str, Callable[[], Any]]:
+    """Each way of parsing the two files that was weighed (``--parsers``); pandas only when installed."""
+    import orjson
+    import pyarrow as pa
+
+    from colmap_holdout.io.opensfm.tracks import numpy_rows
+
+    json_bytes = (dataset / "reconstruction.json").read_bytes()
+    tracks = (dataset / "tracks.csv").read_bytes()
+    body = tracks.partition(b"\n")[2]
+
+    def paused(parse: Callable[[], Any]) -> Callable[[], Any]:
+        def run() -> Any:
+            with paused_gc():
+                return parse()
+        return run
+
+    candidates: dict[str, Callable[[], Any]] = {
+        "reconstruction.json: json.loads": lambda: json.loads(json_bytes),
+        "reconstruction.json: json.loads, collector paused": paused(lambda: json.loads(json_bytes)),
+        "reconstruction.json: orjson.loads": lambda: orjson.loads(json_bytes),
+        "reconstruction.json: orjson.loads, collector paused": paused(lambda: orjson.loads(json_bytes)),
+        "tracks.csv: numpy (np.loadtxt, the fallback)": lambda: numpy_rows(body, 11, dataset, b"v2", None),
+        "tracks.csv: pyarrow.csv (four columns)": lambda: arrow_table(tracks, 11, pa.string()),
+    }
+    if importlib.util.find_spec("pandas") is not None:
+        import io
+
+        import pandas
+
+        candidates["tracks.csv: pandas.read_csv (C engine, four columns)"] = lambda: pandas.read_csv(
+            io.BytesIO(tracks), sep="\t", skiprows=1, header=None, usecols=[0, 1, 3, 4], quoting=3, engine="c",
+            dtype={0: str, 1: str, 3: "float64", 4: "float64"})
+    return candidates
+
+
+def compare_parsers(dataset: Path, repeats: int) -> None:
+    """Print each candidate parser's best wall and CPU time, interleaved over ``repeats`` rounds."""
+    candidates = parser_candidates(dataset)
+    best: dict[str, tuple[float, float]] = {}
+    for _ in range(repeats):
+        for name, run in candidates.items():
+            gc.collect()
+            start, cpu = time.perf_counter(), time.process_time()
+            built = run()
+            wall, used = time.perf_counter() - start, time.process_time() - cpu
+            del built
+            old = best.get(name, (math.inf, math.inf))
+            best[name] = (min(old[0], wall), min(old[1], used))
+    print("parsers weighed (best of the rounds; CPU time counts every thread):")
+    for name, (wall, used) in best.items():
+        print(f"  {name:56s} {wall:7.3f} s   CPU {used:7.3f} s")
 
 
 def timed(run: Callable[[], Any]) -> float:
@@ -107,6 +169,7 @@ def main() -> None:
     parser.add_argument("--images", type=int, default=3000)
     parser.add_argument("--obs-per-image", type=int, default=334)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--parsers", action="store_true", help="also time each parser that was weighed")
     args = parser.parse_args()
     require_fast_parsers()
 
@@ -149,6 +212,8 @@ def main() -> None:
         print(verdict("read / floor               ", best["read (load_workspace)"] / floor))
         print(f"score opensfm / colmap      = {best['score opensfm'] / best['score colmap']:.2f}  (tables built "
               "while reading against tables decoded inside score; not judged)")
+        if args.parsers:
+            compare_parsers(root / "dataset", args.repeats)
 
 
 if __name__ == "__main__":
