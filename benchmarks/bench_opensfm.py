@@ -11,11 +11,12 @@ rounds, the order of the parts reversed every other round, best round kept (the 
 shared: best-of-N is the figure least disturbed by other work); each clock stops before what
 the part built is freed:
 
-- ``floor``: the fastest parse of the two files there is, ``orjson.loads`` of reconstruction.json
-  (the garbage collector paused; the parsed document freed inside the clock, as the reader
-  frees it) plus pyarrow's CSV reader of the four columns of tracks.csv that are used (with
-  its reader threads, as the reader runs it); the old floor (``json.load`` plus ``np.loadtxt``
-  of the numeric columns) is printed beside it;
+- ``floor``: the fastest parse of the files the reader reads there is: ``orjson.loads`` of
+  reconstruction.json and of the 3,000 ``exif/*.exif`` files (the garbage collector paused;
+  the parsed reconstruction freed inside the clock, as the reader frees it) plus pyarrow's
+  CSV reader of the four columns of tracks.csv that are used (with its reader threads, as the
+  reader runs it); the old floor (``json.load`` of reconstruction.json plus ``np.loadtxt`` of
+  the numeric columns of tracks.csv, no exif/) is printed beside it;
 - ``read``: ``load_workspace`` of the dataset (cameras, poses, the observation table in
   COLMAP pixels, exif/ positions);
 - ``load+score colmap`` / ``load+score opensfm``: ``load_workspace`` then ``score_workspace``,
@@ -64,15 +65,17 @@ TARGET = 1.5
 
 
 def floor_fast(dataset: Path) -> Any:
-    """orjson.loads (collector paused) + pyarrow's CSV reader of image, track, x and y; the parsed JSON is
-    freed inside the clock, as the reader frees it (it keeps only what it builds from it)."""
+    """orjson.loads (collector paused) of reconstruction.json and of every exif/*.exif + pyarrow's CSV reader
+    of image, track, x and y; the parsed reconstruction is freed inside the clock, as the reader frees it
+    (it keeps only what it builds from it)."""
     import orjson
     import pyarrow as pa
 
     with paused_gc():
         data = orjson.loads((dataset / "reconstruction.json").read_bytes())
         del data
-    return arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
+        exif = [orjson.loads(path.read_bytes()) for path in sorted((dataset / "exif").glob("*.exif"))]
+    return exif, arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
 
 
 def floor_numpy(dataset: Path) -> Any:
@@ -192,7 +195,7 @@ def main() -> None:
         loaded = {"colmap": load_workspace(root / "colmap"), "opensfm": load_workspace(root / "dataset")}
         same_scores(score_workspace(loaded["colmap"], params), score_workspace(loaded["opensfm"], params))
         parts: dict[str, Callable[[], Any]] = {
-            "floor (orjson + pyarrow csv)": lambda: floor_fast(root / "dataset"),
+            "floor (orjson + pyarrow csv + exif)": lambda: floor_fast(root / "dataset"),
             "old floor (json.load + np.loadtxt)": lambda: floor_numpy(root / "dataset"),
             "read (load_workspace)": lambda: load_workspace(root / "dataset"),
             "score colmap": lambda: score_workspace(loaded["colmap"], params),
@@ -208,7 +211,7 @@ def main() -> None:
         for name, value in best.items():
             print(f"{name:36s} best {value:7.3f} s   median {float(np.median(times[name])):7.3f} s")
         print(verdict("load+score opensfm / colmap", best["load+score opensfm"] / best["load+score colmap"]))
-        floor = best["floor (orjson + pyarrow csv)"]
+        floor = best["floor (orjson + pyarrow csv + exif)"]
         print(verdict("read / floor               ", best["read (load_workspace)"] / floor))
         print(f"score opensfm / colmap      = {best['score opensfm'] / best['score colmap']:.2f}  (tables built "
               "while reading against tables decoded inside score; not judged)")

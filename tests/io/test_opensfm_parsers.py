@@ -24,7 +24,7 @@ from opensfm_writer import write_dataset, write_odm_project
 from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.opensfm import jsonfile
 from colmap_holdout.io.opensfm.jsonfile import paused_gc, read_json, standard_json
-from colmap_holdout.io.opensfm.tracks import TrackRows, arrow_rows, numpy_rows
+from colmap_holdout.io.opensfm.tracks import TrackRows, arrow_rows, numpy_rows, positions_in
 from colmap_holdout.io.workspace import Workspace, load_workspace
 from colmap_holdout.sample import sample_workspace
 
@@ -72,7 +72,7 @@ def columns_of(data: bytes) -> int:
 
 def rows_as_records(rows: TrackRows) -> list[tuple[str, str, str, str]]:
     """Each row as (image, track, x, y), the floats as exact hex."""
-    tracks = rows.track_ids if isinstance(rows.track_ids, list) else rows.track_ids.to_pylist()
+    tracks = rows.track_ids if isinstance(rows.track_ids, list) else [str(v) for v in rows.track_ids.to_pylist()]
     return [(rows.image_names[i], tracks[t], float(x).hex(), float(y).hex())
             for i, t, (x, y) in zip(rows.image_codes, rows.track_codes, rows.xy, strict=True)]
 
@@ -179,6 +179,17 @@ def test_orjson_and_the_standard_parser_give_the_same_objects(document: Any, tmp
     parsed = read_json(path)
     assert parsed == json.loads(path.read_text()) == orjson.loads(path.read_bytes())
     assert json.dumps(parsed) == json.dumps(document)  # the same floats to the last bit, the same key order
+
+
+@pytest.mark.parametrize("keys", [["7", "007", "-0", "0", "12", "x"], ["9999999999999999999", "5"], ["a", "b"]],
+                         ids=["mixed", "beyond-int64", "text"])
+def test_track_ids_find_their_points_as_the_dict_does(keys: list[str]) -> None:
+    pa = pytest.importorskip("pyarrow")
+    tracks = [7, 0, 12, 5, 13, -3]
+    expected = positions_in([str(t) for t in tracks], keys)
+    assert positions_in(pa.array(tracks, type=pa.int64()), keys).tolist() == expected.tolist()
+    assert positions_in(pa.array([str(t) for t in tracks]), keys).tolist() == expected.tolist()
+    assert expected.tolist() == [keys.index(str(t)) if str(t) in keys else -1 for t in tracks]
 
 
 def test_documents_orjson_refuses_are_read_or_named_by_the_standard_parser(tmp_path: Path) -> None:

@@ -29,6 +29,8 @@ TRACKS_COLUMNS = {b"OPENSFM_TRACKS_VERSION_v1": 9, b"OPENSFM_TRACKS_VERSION_v2":
 NUMPY_INTEGER = re.compile(r"\s*[+-]?[0-9]+\s*")
 #: Track ids that numpy and pyarrow both read as the same int64 (the track ids OpenSfM writes).
 DECIMAL = r"^-?[0-9]{1,18}$"
+#: ``str(int)`` of an int64 (no sign on 0, no leading zero, at most 19 digits).
+CANONICAL = r"^(0|-?[1-9][0-9]{0,18})$"
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,7 @@ class TrackRows:
 
     image_names: list[str]
     image_codes: NDArray[np.intp]
-    track_ids: Any  # list[str] from numpy; from pyarrow, its array of the same strings (see positions_in)
+    track_ids: Any  # list[str] from numpy; from pyarrow, an array of those strings or of the integers read
     track_codes: NDArray[np.intp]
     xy: NDArray[np.float64]
 
@@ -153,24 +155,37 @@ def arrow_rows(data: bytes, columns: int) -> TrackRows | None:
         return None
     image_names, image_codes = arrow_codes(table.column("c0"))
     track_ids, track_codes = arrow_codes(table.column("c1"))
-    if integer or compute.all(compute.match_substring_regex(track_ids, DECIMAL)).as_py():
-        track_ids = track_ids.cast(pa.int64()).cast(pa.string())  # numpy reads integers: str(int) of each
-    elif all(NUMPY_INTEGER.fullmatch(v) for v in track_ids.to_pylist()):
+    if not integer and compute.all(compute.match_substring_regex(track_ids, DECIMAL)).as_py():
+        track_ids, integer = track_ids.cast(pa.int64()), True
+    if not integer and all(NUMPY_INTEGER.fullmatch(v) for v in track_ids.to_pylist()):
         return None  # integers with a sign or too many digits: numpy's own reading decides
     xy = np.column_stack([table.column("c3").to_numpy(), table.column("c4").to_numpy()])
     return TrackRows(image_names.to_pylist(), image_codes, track_ids, track_codes, xy)
 
 
 def positions_in(values: Any, keys: list[str]) -> NDArray[np.int64]:
-    """The index in ``keys`` (distinct) of each of ``values``, -1 where absent: one pyarrow hash
-    lookup for pyarrow's track ids, a dict for numpy's."""
+    """The index in ``keys`` (distinct) of each track id of ``values`` (as text, ``str(int)`` of an
+    integer one), -1 where absent: a dict for numpy's ids, one pyarrow hash lookup for pyarrow's."""
     if isinstance(values, list):
         index = {key: k for k, key in enumerate(keys)}
         return np.fromiter(map(index.get, values, repeat(-1)), dtype=np.int64, count=len(values))
     import pyarrow as pa
     import pyarrow.compute as compute
 
-    found = compute.index_in(values, value_set=pa.array(keys, type=pa.string()))
+    key_array = pa.array(keys, type=pa.string())
+    if pa.types.is_integer(values.type):
+        # Only a key that is the decimal text of an int64 can be str(int) of a track id: match those as integers.
+        decimal = np.asarray(compute.match_substring_regex(key_array, CANONICAL), dtype=np.bool_)
+        if not decimal.any():
+            return np.full(len(values), -1, dtype=np.int64)
+        try:
+            integers = key_array.filter(pa.array(decimal)).cast(pa.int64())
+        except (pa.ArrowInvalid, OverflowError):  # a 19-digit key beyond int64: match as text
+            values = values.cast(pa.string())
+        else:
+            found = np.asarray(compute.index_in(values, value_set=integers).fill_null(-1), dtype=np.int64)
+            return np.where(found >= 0, np.flatnonzero(decimal)[np.maximum(found, 0)], -1)
+    found = compute.index_in(values, value_set=key_array)
     return np.asarray(found.fill_null(-1), dtype=np.int64)
 
 
