@@ -95,9 +95,10 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
     view of it (two of its three 8-byte words per record), the point ids a copy of the third.
     """
     data = path.read_bytes()
+    view = memoryview(data)
     (count,) = struct.unpack_from("<Q", data, 0)
     offset = 8
-    chunks: list[NDArray[np.uint64]] = []
+    chunks: list[memoryview] = []
     image_ids: list[int] = []
     sizes: list[int] = []
     for _ in range(count):
@@ -105,14 +106,15 @@ def decode_images_bin(path: Path, registered: set[int]) -> Observations:
         offset = data.index(b"\x00", offset + IMAGE_HEADER_BYTES) + 1
         (n_points,) = TRACK_LENGTH.unpack_from(data, offset)
         offset += 8
+        end = offset + 8 * POINT2D_WORDS * n_points
         if image_id in registered:
-            chunks.append(np.frombuffer(data, dtype="<u8", count=POINT2D_WORDS * n_points, offset=offset))
+            chunks.append(view[offset:end])
             image_ids.append(image_id)
             sizes.append(n_points)
-        offset += 8 * POINT2D_WORDS * n_points
-    if offset != len(data):
+        offset = end
+    if offset != len(data):  # also what catches a record cut short: its slice would end early
         raise ValueError(f"{path}: {len(data) - offset} bytes left after {count} images")
-    records = (np.concatenate(chunks) if chunks else np.zeros(0, dtype="<u8")).reshape(-1, POINT2D_WORDS)
+    records = np.frombuffer(bytearray().join(chunks), dtype="<u8").reshape(-1, POINT2D_WORDS)
     observed = records[:, 2] != INVALID_POINT3D
     counts = np.asarray(sizes, dtype=np.int64)
     if not observed.all():
