@@ -14,9 +14,10 @@ the part built is freed:
 - ``floor``: the fastest parse of the files the reader reads there is: ``orjson.loads`` of
   reconstruction.json and of the 3,000 ``exif/*.exif`` files (the garbage collector paused;
   the parsed reconstruction freed inside the clock, as the reader frees it) plus pyarrow's
-  CSV reader of the four columns of tracks.csv that are used (with its reader threads, as the
-  reader runs it); the old floor (``json.load`` of reconstruction.json plus ``np.loadtxt`` of
-  the numeric columns of tracks.csv, no exif/) is printed beside it;
+  CSV reader of the four columns of tracks.csv that are used, on a second thread while the
+  JSON is parsed (with its reader threads: as the reader runs it); the old floor (``json.load``
+  of reconstruction.json plus ``np.loadtxt`` of the numeric columns of tracks.csv, no exif/)
+  is printed beside it;
 - ``read``: ``load_workspace`` of the dataset (cameras, poses, the observation table in
   COLMAP pixels, exif/ positions);
 - ``load+score colmap`` / ``load+score opensfm``: ``load_workspace`` then ``score_workspace``,
@@ -46,6 +47,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -65,17 +67,18 @@ TARGET = 1.5
 
 
 def floor_fast(dataset: Path) -> Any:
-    """orjson.loads (collector paused) of reconstruction.json and of every exif/*.exif + pyarrow's CSV reader
-    of image, track, x and y; the parsed reconstruction is freed inside the clock, as the reader frees it
-    (it keeps only what it builds from it)."""
+    """orjson.loads (collector paused) of reconstruction.json and of every exif/*.exif, while pyarrow's CSV
+    reader parses image, track, x and y on a second thread (as the reader overlaps them); the parsed
+    reconstruction is freed inside the clock, as the reader frees it (it keeps only what it builds from it)."""
     import orjson
     import pyarrow as pa
 
-    with paused_gc():
+    with ThreadPoolExecutor(max_workers=1) as pool, paused_gc():
+        tracks = pool.submit(lambda: arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string()))
         data = orjson.loads((dataset / "reconstruction.json").read_bytes())
         del data
         exif = [orjson.loads(path.read_bytes()) for path in sorted((dataset / "exif").glob("*.exif"))]
-    return exif, arrow_table((dataset / "tracks.csv").read_bytes(), 11, pa.string())
+        return exif, tracks.result()
 
 
 def floor_numpy(dataset: Path) -> Any:

@@ -9,6 +9,7 @@ a file.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ from colmap_holdout.errors import BadInputError
 from colmap_holdout.io.models import ModelSummary, choose_scored
 from colmap_holdout.io.opensfm.jsonfile import read_json
 from colmap_holdout.io.opensfm.layout import GCP_JSON_NAME, REFERENCE_NAME, TRACKS_NAME, DeliveryLayout
-from colmap_holdout.io.opensfm.tracks import TrackRows, read_tracks
+from colmap_holdout.io.opensfm.tracks import TrackRows, read_tracks, read_tracks_fast
 
 
 def read_components(path: Path) -> list[dict[str, Any]]:
@@ -52,16 +53,25 @@ class DeliveryFiles:
 
 
 def read_files(layout: DeliveryLayout) -> DeliveryFiles:
-    """Read the delivery's files once each; the tracks only of the scored component's shots' name width."""
-    components = read_components(layout.reconstruction)
-    models = [ModelSummary(index, layout.reconstruction, len(c["shots"]), len(c.get("points") or {}))
-              for index, c in enumerate(components)]
-    scored = choose_scored(models)
-    if scored.n_registered == 0:
-        raise BadInputError(f"the reconstruction has no shots: {layout.reconstruction}")
-    shots = components[scored.index]["shots"]
+    """Read the delivery's files once each; the tracks only of the scored component's shots' name width.
+
+    pyarrow parses tracks.csv on a second thread (it releases the GIL) while the reconstruction
+    JSON is parsed; a file it declines is read after that, as before, with the same errors in the
+    same order.
+    """
     tracks_path = layout.optional(TRACKS_NAME)
-    tracks = read_tracks(tracks_path, max(len(name.encode()) for name in shots) + 1) if tracks_path else None
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        fast = pool.submit(read_tracks_fast, tracks_path) if tracks_path is not None else None
+        components = read_components(layout.reconstruction)
+        models = [ModelSummary(index, layout.reconstruction, len(c["shots"]), len(c.get("points") or {}))
+                  for index, c in enumerate(components)]
+        scored = choose_scored(models)
+        if scored.n_registered == 0:
+            raise BadInputError(f"the reconstruction has no shots: {layout.reconstruction}")
+        shots = components[scored.index]["shots"]
+        tracks = fast.result() if fast is not None else None
+    if tracks is None and tracks_path is not None:
+        tracks = read_tracks(tracks_path, max(len(name.encode()) for name in shots) + 1)
     reference, gcps = (read_json(path) if (path := layout.optional(name)) is not None else None
                        for name in (REFERENCE_NAME, GCP_JSON_NAME))
     exif_paths = layout.exif_of(sorted(shots))

@@ -189,6 +189,30 @@ def positions_in(values: Any, keys: list[str]) -> NDArray[np.int64]:
     return np.asarray(found.fill_null(-1), dtype=np.int64)
 
 
+def tracks_version(data: bytes, path: Path) -> tuple[bytes, int]:
+    """The version line of tracks.csv and its column count; an unknown one is bad input."""
+    end = data.find(b"\n")
+    header = (data[:end] if end >= 0 else data).replace(b"\r", b"")
+    version = header.strip()
+    columns = TRACKS_COLUMNS.get(version)
+    if columns is None:
+        raise BadInputError(f"{path}: unknown tracks format {header[:40].decode(errors='replace')!r} "
+                            "(expected OPENSFM_TRACKS_VERSION_v1 or _v2)")
+    return version, columns
+
+
+def read_tracks_fast(path: Path) -> TrackRows | None:
+    """The rows by pyarrow, or None when :func:`read_tracks` must read the file (no pyarrow, a file
+    pyarrow declines, one that cannot be read or a bad version line: it says why). Never raises
+    bad input, so that it can run beside the reading of the other files."""
+    try:
+        data = path.read_bytes()
+        _, columns = tracks_version(data, path)
+    except (OSError, BadInputError):
+        return None
+    return arrow_rows(data, columns) if b"\r" not in data else None
+
+
 def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
     """Parse tracks.csv by pyarrow when it can, else by numpy; a bad line is bad input with its number.
 
@@ -199,17 +223,10 @@ def read_tracks(path: Path, name_width: int | None = None) -> TrackRows:
         data = path.read_bytes()  # not a memory map: a file truncated while mapped would kill the process (SIGBUS)
     except OSError as exc:
         raise BadInputError(f"cannot read {path}: {exc}") from exc
+    version, columns = tracks_version(data, path)
     plain = b"\r" not in data
-    end = data.find(b"\n")
-    first = data[:end] if end >= 0 else data[:]
-    header = first if plain else first.replace(b"\r", b"")
-    version = header.strip()
-    columns = TRACKS_COLUMNS.get(version)
-    if columns is None:
-        raise BadInputError(f"{path}: unknown tracks format {header[:40].decode(errors='replace')!r} "
-                            "(expected OPENSFM_TRACKS_VERSION_v1 or _v2)")
     fast = arrow_rows(data, columns) if plain else None
     if fast is not None:
         return fast
-    text = data[:] if plain else data[:].replace(b"\r", b"")
+    text = data if plain else data.replace(b"\r", b"")
     return numpy_rows(text.partition(b"\n")[2], columns, path, version, name_width)
