@@ -28,7 +28,11 @@ XYZ_OFFSETS = np.array([8, 16, 24])  # x, y, z f64 after the u64 id of a points3
 
 @dataclass(frozen=True)
 class Observations:
-    """Observation ``k`` is pixel ``xy[k]`` of image ``image_ids[k]`` seeing point ``point_ids[k]``."""
+    """Observation ``k`` is pixel ``xy[k]`` of image ``image_ids[k]`` seeing point ``point_ids[k]``.
+
+    The rows come image after image (``spans``); ``xy`` may be a strided view of the records
+    decoded from ``images.bin`` (read it, do not write it).
+    """
 
     image_ids: NDArray[np.int64]
     point_ids: NDArray[np.int64]
