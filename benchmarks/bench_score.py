@@ -10,11 +10,11 @@ write (the clock stops before the model is freed, as the floor's does); ``write 
 that write alone. The models and results live on tmpfs (``/dev/shm``) when there is one,
 so that the write's two fsyncs, which on the shared machine's disk take milliseconds that
 depend on everyone else's writes, do not decide a comparison of 20 ms figures
-(``--scratch /tmp`` measures on the disk). The floor and
-``score`` run in interleaved rounds, their order alternating, and each keeps its best
-round (the machine is shared: best-of-N is the figure least disturbed by other work);
-small models get more rounds (up to 30). Target: score <= 1.2x the floor at every
-size, with us/obs flat (the work beside PnP grows linearly with the observations).
+(``--scratch /tmp`` measures on the disk). The floor and ``score`` run in interleaved
+rounds, their order alternating, and each keeps its best round (the machine is shared:
+best-of-N is the figure least disturbed by other work); smaller models get more rounds
+(15 at 1,000 images, 30 below). Target: score <= 1.2x the floor at every size, with
+us/obs flat (the work beside PnP grows linearly with the observations).
 Exits non-zero when a run fails.
 """
 
@@ -133,7 +133,7 @@ def main() -> None:
             observations = reconstruction.compute_num_observations()
             reconstruction.write_binary(str(model))
             del reconstruction
-            rounds = max(args.repeats, min(30, args.repeats * 1000 // size))
+            rounds = max(args.repeats, min(30, args.repeats * 3000 // size))
             load, pnp, total, write, confidence = best_rounds(model, root, params, rounds)
             floor = load + pnp
             cli_seconds, peak_mb = cli_run(root)
