@@ -206,6 +206,10 @@ def read_tracks_fast(path: Path) -> TrackRows | None:
     pyarrow declines, one that cannot be read or a bad version line: it says why). Never raises
     bad input, so that it can run beside the reading of the other files."""
     try:
+        import pyarrow  # noqa: F401 - without it, the file is read once, by numpy
+    except ImportError:
+        return None
+    try:
         data = path.read_bytes()
         _, columns = tracks_version(data, path)
     except (OSError, BadInputError):
