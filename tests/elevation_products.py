@@ -8,6 +8,7 @@ the DSM is their linear interpolation (scipy) on a 0.25 m grid, nodata outside t
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,9 @@ from georeferenced import UTM, Sample
 from pyproj import CRS, Transformer
 
 from colmap_holdout.sample import sample_workspace
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "io"))
+import product_files  # noqa: E402
 
 #: The DSM's cell size in metres.
 DSM_CELL_M = 0.25
@@ -32,32 +36,15 @@ def sample_points_utm(sample: Sample) -> np.ndarray:
 
 def write_laz(path: Path, xyz: np.ndarray, crs: str | None = UTM, classification: np.ndarray | None = None,
               scale: float = 0.001) -> Path:
-    """A LAS 1.4 (LAZ by the suffix) of the points, with the CRS's WKT when given."""
-    import laspy
-
-    header = laspy.LasHeader(point_format=6, version="1.4")
-    header.offsets = xyz.min(axis=0)
-    header.scales = [scale] * 3
-    if crs is not None:
-        header.add_crs(CRS.from_user_input(crs))
-    las = laspy.LasData(header)
-    las.x, las.y, las.z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
-    if classification is not None:
-        las.classification = classification
+    """A LAS 1.4 (LAZ by the suffix) of the points, with the CRS's WKT when given (``tests/io/product_files.py``)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    las.write(str(path))
-    return path
+    return product_files.write_las(path, xyz, crs, classification, scale, point_format=6)
 
 
 def write_ply(path: Path, xyz: np.ndarray, dtype: str = "f4") -> Path:
-    """A binary PLY of the points' vertices (float32 by default, as COLMAP's fused.ply)."""
-    from plyfile import PlyData, PlyElement
-
-    vertices = np.empty(len(xyz), dtype=[("x", dtype), ("y", dtype), ("z", dtype)])
-    vertices["x"], vertices["y"], vertices["z"] = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    """A binary PLY of the points as COLMAP's fused.ply holds them (float32 by default, normals and colours)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    PlyData([PlyElement.describe(vertices, "vertex")]).write(str(path))
-    return path
+    return product_files.write_ply(path, xyz, dtype)
 
 
 def write_dsm(path: Path, xyz: np.ndarray, crs: str = UTM, cell: float = DSM_CELL_M) -> Path:

@@ -66,7 +66,7 @@ def test_the_survey_point_script_writes_the_files_the_page_shows(survey: Path, m
     assert len(cloud.points) == len(points) == 2068 and cloud.header.parse_crs().to_epsg() == 32615
     np.testing.assert_allclose(np.column_stack([cloud.x, cloud.y, cloud.z]), points, rtol=0, atol=0.0005)
     vertices = PlyData.read(str(survey / "products" / "cloud_f32.ply"))["vertex"].data
-    assert vertices.dtype.names == ("x", "y", "z") and {vertices.dtype[k].str for k in "xyz"} == {"<f4"}
+    assert vertices.dtype.names[:3] == ("x", "y", "z") and {vertices.dtype[k].str for k in "xyz"} == {"<f4"}
     assert np.abs(vertices["y"].astype(np.float64) - points[:, 1]).max() <= 0.25  # float32 steps of 0.5 m
     with rasterio.open(survey / "products" / "dsm.tif") as dsm:
         assert dsm.crs.to_epsg() == 32615 and dsm.res == (0.25, 0.25) and dsm.dtypes == ("float32",)

@@ -11,12 +11,12 @@ fallback to ellipsoidal heights.
 
 from __future__ import annotations
 
-import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from colmap_holdout.accuracy.gnss.datum import missing_grids
 from colmap_holdout.accuracy.gnss.frames import WGS84_3D, to_wgs84
 from colmap_holdout.errors import BadInputError
 
@@ -52,15 +52,9 @@ def has_vertical_datum(crs: CRS) -> bool:
 
 def require_grids(crs: CRS, what: str) -> None:
     """Bad input when the best transformation to WGS84 needs a grid pyproj does not have (named)."""
-    from pyproj.transformer import TransformerGroup
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # pyproj warns about the missing grid: the line below says it
-        group = TransformerGroup(crs, WGS84_3D, always_xy=True)
-    if group.best_available:
+    available, missing = missing_grids(crs, WGS84_3D)
+    if available:
         return
-    missing = sorted({grid.short_name for operation in group.unavailable_operations[:1]
-                      for grid in operation.grids if not grid.available})
     raise BadInputError(f"{what}: the vertical datum of {crs.name} needs the grid {', '.join(missing) or '(unnamed)'}, "
                         "which pyproj does not have (install it with projsync, or give ellipsoidal heights); "
                         "there is no fallback to ellipsoidal heights")

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from colmap_holdout.accuracy.control.gcps import GcpList, grouped
 from colmap_holdout.accuracy.control.units import has_vertical_datum, height_unit, survey_to_wgs84, vertical_axis
 from colmap_holdout.accuracy.elevation.survey_points import GCP_LIST, SurveyPointFile
+from colmap_holdout.accuracy.gnss.datum import missing_grids
 from colmap_holdout.accuracy.gnss.frames import LocalFrame
 from colmap_holdout.errors import BadInputError
 
@@ -116,17 +117,11 @@ def product_height_unit(crs: CRS) -> float:
 
 def require_pair_grids(source: CRS, target: CRS, what: str) -> None:
     """Bad input when the best transformation between two vertical datums needs a grid pyproj lacks (named)."""
-    from pyproj.transformer import TransformerGroup
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        group = TransformerGroup(source, target, always_xy=True)
-    if group.best_available:
-        return
-    missing = sorted({grid.short_name for operation in group.unavailable_operations[:1]
-                      for grid in operation.grids if not grid.available})
-    raise BadInputError(f"{what}: heights from {source.name} to {target.name} need the grid "
-                        f"{', '.join(missing) or '(unnamed)'}, which pyproj does not have (install it with projsync)")
+    available, missing = missing_grids(source, target)
+    if not available:
+        raise BadInputError(f"{what}: heights from {source.name} to {target.name} need the grid "
+                            f"{', '.join(missing) or '(unnamed)'}, which pyproj does not have (install it with "
+                            "projsync)")
 
 
 def in_crs(shots: CheckShots, target: CRS) -> tuple[Array, str | None]:

@@ -68,6 +68,19 @@ class DatumTransform:
         return cls(**{**data, "missing_grids": tuple(data["missing_grids"])})
 
 
+def missing_grids(source: CRS | str, target: CRS | str) -> tuple[bool, tuple[str, ...]]:
+    """Whether pyproj's best transformation from ``source`` to ``target`` is available, and the grids it lacks."""
+    from pyproj.transformer import TransformerGroup
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pyproj warns about a missing grid: the caller names it
+        group = TransformerGroup(source, target, always_xy=True)
+    if group.best_available:
+        return True, ()
+    return False, tuple(sorted({grid.short_name for operation in group.unavailable_operations[:1]
+                                for grid in operation.grids if not grid.available}))
+
+
 def operation_name(operation: Any) -> str:
     """The datum steps of a pyproj operation (its conversions left out), else its whole description."""
     steps = getattr(operation, "operations", None) or []
