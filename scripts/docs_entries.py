@@ -318,7 +318,7 @@ EOF"""
 POINTS_FINDING = """\
 python - <<'EOF'
 import json
-finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["name"] == "3D points")
+finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["title"] == "3D points")
 print("\\n".join(finding["lines"]))
 print("warnings:", *finding["warnings"], sep="\\n  ")
 EOF"""
@@ -763,7 +763,8 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("opensfm_projected", (Step("mv odm_project/opensfm/reconstruction.topocentric.json \\\n"
                                      "    odm_project/opensfm/reconstruction.json"),
                                 Step("colmap-holdout check odm_project --no-depth-profile", exit=5,
-                                     keep=(Line("^ODM project without"),))), fixtures=("odm",)),
+                                     keep=(Line("model: odm_project"), Line("note: ODM project without"),))),
+          fixtures=("odm",)),
     Entry("opensfm_no_database", (Step("colmap-holdout remap odm_project -o x", exit=2),), fixtures=("odm",)),
     # docs/delivery.md
     Entry("delivery_bare", (Step(BARE, prompt=False),

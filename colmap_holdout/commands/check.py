@@ -163,6 +163,8 @@ def render_document(console: Console, document: dict[str, Any]) -> None:
     print_survey_tables(console, align_summary)
     print_elevation_tables(console, document["summary"])
     print_inputs(console, document["inputs"], document["parameters"], align_summary)
+    for note in document["summary"].get("delivery_notes") or []:
+        console.print(f"  note: {escape(note)}")
     s = document["summary"]
     title = f"CHECK: {s['verdict']} (tolerance {s.get('tolerance_label') or format(s['tolerance_m'], 'g') + ' m'})"
     verdict_panel(console, title, STYLES[s["verdict"]], [f"[bold]{escape(s['headline'])}[/bold]", ""]

@@ -307,6 +307,8 @@ def check_workspace(workspace: Workspace, params: CheckParameters, progress: Pro
         "delivered_rmse_m": align.summary.get("delivered_rmse_m") if align else None,
         "input_hashes": workspace_hashes(workspace, params),
     }
+    if workspace.delivery is not None and workspace.delivery.notes:  # how the delivery was read (a pitfall said)
+        summary["delivery_notes"] = list(workspace.delivery.notes)
     if "elevation" in elevated or elevated.get("products_untested"):
         summary.update({key: elevated.get(key, []) for key in ELEVATION_FIELDS})
         summary["products_verdict"] = next((f.verdict for f in findings if f.name == PRODUCTS), None)
