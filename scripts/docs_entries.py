@@ -85,6 +85,11 @@ def finding(name: str) -> Span:
     return Span(f"^{name}:", FINDINGS)
 
 
+def headline(name: str) -> Line:
+    """A finding's headline in a check panel (not its warnings, which start with its name too)."""
+    return Line(f"^{name}: (PASS|FAIL|UNVERIFIED|WARNING)")
+
+
 def title() -> Span:
     """A check panel's title and its summary line(s), up to the first blank line."""
     return Span(r"^╭─ CHECK", r"^$")
@@ -171,6 +176,8 @@ confidence = next(s for s in json.load(open("holdout_stats.json"))["signals"] if
 confidence["captures"] = confidence["captures"][:2]
 print(json.dumps(json.loads(json.dumps(confidence), parse_float=lambda x: round(float(x), 4)), indent=1))
 EOF"""
+#: The ranking table of stats needs this many.
+STATS_WIDTH = 96
 #: The sweep tables' twelve columns need this many.
 SWEEP_WIDTH = 132
 
@@ -318,7 +325,7 @@ EOF"""
 POINTS_FINDING = """\
 python - <<'EOF'
 import json
-finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["name"] == "3D points")
+finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["finding"] == "points_3d")
 print("\\n".join(finding["lines"]))
 print("warnings:", *finding["warnings"], sep="\\n  ")
 EOF"""
@@ -347,7 +354,8 @@ FIXTURES: dict[str, Fixture] = {
     "temple_variants": Fixture((TEMPLE_VARIANTS,), data=("temple_ring/images",), width=SWEEP_WIDTH, cache=True),
     "brighton_variants": Fixture((BRIGHTON_VARIANTS,), data=("brighton_beach/images",), width=SWEEP_WIDTH,
                                  cache=True),
-    "seneca_variants": Fixture((SENECA_VARIANTS,), data=("seneca80/images",), width=SWEEP_WIDTH, cache=True),
+    "seneca_variants": Fixture((SENECA_VARIANTS,), data=("seneca80/images",), width=SWEEP_WIDTH, cache=True,
+                               timeout=4 * 3600.0),
     "tables": Fixture((TABLES,)),
     "remap_v2": Fixture((REMAP_BRIGHTON,
                          "colmap-holdout remap temple --train-only --repeat 2 --threads 1 -o temple_v2"),
@@ -377,7 +385,7 @@ cp -r "$SAMPLE" mixed/colmap_flight"""
 ENTRIES: tuple[Entry, ...] = (
     # README.md (its block between <!-- docs_outputs: readme_check_sample --> and <!-- /docs_outputs -->)
     Entry("readme_check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
-        title(), Line("^Completeness:"), Line("^Internal consistency:"), Line("^External accuracy:"),
+        title(), headline("Completeness"), headline("Internal consistency"), headline("External accuracy"),
         finding("3D points"), CHECK_END)),)),
     # docs/walkthroughs/colmap-delivery.md
     Entry("check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(PANEL, CHECK_END)),)),
@@ -557,7 +565,7 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("check_sample_full", (Step("colmap-holdout check --sample", exit=5),)),
     Entry("check_sample_tolerances", (Step("colmap-holdout check --sample --tolerance 12", keep=(title(), CHECK_END)),
                                       Step("colmap-holdout check --sample --tolerance 0.45", exit=1, keep=(
-                                          title(), Line("^External accuracy:"), Line("^Internal consistency:"),
+                                          title(), headline("External accuracy"), headline("Internal consistency"),
                                           CHECK_END)),
                                       Step("colmap-holdout check --sample --fraction 0.3 --no-depth-profile", exit=5,
                                            keep=(Span("^Internal consistency:", "^tolerance:"),
@@ -578,7 +586,7 @@ ENTRIES: tuple[Entry, ...] = (
                                Step(MOVE_NORTH),
                                Step("colmap-holdout check delivery_utm --model-frame EPSG:32615 \\\n"
                                     "    --gcps gcp_list_north.txt --tolerance 0.5 --no-depth-profile", exit=1,
-                                    keep=(title(), Line("^External accuracy:"), Line("^3D points:"), CHECK_END))),
+                                    keep=(title(), headline("External accuracy"), headline("3D points"), CHECK_END))),
           fixtures=("control",)),
     Entry("check_control_outlier", (Step(MOVE_CP04),
                                     Step("colmap-holdout check sample_nognss --gcps gcp_list_shifted.txt \\\n"
@@ -606,7 +614,7 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("points_check_sample", (Step("colmap-holdout check --sample", exit=5, keep=(
         title(), finding("External accuracy"), finding("3D points"), Line("^3D points: focal drift"), CHECK_END)),
                                    Step("colmap-holdout check --sample --gnss-accuracy 0.435", exit=5, keep=(
-                                       Line("^3D points:"),)))),
+                                       headline("3D points"),)))),
     Entry("points_baro", (Step(f"colmap-holdout check --sample --image_path {IMAGES} -q", exit=5),
                           Step(POINTS_FINDING)), data=("brighton_beach/images",)),
     # docs/survey_data.md
@@ -636,10 +644,10 @@ ENTRIES: tuple[Entry, ...] = (
           width=SWEEP_WIDTH),
     Entry("results_stats_variants_error", (Step(f"colmap-holdout stats {VARIANT_TABLES} \\\n"
                                                 "    seneca80_variants/sweep.csv --truth error_m"),),
-          fixtures=("temple_variants", "brighton_variants", "seneca_variants")),
+          fixtures=("temple_variants", "brighton_variants", "seneca_variants"), width=STATS_WIDTH),
     Entry("results_stats_variants", (Step(f"colmap-holdout stats {VARIANT_TABLES} \\\n"
                                           "    seneca80_variants/sweep.csv"),),
-          fixtures=("temple_variants", "brighton_variants", "seneca_variants")),
+          fixtures=("temple_variants", "brighton_variants", "seneca_variants"), width=STATS_WIDTH),
     # docs/subsample.md
     Entry("help_subsample", (Step("colmap-holdout subsample --help"),), fast=True),
     Entry("subsample_brighton", (Step("colmap-holdout subsample brighton --every 2 -o brighton_every2"),
@@ -704,7 +712,7 @@ ENTRIES: tuple[Entry, ...] = (
     Entry("stats_example", (Step("colmap-holdout stats helen.csv tuniu.csv bellus.csv --catastrophic 10"),
                             Step(STATS_JSON)), fixtures=("tables",), fast=True),
     Entry("stats_variants", (Step(f"colmap-holdout stats {VARIANT_TABLES}"),),
-          fixtures=("temple_variants", "brighton_variants")),
+          fixtures=("temple_variants", "brighton_variants"), width=STATS_WIDTH),
     Entry("stats_starved", (Step(STARVED, prompt=False),
                             Step("colmap-holdout sweep temple8 --mode variants --variants starved.toml \\\n"
                                  "    --max-image-size 320 \\\n"
@@ -727,20 +735,20 @@ ENTRIES: tuple[Entry, ...] = (
                                  Span("^│ as delivered: frame", "^│ as delivered: RMSE horizontal"),
                                  "^│ as delivered: scale")),
                              Step("colmap-holdout check berlin", exit=1, keep=(
-                                 title(), Line("^Internal consistency:"), Line("^External accuracy:"),
+                                 title(), headline("Internal consistency"), headline("External accuracy"),
                                  Line("^GNSS RMSE as delivered"), Line("^as delivered: bias"), finding("3D points"),
                                  CHECK_END)),
                              Step(INPUTS.format(file="berlin/holdout_check.json"))), data=("opensfm_berlin",)),
     Entry("opensfm_projected", (Step("mv odm_project/opensfm/reconstruction.topocentric.json \\\n"
                                      "    odm_project/opensfm/reconstruction.json"),
-                                Step("colmap-holdout check odm_project --no-depth-profile", exit=5,
-                                     keep=(Line("^ODM project without"),))), fixtures=("odm",)),
+                                Step("colmap-holdout align odm_project --no-depth-profile",
+                                     keep=(Line("^note: ODM project without"),))), fixtures=("odm",)),
     Entry("opensfm_no_database", (Step("colmap-holdout remap odm_project -o x", exit=2),), fixtures=("odm",)),
     # docs/delivery.md
     Entry("delivery_bare", (Step(BARE, prompt=False),
                             Step("colmap-holdout check bare --no-depth-profile", exit=5, keep=(
-                                title(), Line("^Completeness:"), Line("^registration rate"),
-                                Line("^External accuracy:"), Line("^3D points:"), CHECK_END))), fast=True),
+                                title(), headline("Completeness"), Line("^registration rate"),
+                                headline("External accuracy"), headline("3D points"), CHECK_END))), fast=True),
     Entry("delivery_geoid", (Step("sed '1s/.*/EPSG:32615+5703/' gcp_list.txt > geoid.txt"),
                              Step("colmap-holdout align --sample --gcps geoid.txt", exit=2)),
           fixtures=("gcps",), fast=True),
