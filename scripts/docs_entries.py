@@ -97,17 +97,19 @@ def title() -> Span:
 
 #: Three deliveries of the sample for the batch: as it is, one camera's GNSS tag 3.8 km off, a cut model file.
 DELIVERIES = """\
-SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
-mkdir deliveries && for f in flight01 flight02 flight03; do cp -r "$SAMPLE" deliveries/$f; done
+SAMPLE=$(python -c 'import colmap_holdout.sample as s; print(s.sample_workspace())')
+mkdir deliveries
+for f in flight01 flight02 flight03; do cp -r "$SAMPLE" deliveries/$f; done
 head -c 1000 "$SAMPLE/sparse/0/points3D.bin" > deliveries/flight03/sparse/0/points3D.bin
 python - <<'EOF'
 import sqlite3, numpy as np
 db = sqlite3.connect("deliveries/flight02/database.db")
-pid, blob = db.execute("SELECT pose_prior_id, position FROM pose_priors JOIN images "
-                       "ON corr_data_id = image_id WHERE name = 'DJI_0030.JPG'").fetchone()
+pid, blob = db.execute("SELECT pose_prior_id, position FROM pose_priors JOIN images"
+                       " ON corr_data_id = image_id WHERE name = 'DJI_0030.JPG'").fetchone()
 lat_lon_alt = np.frombuffer(blob, dtype="<f8").copy()
 lat_lon_alt[1] += 0.05  # 0.05 degrees east: 3.8 km
-db.execute("UPDATE pose_priors SET position = ? WHERE pose_prior_id = ?", (lat_lon_alt.tobytes(), pid))
+db.execute("UPDATE pose_priors SET position = ? WHERE pose_prior_id = ?",
+           (lat_lon_alt.tobytes(), pid))
 db.commit()
 EOF"""
 
@@ -117,7 +119,7 @@ IMAGES = "../shared/data/brighton_beach/images"
 
 #: The paper walkthrough's copy of the sample: the commands write beside their input workspace.
 BRIGHTON = """\
-SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
+SAMPLE=$(python -c 'import colmap_holdout.sample as s; print(s.sample_workspace())')
 cp -r "$SAMPLE" brighton"""
 TEMPLE_BUILD = "python scripts/build_workspace.py ../shared/data/temple_ring/images temple"
 #: seneca80 mapped cheaply (80 images at 1000 px, 2048 features): about 20 minutes on two cores, so cached.
@@ -172,9 +174,11 @@ EOF"""
 STATS_JSON = """\
 python - <<'EOF'
 import json
-confidence = next(s for s in json.load(open("holdout_stats.json"))["signals"] if s["signal"] == "confidence")
+signals = json.load(open("holdout_stats.json"))["signals"]
+confidence = next(s for s in signals if s["signal"] == "confidence")
 confidence["captures"] = confidence["captures"][:2]
-print(json.dumps(json.loads(json.dumps(confidence), parse_float=lambda x: round(float(x), 4)), indent=1))
+rounded = json.loads(json.dumps(confidence), parse_float=lambda x: round(float(x), 4))
+print(json.dumps(rounded, indent=1))
 EOF"""
 #: The ranking table of stats needs this many.
 STATS_WIDTH = 96
@@ -188,8 +192,8 @@ import shutil, sqlite3, struct
 from colmap_holdout.sample import sample_workspace
 shutil.copytree(sample_workspace(), "planted")
 db = sqlite3.connect("planted/database.db")
-pid, blob = db.execute("SELECT pose_prior_id, position FROM pose_priors JOIN images "
-                       "ON corr_data_id = image_id WHERE name = ?", ("DJI_0035.JPG",)).fetchone()
+pid, blob = db.execute("SELECT pose_prior_id, position FROM pose_priors JOIN images"
+                       " ON corr_data_id = image_id WHERE name = 'DJI_0035.JPG'").fetchone()
 lat, lon, alt = struct.unpack("<3d", blob)
 db.execute("UPDATE pose_priors SET position = ? WHERE pose_prior_id = ?",
            (struct.pack("<3d", lat + 0.09, lon, alt), pid))
@@ -214,54 +218,61 @@ MOVE_CP04 = MOVE.format(move='dx, dy = (3.0, 0.0) if rest[-1] == "cp04" else (0.
 MOVE_NORTH = MOVE.format(move="dx, dy = 0.0, 1.0", target="gcp_list_north.txt")
 #: Bad survey files made from a good one.
 BAD_GCPS = """\
-sed '1s/.*/WGS84 UTM 13N/' gcp_list.txt > zone.txt          # the wrong UTM zone
-sed '1s/.*/EPSG:32615+5703/' gcp_list.txt > geoid.txt       # NAVD88 heights
-awk 'NR == 1 {print; next} {t = $1; $1 = $2; $2 = t; print}' gcp_list.txt > swapped.txt
-tail -n +2 gcp_list.txt > headless.txt                      # no CRS header"""
+sed '1s/.*/WGS84 UTM 13N/' gcp_list.txt > zone.txt      # the wrong UTM zone
+sed '1s/.*/EPSG:32615+5703/' gcp_list.txt > geoid.txt   # NAVD88 heights
+awk 'NR > 1 {t = $1; $1 = $2; $2 = t} {print}' gcp_list.txt > swapped.txt
+tail -n +2 gcp_list.txt > headless.txt                  # no CRS header"""
 SHAPES = "python scripts/planted_shapes.py shapes"
 #: The head of a command's JSON record, without its long lists.
 RECORD = """\
 python - <<'EOF'
 import json
 record = json.load(open("{file}"))
-summary = {{key: value for key, value in record["summary"].items() if not isinstance(value, (list, dict))}}
 for key in ("command", "inputs", "parameters", "status"):
     print(f"{{key}}: {{json.dumps(record[key])}}")
-print(f"summary: {{json.dumps(summary)}}")
+print("summary:", json.dumps({{key: value for key, value in record["summary"].items()
+                               if not isinstance(value, (list, dict))}}))
 EOF"""
 #: The stability figures of a remap.
 STABILITY = """\
 python - <<'EOF'
 import json
 summary = json.load(open("{folder}/holdout_stability.json"))["summary"]
-for key in ("n_shared", "n_reregistered", "median_rot_err_deg", "median_centre_residual", "confidence"):
+for key in ("n_shared", "n_reregistered", "median_rot_err_deg",
+            "median_centre_residual", "confidence"):
     print(f"{{key}}: {{summary[key]}}")
 EOF"""
 #: brighton_beach and temple_ring side by side after remap --train-only --repeat 2.
 REMAP_TABLE = """\
 python - <<'EOF'
 import json
-runs = {name: json.load(open(f"{name}_v2/holdout_stability.json"))["summary"] for name in ("brighton", "temple")}
-for key in ("held_out", "n_shared", "n_reregistered", "median_rot_err_deg", "p90_rot_err_deg",
-            "median_centre_residual", "median_centre_residual_rel", "confidence", "floor_median_rot_err_deg",
-            "floor_median_centre_residual"):
-    values = [run[key] for run in runs.values()]
-    shown = [", ".join(v) if isinstance(v, list) else f"{v:.4g}" if isinstance(v, float) else str(v) for v in values]
-    print(f"{key:30} {shown[0]:>28} {shown[1]:>30}")
+def shown(value):
+    if isinstance(value, list):
+        return " ".join(name.split(".")[0] for name in value)
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+runs = [json.load(open(f"{name}_v2/holdout_stability.json"))["summary"]
+        for name in ("brighton", "temple")]
+print(f"{'':28} {'brighton_beach':>24} {'temple_ring':>26}")
+for key in ("held_out", "n_shared", "n_reregistered", "median_rot_err_deg",
+            "p90_rot_err_deg", "median_centre_residual", "median_centre_residual_rel",
+            "confidence", "floor_median_rot_err_deg", "floor_median_centre_residual"):
+    print(f"{key:28} {shown(runs[0][key]):>24} {shown(runs[1][key]):>26}")
 EOF"""
 #: The match-graph figures of two graph records.
 GRAPH_FIELDS = """\
 python - <<'EOF'
 import json
-for name in ("temple_graph.json", "temple_graph100.json"):
-    summary = json.load(open(name))["summary"]
-    print(name, {key: summary[key] for key in ("n_images", "n_pairs", "density", "fiedler_value", "n_components",
-                                                "n_articulation_points", "n_bridges", "median_inliers_per_pair",
-                                                "mean_inliers_per_pair", "median_degree")})
+graphs = [json.load(open(name))["summary"]
+          for name in ("temple_graph.json", "temple_graph100.json")]
+print(f"{'':26} {'all pairs':>12} {'>= 100 inliers':>16}")
+for key in ("n_images", "n_pairs", "density", "fiedler_value", "n_components",
+            "n_articulation_points", "n_bridges", "median_inliers_per_pair",
+            "mean_inliers_per_pair", "median_degree"):
+    print(f"{key:26} {graphs[0][key]:>12.4g} {graphs[1][key]:>16.4g}")
 EOF"""
 #: A bare model: the sample's sparse/ without its database.
 BARE = """\
-SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
+SAMPLE=$(python -c 'import colmap_holdout.sample as s; print(s.sample_workspace())')
 mkdir bare && cp -r "$SAMPLE/sparse" bare/"""
 #: holdout_score.json with its view rows last, one per line.
 SCORE_JSON = """\
@@ -270,12 +281,15 @@ import json
 document = json.load(open("holdout_score.json"))
 views = document.pop("views")
 rows = ",\\n".join("    " + json.dumps(view) for view in views)
-print(json.dumps(document, indent=2)[:-2] + ',\\n  "views": [\\n' + rows + "\\n  ]\\n}")
+head = json.dumps(document, indent=2)[:-2]
+print(head + ',\\n  "views": [\\n' + rows + "\\n  ]\\n}")
 EOF"""
 #: The first 8 temple_ring views and three variants: rich, lean, and one too starved to align.
 STARVED = """\
 mkdir -p temple8/images
-for f in $(ls ../shared/data/temple_ring/images/*.png | head -8); do ln -s "$(realpath "$f")" temple8/images/; done
+for f in $(ls ../shared/data/temple_ring/images/*.png | head -8); do
+    ln -s "$(realpath "$f")" temple8/images/
+done
 cat > starved.toml <<'EOF'
 [[variants]]
 name = "rich"
@@ -294,7 +308,11 @@ pairing = "sequential"
 overlap = 1
 EOF"""
 #: The JSON's inputs block.
-INPUTS = """python -c 'import json; print(json.dumps(json.load(open("{file}"))["inputs"], indent=1))'"""
+INPUTS = """\
+python - <<'EOF'
+import json
+print(json.dumps(json.load(open("{file}"))["inputs"], indent=1))
+EOF"""
 #: Two variant files with mistakes.
 BAD_VARIANTS = """\
 printf '[[variants]]\\nname = "wide"\\nmax_features = 4096\\n' > bad.toml
@@ -304,28 +322,34 @@ REPORT_TABLE = """\
 python - <<'EOF'
 page = open("report.html").read()
 table = page[page.index('<h3 id="survey_gcp_delivered">'):]
-table = table[:table.index("</table>", table.index("</table>") + 1) + len("</table>")]
-print(table.replace("</tr>", "</tr>\\n").replace("</thead>", "</thead>\\n"))
+end = table.index("</table>", table.index("</table>") + 1) + len("</table>")
+print(table[:end].replace("</tr>", "</tr>\\n").replace("</thead>", "</thead>\\n"))
 EOF"""
 #: The survey data in the align summary of a check, and one image's row.
 SURVEY_FIELDS = """\
 python - <<'EOF'
 import json
 align = json.load(open("holdout_check.json"))["align"]
-for key in ("survey_data_units", "gsd_median_m", "gsd_p10_m", "gsd_p90_m", "tie_points_min", "tie_points_median",
-            "tie_points_max", "mean_track_length", "n_weakly_tied", "area_covered_m2", "overlap_median",
-            "overlap_ge5_share", "orientation_bias_deg", "orientation_heading_bias_deg", "orientation_n_bias",
-            "orientation_error_after_bias_median_deg", "n_orientation_outliers", "orientation_outliers"):
+for key in ("survey_data_units", "gsd_median_m", "gsd_p10_m", "gsd_p90_m",
+            "tie_points_min", "tie_points_median", "tie_points_max",
+            "mean_track_length", "n_weakly_tied", "area_covered_m2", "overlap_median",
+            "overlap_ge5_share", "orientation_bias_deg", "orientation_heading_bias_deg",
+            "orientation_n_bias", "orientation_error_after_bias_median_deg",
+            "n_orientation_outliers", "orientation_outliers"):
     print(f"{key}: {align['summary'][key]}")
 row = next(row for row in align["images"] if row["name"] == "DJI_0024.JPG")
-print("DJI_0024.JPG:", {key: value for key, value in row.items() if key.startswith(
-    ("gsd", "tie", "reproj_median", "weakly", "overlap", "low_overlap", "orientation", "gimbal"))})
+print("DJI_0024.JPG:")
+for key, value in row.items():
+    if key.startswith(("gsd", "tie", "reproj_median", "weakly", "overlap",
+                       "low_overlap", "orientation", "gimbal")):
+        print(f"  {key}: {value}")
 EOF"""
 #: The 3D-points finding of a check: its lines and warnings.
 POINTS_FINDING = """\
 python - <<'EOF'
 import json
-finding = next(f for f in json.load(open("holdout_check.json"))["findings"] if f["finding"] == "points_3d")
+findings = json.load(open("holdout_check.json"))["findings"]
+finding = next(f for f in findings if f["finding"] == "points_3d")
 print("\\n".join(finding["lines"]))
 print("warnings:", *finding["warnings"], sep="\\n  ")
 EOF"""
@@ -334,7 +358,8 @@ SURFACE_FIELDS = """\
 python - <<'EOF'
 import json
 summary = json.load(open("holdout_align.json"))["summary"]
-print({key: summary[key] for key in ("surface_n", "surface_n_uncovered", "surface_dz_median_m")})
+for key in ("surface_n", "surface_n_uncovered", "surface_dz_median_m"):
+    print(f"{key}: {summary[key]}")
 EOF"""
 
 FIXTURES: dict[str, Fixture] = {
@@ -371,15 +396,16 @@ import json
 document = json.load(open("odm_gcp.json"))
 print(json.dumps(document["inputs"], indent=1))
 summary = document["align"]["summary"]
-for key in ("gcp_reference", "gcp_in_sample", "n_control", "n_checkpoints", "checkpoint_rmse_m",
-            "checkpoint_reason", "control_rmse_m"):
+for key in ("gcp_reference", "gcp_in_sample", "n_control", "n_checkpoints",
+            "checkpoint_rmse_m", "checkpoint_reason", "control_rmse_m"):
     print(f"{key}: {summary[key]}")
 EOF"""
 
 #: The mixed batch of the ODM walkthrough: the two projects (the first with its own gcp_list.txt) and a COLMAP copy.
 MIXED = """\
-SAMPLE=$(python -c 'from colmap_holdout.sample import sample_workspace; print(sample_workspace())')
-mkdir mixed && cp -r odm_project odm_shifted mixed/ && cp gcp_list.txt mixed/odm_project/
+SAMPLE=$(python -c 'import colmap_holdout.sample as s; print(s.sample_workspace())')
+mkdir mixed && cp -r odm_project odm_shifted mixed/
+cp gcp_list.txt mixed/odm_project/
 cp -r "$SAMPLE" mixed/colmap_flight"""
 
 ENTRIES: tuple[Entry, ...] = (
